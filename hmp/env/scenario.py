@@ -1,0 +1,212 @@
+"""The declarative scenario (DESIGN §2): network, host route, zones and subtask vehicles.
+
+A YAML file maps onto the frozen dataclasses below. Every field is checked: a missing field, an unknown
+key, a wrong type or a lane the network does not have raises :class:`ScenarioError` naming the file and
+the field (``intersection.yaml: subtasks.left_turn.vehicle.speed_mps: ...``).
+
+Positions are ``{lane: LANE_ID, pos_m: P}``: P metres from the lane's start; a negative P counts back from
+the lane's end (SUMO's convention), and ``pos_m: end`` is the lane's end. A range is ``[lo, hi]`` (drawn
+uniformly per episode) or a single number.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+
+class ScenarioError(ValueError):
+    """A scenario file that cannot be used; the message names the file and the field."""
+
+
+@dataclass(frozen=True)
+class LanePos:
+    lane: str
+    pos_m: float | str  # float, negative from the end, or "end"
+
+
+@dataclass(frozen=True)
+class Range:
+    lo: float
+    hi: float
+
+    def sample(self, rng) -> float:
+        return float(self.lo) if self.hi == self.lo else float(rng.uniform(self.lo, self.hi))
+
+
+@dataclass(frozen=True)
+class Leg:
+    """Part of a scripted path: a chain of lanes from ``from_m`` on the first to ``to_m`` on the last."""
+
+    lanes: tuple[str, ...]
+    from_m: float | str | None = None
+    to_m: float | str | None = None
+
+
+@dataclass(frozen=True)
+class OtherVehicle:
+    legs: tuple[Leg, ...]  # consecutive legs are joined by a smooth curve (lane change, U-turn)
+    start_m: Range  # rear-axle arclength along the path at reset
+    speed_mps: Range  # PID set point once moving
+    trigger: LanePos | None = None  # starts moving when the host passes this point (None: at once)
+
+
+@dataclass(frozen=True)
+class Subtask:
+    name: str
+    zone_end: LanePos  # the host has passed the zone when its progress reaches this point
+    vehicle: OtherVehicle
+    presence_probability: float = 0.5  # test/eval stages: the subtask appears with this probability
+    move_probability: float = 0.5  # a present subtask's vehicle moves with this probability, else stays put
+
+
+@dataclass(frozen=True)
+class HostSpec:
+    lanes: tuple[str, ...]
+    start: LanePos
+    goal: LanePos
+    start_speed_mps: float = 0.0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    file: Path
+    net_file: Path
+    sumocfg: Path
+    host: HostSpec
+    subtasks: tuple[Subtask, ...]
+
+    @property
+    def subtask_names(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.subtasks)
+
+
+# --- parsing ------------------------------------------------------------------------------------------
+class _Reader:
+    def __init__(self, file: Path) -> None:
+        self.file = file
+
+    def fail(self, field: str, msg: str) -> ScenarioError:
+        return ScenarioError(f"{self.file}: {field}: {msg}")
+
+    def mapping(self, obj: Any, field: str, required: set[str], optional: set[str] = frozenset()) -> dict:
+        if not isinstance(obj, dict):
+            raise self.fail(field, f"expected a mapping, got {type(obj).__name__}")
+        unknown = set(obj) - required - set(optional)
+        if unknown:
+            raise self.fail(field, f"unknown key(s) {sorted(map(str, unknown))}; allowed: {sorted(required | set(optional))}")
+        missing = required - set(obj)
+        if missing:
+            raise self.fail(field, f"missing field(s) {sorted(missing)}")
+        return obj
+
+    def number(self, obj: Any, field: str, lo: float | None = None, hi: float | None = None) -> float:
+        if isinstance(obj, bool) or not isinstance(obj, (int, float)):
+            raise self.fail(field, f"expected a number, got {obj!r}")
+        if (lo is not None and obj < lo) or (hi is not None and obj > hi):
+            raise self.fail(field, f"{obj} is outside [{lo}, {hi}]")
+        return float(obj)
+
+    def range(self, obj: Any, field: str, lo: float | None = None) -> Range:
+        if isinstance(obj, list):
+            if len(obj) != 2:
+                raise self.fail(field, f"a range is [lo, hi], got {obj!r}")
+            a, b = (self.number(v, field, lo) for v in obj)
+            if a > b:
+                raise self.fail(field, f"range [{a}, {b}] has lo > hi")
+            return Range(a, b)
+        v = self.number(obj, field, lo)
+        return Range(v, v)
+
+    def pos(self, obj: Any, field: str) -> float | str:
+        if obj == "end":
+            return "end"
+        return self.number(obj, f"{field}")
+
+    def lanes(self, obj: Any, field: str) -> tuple[str, ...]:
+        if not isinstance(obj, list) or not obj or not all(isinstance(x, str) for x in obj):
+            raise self.fail(field, f"expected a non-empty list of lane ids, got {obj!r}")
+        return tuple(obj)
+
+    def lane_pos(self, obj: Any, field: str) -> LanePos:
+        m = self.mapping(obj, field, {"lane", "pos_m"})
+        if not isinstance(m["lane"], str):
+            raise self.fail(f"{field}.lane", f"expected a lane id, got {m['lane']!r}")
+        return LanePos(m["lane"], self.pos(m["pos_m"], f"{field}.pos_m"))
+
+    def path_file(self, obj: Any, field: str) -> Path:
+        if not isinstance(obj, str):
+            raise self.fail(field, f"expected a file path, got {obj!r}")
+        p = (self.file.parent / obj).resolve()
+        if not p.is_file():
+            raise self.fail(field, f"file not found: {p}")
+        return p
+
+
+def load_scenario(file: str | Path) -> Scenario:
+    """Read and check a scenario file (structure only; :func:`check_against_network` checks lanes)."""
+    file = Path(file)
+    if not file.is_file():
+        raise ScenarioError(f"{file}: scenario file not found")
+    try:
+        raw = yaml.safe_load(file.read_text())
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f"{file}: not valid YAML ({exc})") from None
+    r = _Reader(file)
+    top = r.mapping(raw, "(top level)", {"network", "host", "subtasks"})
+    net = r.mapping(top["network"], "network", {"net_file", "sumocfg"})
+    h = r.mapping(top["host"], "host", {"lanes", "start", "goal"}, {"start_speed_mps"})
+    host = HostSpec(
+        lanes=r.lanes(h["lanes"], "host.lanes"),
+        start=r.lane_pos(h["start"], "host.start"),
+        goal=r.lane_pos(h["goal"], "host.goal"),
+        start_speed_mps=r.number(h.get("start_speed_mps", 0.0), "host.start_speed_mps", 0.0),
+    )
+    subs_raw = top["subtasks"]
+    if not isinstance(subs_raw, dict) or not subs_raw:
+        raise r.fail("subtasks", "expected a mapping of subtask name -> definition")
+    subtasks = []
+    for name, s_raw in subs_raw.items():
+        f = f"subtasks.{name}"
+        s = r.mapping(s_raw, f, {"zone_end", "vehicle"}, {"presence_probability", "move_probability"})
+        v = r.mapping(s["vehicle"], f"{f}.vehicle", {"legs", "start_m", "speed_mps"}, {"trigger"})
+        if not isinstance(v["legs"], list) or not v["legs"]:
+            raise r.fail(f"{f}.vehicle.legs", "expected a non-empty list of legs")
+        legs = []
+        for i, leg_raw in enumerate(v["legs"]):
+            lf = f"{f}.vehicle.legs[{i}]"
+            leg = r.mapping(leg_raw, lf, {"lanes"}, {"from_m", "to_m"})
+            legs.append(Leg(r.lanes(leg["lanes"], f"{lf}.lanes"),
+                            None if "from_m" not in leg else r.pos(leg["from_m"], f"{lf}.from_m"),
+                            None if "to_m" not in leg else r.pos(leg["to_m"], f"{lf}.to_m")))
+        subtasks.append(Subtask(
+            name=str(name),
+            zone_end=r.lane_pos(s["zone_end"], f"{f}.zone_end"),
+            vehicle=OtherVehicle(
+                legs=tuple(legs),
+                start_m=r.range(v["start_m"], f"{f}.vehicle.start_m", 0.0),
+                speed_mps=r.range(v["speed_mps"], f"{f}.vehicle.speed_mps", 0.0),
+                trigger=None if v.get("trigger") is None else r.lane_pos(v["trigger"], f"{f}.vehicle.trigger"),
+            ),
+            presence_probability=r.number(s.get("presence_probability", 0.5), f"{f}.presence_probability", 0.0, 1.0),
+            move_probability=r.number(s.get("move_probability", 0.5), f"{f}.move_probability", 0.0, 1.0),
+        ))
+    return Scenario(file=file, net_file=r.path_file(net["net_file"], "network.net_file"),
+                    sumocfg=r.path_file(net["sumocfg"], "network.sumocfg"), host=host, subtasks=tuple(subtasks))
+
+
+def scenario_lane_fields(sc: Scenario) -> list[tuple[str, str]]:
+    """Every (field, lane id) the scenario names, for checking against the network."""
+    out = [(f"host.lanes[{i}]", lane) for i, lane in enumerate(sc.host.lanes)]
+    out += [("host.start.lane", sc.host.start.lane), ("host.goal.lane", sc.host.goal.lane)]
+    for s in sc.subtasks:
+        f = f"subtasks.{s.name}"
+        out.append((f"{f}.zone_end.lane", s.zone_end.lane))
+        for i, leg in enumerate(s.vehicle.legs):
+            out += [(f"{f}.vehicle.legs[{i}].lanes", lane) for lane in leg.lanes]
+        if s.vehicle.trigger is not None:
+            out.append((f"{f}.vehicle.trigger.lane", s.vehicle.trigger.lane))
+    return out

@@ -1,0 +1,225 @@
+"""The bridge between hmp's kinematics and SUMO (DESIGN §3).
+
+hmp computes every vehicle's motion itself (bicycle model + pure pursuit; PID speed for the other
+vehicles), places each vehicle in SUMO with ``moveToXY(keepRoute=2)`` every step so SUMO draws, records
+and cross-checks exactly what hmp computed, and decides collisions with its own geometry.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import libsumo
+
+from .collision import DrivableArea, obb_overlap
+from .kinematics import (LongitudinalLimits, PIDGains, PurePursuitParams, SpeedPID, VehicleGeometry,
+                         bicycle_step, curve_speed_profile, lookahead_m, pure_pursuit_steer)
+from .network import RoadNetwork
+from .path import Path
+from .session import SumoError, SumoSession
+
+
+@dataclass(frozen=True)
+class VehicleSpec:
+    """What the env asks the bridge to put on the road at reset."""
+
+    vid: str
+    role: str  # "host" or the subtask's name
+    path: Path
+    route_edge: str  # a SUMO edge for the vehicle's initial route (moveToXY remaps it anyway)
+    start_m: float  # arclength along ``path`` of the rear axle at reset
+    speed_mps: float = 0.0
+    target_speed_mps: float = 0.0  # PID set point of an other vehicle once it moves
+    moving: bool = False  # other vehicles: start moving now (else wait for ``set_moving``)
+    color: tuple[int, int, int, int] = (30, 100, 255, 255)
+
+
+class Vehicle:
+    """Live kinematic state of one vehicle (rear axle reference)."""
+
+    __slots__ = ("spec", "path", "x", "y", "yaw", "v", "idx", "s", "lateral", "pid", "moving", "target", "profile",
+                 "half_length", "half_width", "rear_to_centre", "rear_to_front")
+
+    def __init__(self, spec: VehicleSpec, geom: VehicleGeometry) -> None:
+        self.spec, self.path = spec, spec.path
+        self.x, self.y, self.yaw = spec.path.pose_at(spec.start_m)
+        self.v = spec.speed_mps
+        self.idx = spec.path.nearest_index(self.x, self.y)
+        self.idx, self.s, self.lateral = spec.path.track(self.x, self.y, self.idx)
+        self.pid: SpeedPID | None = None
+        self.moving = spec.moving
+        self.target = spec.target_speed_mps
+        self.profile: list[float] | None = None
+        self.half_length, self.half_width = geom.length_m / 2.0, geom.width_m / 2.0
+        self.rear_to_centre, self.rear_to_front = geom.rear_to_centre_m, geom.rear_to_front_m
+
+    @property
+    def centre(self) -> tuple[float, float]:
+        return self.x + self.rear_to_centre * math.cos(self.yaw), self.y + self.rear_to_centre * math.sin(self.yaw)
+
+    def box(self) -> tuple[float, float, float, float, float]:
+        cx, cy = self.centre
+        return cx, cy, self.yaw, self.half_length, self.half_width
+
+    def state(self) -> tuple[float, float, float, float]:
+        """(x_m, y_m, yaw_rad, v_mps) of the body centre: the paper's per-vehicle state (eq. 1)."""
+        cx, cy = self.centre
+        return cx, cy, self.yaw, self.v
+
+
+@dataclass(frozen=True)
+class BridgeParams:
+    step_length_s: float = 0.1
+    geometry: VehicleGeometry = field(default_factory=VehicleGeometry)
+    limits: LongitudinalLimits = field(default_factory=LongitudinalLimits)
+    pure_pursuit: PurePursuitParams = field(default_factory=PurePursuitParams)
+    pid: PIDGains = field(default_factory=PIDGains)
+    other_max_lat_accel_mps2: float = 3.0  # other vehicles slow down in curves (U-turn) to this
+    match_threshold_m: float = 3.0  # moveToXY lane-matching radius: small is ~3x cheaper
+    sumo_crosscheck: bool = True  # also read SUMO's collision list every step
+
+
+@dataclass
+class StepOutcome:
+    collision: str = ""  # "" | "vehicle" | "offroad"
+    collided_with: str = ""
+    sumo_collision: bool = False  # SUMO's own detector saw the host in a collision
+
+
+class SumoBridge:
+    """Owns the SUMO session and every vehicle's kinematics."""
+
+    HOST_ID = "host"
+
+    def __init__(self, network: RoadNetwork, sumocfg: str, params: BridgeParams = BridgeParams(),
+                 extra_sumo_args: tuple[str, ...] = ()) -> None:
+        self.network, self.params = network, params
+        self.area: DrivableArea = network.drivable_area()
+        self.session = SumoSession(sumocfg, params.step_length_s, extra_sumo_args)
+        self.host: Vehicle | None = None
+        self.others: list[Vehicle] = []
+        self._profiles: dict[tuple[int, float], list[float]] = {}
+
+    # --- lifecycle -----------------------------------------------------------------------------------
+    def reset(self, seed: int, host: VehicleSpec, others: list[VehicleSpec]) -> None:
+        self.session.start(seed)  # starts, or reloads a running session
+        geom = self.params.geometry
+        self.host = Vehicle(host, geom)
+        self.others = [Vehicle(spec, geom) for spec in others]
+        lim = self.params.limits
+        for veh in self.others:
+            veh.pid = SpeedPID(self.params.pid, self.params.step_length_s, -lim.max_decel_mps2, lim.max_accel_mps2)
+            veh.profile = self._profile(veh.path, max(veh.target, 0.1))
+        for veh in [self.host, *self.others]:
+            self._add(veh)
+        self._place_all()
+        libsumo.simulationStep()
+        self.session.move_pending = False
+
+    def close(self) -> None:
+        self.session.close()
+
+    def _profile(self, path: Path, v_set: float) -> list[float]:
+        key = (id(path), round(v_set, 3))
+        if key not in self._profiles:
+            prof = curve_speed_profile(path.curvature_1pm, path.ds_m, v_set, self.params.other_max_lat_accel_mps2)
+            self._profiles[key] = prof.tolist()
+        return self._profiles[key]
+
+    def _add(self, veh: Vehicle) -> None:
+        spec, geom = veh.spec, self.params.geometry
+        route_id = f"r_{spec.route_edge}"
+        try:
+            if route_id not in libsumo.route.getIDList():
+                libsumo.route.add(route_id, [spec.route_edge])
+            libsumo.vehicle.add(spec.vid, route_id, typeID="DEFAULT_VEHTYPE", departSpeed="0")
+            libsumo.vehicle.setLength(spec.vid, geom.length_m)
+            libsumo.vehicle.setWidth(spec.vid, geom.width_m)
+            libsumo.vehicle.setMinGap(spec.vid, 0.0)
+            libsumo.vehicle.setSpeedMode(spec.vid, 0)
+            libsumo.vehicle.setLaneChangeMode(spec.vid, 0)
+            libsumo.vehicle.setColor(spec.vid, spec.color)
+        except libsumo.TraCIException as exc:
+            raise SumoError(f"SUMO refused vehicle {spec.vid!r} on edge {spec.route_edge!r}: {exc}") from None
+
+    # --- stepping ------------------------------------------------------------------------------------
+    def set_moving(self, vid: str, moving: bool = True) -> None:
+        for veh in self.others:
+            if veh.spec.vid == vid:
+                veh.moving = moving
+
+    def step(self, host_accel_mps2: float) -> StepOutcome:
+        if not math.isfinite(host_accel_mps2):
+            raise ValueError(f"host acceleration must be finite, got {host_accel_mps2!r}")
+        p = self.params
+        dt, geom, pp, vmax = p.step_length_s, p.geometry, p.pure_pursuit, p.limits.v_max_mps
+        L, max_steer = geom.wheelbase_m, geom.max_steer_rad
+        h = self.host
+        tx, ty = h.path.point_at(h.s + lookahead_m(h.v, pp))
+        steer = pure_pursuit_steer(h.x, h.y, h.yaw, tx, ty, L, max_steer)
+        h.x, h.y, h.yaw, h.v = bicycle_step(h.x, h.y, h.yaw, h.v, host_accel_mps2, steer, L, dt, vmax)
+        h.idx, h.s, h.lateral = h.path.track(h.x, h.y, h.idx)
+        for o in self.others:
+            if not o.moving:
+                continue
+            target = min(o.target, o.profile[o.idx])
+            accel = o.pid(target, o.v)
+            tx, ty = o.path.point_at(o.s + lookahead_m(o.v, pp))
+            steer = pure_pursuit_steer(o.x, o.y, o.yaw, tx, ty, L, max_steer)
+            o.x, o.y, o.yaw, o.v = bicycle_step(o.x, o.y, o.yaw, o.v, accel, steer, L, dt, vmax)
+            o.idx, o.s, o.lateral = o.path.track(o.x, o.y, o.idx)
+        self._place_all()
+        libsumo.simulationStep()
+        self.session.move_pending = False
+        return self._collisions()
+
+    def _place_all(self) -> None:
+        move, thr = libsumo.vehicle.moveToXY, self.params.match_threshold_m
+        self.session.move_pending = True
+        for veh in (self.host, *self.others):
+            c, s = math.cos(veh.yaw), math.sin(veh.yaw)
+            fx, fy = veh.x + veh.rear_to_front * c, veh.y + veh.rear_to_front * s
+            move(veh.spec.vid, "", -1, fx, fy, 90.0 - math.degrees(veh.yaw), 2, thr)
+
+    def _collisions(self) -> StepOutcome:
+        out = StepOutcome()
+        h = self.host
+        hb = h.box()
+        if not self.area.footprint_on_road(*hb):
+            out.collision = "offroad"
+        for o in self.others:
+            if obb_overlap(hb, o.box()):
+                out.collision, out.collided_with = "vehicle", o.spec.vid
+                break
+        if self.params.sumo_crosscheck:
+            for col in libsumo.simulation.getCollisions():
+                if self.HOST_ID in (col.collider, col.victim):
+                    out.sumo_collision = True
+        return out
+
+    # --- read-outs -----------------------------------------------------------------------------------
+    def sumo_poses(self) -> list[tuple[str, float, float, float, float]]:
+        """(vid, x_front_m, y_front_m, angle_deg, speed_mps) as SUMO reports them (for tests and replay)."""
+        gv = libsumo.vehicle
+        return [(vid, *gv.getPosition(vid), gv.getAngle(vid), gv.getSpeed(vid)) for vid in gv.getIDList()]
+
+    def front_pose(self, veh: Vehicle) -> tuple[float, float, float]:
+        """The pose hmp sends to SUMO: front bumper (x_m, y_m) and SUMO angle (deg, 0 = north, clockwise)."""
+        c, s = math.cos(veh.yaw), math.sin(veh.yaw)
+        return veh.x + veh.rear_to_front * c, veh.y + veh.rear_to_front * s, (90.0 - math.degrees(veh.yaw)) % 360.0
+
+    def vehicles(self) -> list[Vehicle]:
+        return [self.host, *self.others]
+
+    def offroad_at(self, veh: Vehicle) -> bool:
+        return not self.area.footprint_on_road(*veh.box())
+
+    def teleport(self, veh: Vehicle, x_m: float, y_m: float, yaw_rad: float) -> None:
+        """Put a vehicle's rear axle somewhere (tests: push the host off the road, force a crash)."""
+        veh.x, veh.y, veh.yaw = x_m, y_m, yaw_rad
+        veh.idx = veh.path.nearest_index(x_m, y_m)
+        veh.idx, veh.s, veh.lateral = veh.path.track(x_m, y_m, veh.idx)
+
+
+__all__ = ["BridgeParams", "SumoBridge", "StepOutcome", "Vehicle", "VehicleSpec"]
