@@ -1,0 +1,47 @@
+# hmp: every target sets up what it needs on a fresh machine (apt packages, .venv, Python packages).
+SHELL := /bin/bash
+VENV := .venv
+PY := $(VENV)/bin/python
+HMP := $(VENV)/bin/hmp
+STAMP := $(VENV)/.installed
+PROFILE ?= full
+SEEDS ?= 5
+JOBS ?= $(shell nproc)
+APT_PACKAGES := xvfb
+
+.PHONY: setup test demo net bench-env reproduce-table2 clean-venv
+
+# System packages: Xvfb runs sumo-gui headless for replay screenshots. Installed only if missing.
+.apt.stamp:
+	@missing=""; for p in $(APT_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing apt packages:$$missing"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing >/dev/null; \
+	fi
+	@touch $@
+
+# torch is installed first and pinned: any other torch pin pulls a multi-GB CUDA build.
+$(STAMP): pyproject.toml .apt.stamp
+	test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q torch==2.13.0
+	$(PY) -m pip install -q -e ".[test,media]"
+	@touch $@
+
+setup: $(STAMP)
+
+test: $(STAMP)
+	$(PY) -m pytest
+
+demo: $(STAMP)
+	$(HMP) demo --episodes 5
+
+net: $(STAMP)
+	cd sumo_net && $$(../$(PY) -c "import sumolib; print(sumolib.checkBinary('netconvert'))") -c intersection.netccfg
+
+bench-env: $(STAMP)
+	$(HMP) bench env
+
+clean-venv:
+	rm -rf $(VENV) .apt.stamp

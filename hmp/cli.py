@@ -1,0 +1,74 @@
+"""The ``hmp`` command line (Typer). Every command has ``--help``; errors are one line and a non-zero exit."""
+
+from __future__ import annotations
+
+import sys
+from typing import Optional
+
+import typer
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="Motion-primitive hierarchical RL at a SUMO intersection (He et al., ITSC 2022).")
+bench_app = typer.Typer(no_args_is_help=True, help="Benchmarks: print a figure and the machine it ran on.")
+app.add_typer(bench_app, name="bench")
+
+
+def fail(msg: str, code: int = 2) -> None:
+    typer.echo(f"error: {msg}", err=True)
+    raise typer.Exit(code)
+
+
+def _user_errors():
+    from hmp.env import ScenarioError
+    from hmp.sumo import NetworkError, SumoError
+
+    return (ScenarioError, NetworkError, SumoError, FileNotFoundError, ValueError)
+
+
+@app.command()
+def demo(episodes: int = typer.Option(3, min=1, help="Episodes to run."),
+         seed: int = typer.Option(0, help="Seed of the first episode."),
+         scenario: Optional[str] = typer.Option(None, help="Scenario YAML (default: the paper's intersection).")):
+    """Drive a traffic-blind host that holds 5 m/s through the test stage and print each outcome."""
+    try:
+        from hmp.env import IntersectionEnv
+
+        env = IntersectionEnv(scenario=scenario, presence=0.5)
+    except _user_errors() as exc:
+        fail(str(exc))
+    for ep in range(episodes):
+        obs, info = env.reset(seed=seed + ep)
+        ret = 0.0
+        while True:
+            v = float(obs[3])
+            obs, r, term, trunc, info = env.step([min(1.0, max(-1.0, (5.0 - v) / 0.5))])
+            ret += r
+            if term or trunc:
+                break
+        present = [n for n in env.subtask_names if info[f"subtask_{n}_present"]]
+        moved = [n for n in env.subtask_names if info[f"subtask_{n}_moved"]]
+        outcome = "goal" if info["goal"] else (f"collision ({info['collision_kind']} {info['collided_with']})".strip()
+                                               if info["collision"] else "time-out")
+        typer.echo(f"episode {ep} seed {seed + ep}: {outcome:<32} return {ret:8.1f}  steps {info['step']:4d}  "
+                   f"present {present or '-'} moving {moved or '-'}")
+    env.close()
+
+
+@bench_app.command("env")
+def bench_env(steps: int = typer.Option(50_000, min=100, help="Env steps to time."),
+              seed: int = typer.Option(0)):
+    """Env steps/s with random actions and all three subtasks present (one core)."""
+    from hmp.bench import env_throughput, machine_line
+
+    r = env_throughput(steps, seed)
+    typer.echo(f"env throughput: {r['steps_per_s']:,.0f} steps/s ({r['steps']} steps, {r['episodes']} resets, "
+               f"{r['seconds']:.2f} s), all three subtasks present, random actions")
+    typer.echo(f"machine: {machine_line()}")
+
+
+def main() -> None:  # pragma: no cover - console entry point
+    app()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(app())

@@ -1,0 +1,41 @@
+"""Shared fixtures. libsumo allows one simulation per process, so tests share one env per configuration
+and close it afterwards; torch runs on one thread (DESIGN §8)."""
+
+import dataclasses
+
+import pytest
+import torch
+
+torch.set_num_threads(1)
+
+
+@pytest.fixture(scope="session")
+def scenario():
+    from hmp.env import DEFAULT_SCENARIO, load_scenario
+
+    return load_scenario(DEFAULT_SCENARIO)
+
+
+@pytest.fixture(scope="session")
+def scenario_5mps(scenario):
+    """The scenario with the host already at 5 m/s: a host that 'ignores traffic at a constant 5 m/s'."""
+    return dataclasses.replace(scenario, host=dataclasses.replace(scenario.host, start_speed_mps=5.0))
+
+
+@pytest.fixture
+def make_env():
+    """Factory that closes whatever env it made (one libsumo simulation per process)."""
+    made = []
+
+    def _make(**kwargs):
+        from hmp.env import IntersectionEnv
+
+        for e in made:
+            e.close()
+        env = IntersectionEnv(**kwargs)
+        made.append(env)
+        return env
+
+    yield _make
+    for e in made:
+        e.close()

@@ -1,0 +1,20 @@
+"""Stable-Baselines3 as an outside consumer of the env: its checker is silent and its DDPG trains."""
+
+import warnings
+
+import numpy as np
+
+
+def test_sb3_checker_and_ddpg_train_500_steps(make_env):
+    from stable_baselines3 import DDPG
+    from stable_baselines3.common.env_checker import check_env
+
+    env = make_env(presence=1.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # any checker warning fails the test
+        check_env(env, warn=True)
+    model = DDPG("MlpPolicy", env, learning_starts=100, batch_size=64, seed=0, device="cpu",
+                 policy_kwargs={"net_arch": [400, 300]}, verbose=0)
+    model.learn(total_timesteps=500)
+    action, _ = model.predict(env.reset(seed=0)[0], deterministic=True)
+    assert action.shape == (1,) and np.all(np.abs(action) <= 1.0)

@@ -1,0 +1,65 @@
+"""A bad scenario file gives one clear error naming the file and the field (DESIGN §2)."""
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from hmp.env import DEFAULT_SCENARIO, IntersectionEnv, ScenarioError, load_scenario
+
+
+def _write(tmp_path, mutate) -> Path:
+    raw = yaml.safe_load(DEFAULT_SCENARIO.read_text())
+    base = DEFAULT_SCENARIO.parent
+    raw["network"] = {k: str((base / v).resolve()) for k, v in raw["network"].items()}
+    mutate(raw)
+    f = tmp_path / "scenario.yaml"
+    f.write_text(yaml.safe_dump(raw))
+    return f
+
+
+def test_missing_field(tmp_path):
+    f = _write(tmp_path, lambda r: r["host"].pop("goal"))
+    with pytest.raises(ScenarioError, match=r"scenario\.yaml: host: missing field\(s\) \['goal'\]"):
+        load_scenario(f)
+
+
+def test_unknown_key(tmp_path):
+    f = _write(tmp_path, lambda r: r["subtasks"]["left_turn"]["vehicle"].update(sped_mps=3))
+    with pytest.raises(ScenarioError, match=r"scenario\.yaml: subtasks\.left_turn\.vehicle: unknown key\(s\) \['sped_mps'\]"):
+        load_scenario(f)
+
+
+def test_nonexistent_edge(tmp_path):
+    f = _write(tmp_path, lambda r: r["subtasks"]["u_turn"]["vehicle"]["legs"][0].update(lanes=["W2X_1"]))
+    with pytest.raises(ScenarioError, match=r"scenario\.yaml: subtasks\.u_turn\.vehicle\.legs\[0\]\.lanes: lane 'W2X_1' does not exist"):
+        IntersectionEnv(scenario=f)
+
+
+def test_missing_network_file(tmp_path):
+    f = _write(tmp_path, lambda r: r["network"].update(net_file="nowhere.net.xml"))
+    with pytest.raises(ScenarioError, match=r"scenario\.yaml: network\.net_file: file not found"):
+        load_scenario(f)
+
+
+def test_bad_range_and_type(tmp_path):
+    f = _write(tmp_path, lambda r: r["subtasks"]["lane_change"]["vehicle"].update(speed_mps=[4, 2]))
+    with pytest.raises(ScenarioError, match=r"subtasks\.lane_change\.vehicle\.speed_mps: range \[4.0, 2.0\] has lo > hi"):
+        load_scenario(f)
+    f = _write(tmp_path, lambda r: r["host"]["start"].update(pos_m="far"))
+    with pytest.raises(ScenarioError, match=r"host\.start\.pos_m: expected a number"):
+        load_scenario(f)
+
+
+def test_malformed_yaml_and_missing_file(tmp_path):
+    f = tmp_path / "broken.yaml"
+    f.write_text("network: [unclosed\n")
+    with pytest.raises(ScenarioError, match="broken.yaml: not valid YAML"):
+        load_scenario(f)
+    with pytest.raises(ScenarioError, match="scenario file not found"):
+        load_scenario(tmp_path / "absent.yaml")
+
+
+def test_unknown_subtask_in_presence():
+    with pytest.raises(ScenarioError, match=r"presence: unknown subtask\(s\) \['merge'\]"):
+        IntersectionEnv(presence={"merge": 1.0})
