@@ -54,6 +54,16 @@ def demo(episodes: int = typer.Option(3, min=1, help="Episodes to run."),
     env.close()
 
 
+from hmp.experiments import commands as _exp  # noqa: E402
+
+app.command()(_exp.train)
+app.command()(_exp.test)
+app.command("eval")(_exp.evaluate)
+app.command()(_exp.reproduce)
+app.command()(_exp.table)
+app.command()(_exp.figures)
+
+
 @bench_app.command("env")
 def bench_env(steps: int = typer.Option(50_000, min=100, help="Env steps to time."),
               seed: int = typer.Option(0)):

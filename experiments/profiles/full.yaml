@@ -1,0 +1,14 @@
+# The paper's schedule (III.B): offline stages of 400 epochs (empty road, then each subtask alone),
+# 1000 test epochs with every subtask present with probability 0.5 (learning continues), then 200
+# evaluation epochs that act greedily and do not learn (Table II).
+seeds: 5
+methods: [mps, ddpg, qlearning]
+checkpoint_every: 50          # epochs; also at every stage end
+record_eval_episodes: 3       # the first N evaluation epochs are saved for replay and Fig. 6
+stages:
+  - {name: stage0_empty, epochs: 400, learn: true, presence: {lane_change: 0.0, left_turn: 0.0, u_turn: 0.0}}
+  - {name: stage1_lane_change, epochs: 400, learn: true, presence: {lane_change: 1.0, left_turn: 0.0, u_turn: 0.0}}
+  - {name: stage2_left_turn, epochs: 400, learn: true, presence: {lane_change: 0.0, left_turn: 1.0, u_turn: 0.0}}
+  - {name: stage3_u_turn, epochs: 400, learn: true, presence: {lane_change: 0.0, left_turn: 0.0, u_turn: 1.0}}
+  - {name: test, epochs: 1000, learn: true, presence: {lane_change: 0.5, left_turn: 0.5, u_turn: 0.5}}
+  - {name: eval, epochs: 200, learn: false, presence: {lane_change: 0.5, left_turn: 0.5, u_turn: 0.5}}

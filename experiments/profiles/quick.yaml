@@ -1,0 +1,7 @@
+# A first look in minutes: the full schedule's stages with their epochs scaled down (full.yaml has the
+# paper's). Same stages, same presence, fewer epochs and seeds.
+extends: full
+seeds: 2
+epoch_scale: 0.03             # 400 -> 12, 1000 -> 30, 200 -> 6 epochs
+checkpoint_every: 10
+record_eval_episodes: 1

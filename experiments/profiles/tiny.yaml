@@ -1,0 +1,7 @@
+# For the test suite: a few epochs per stage, to exercise every code path in seconds.
+extends: full
+seeds: 2
+epoch_scale: 0.005            # 400 -> 2, 1000 -> 5, 200 -> 1 epoch(s)
+checkpoint_every: 3
+record_eval_episodes: 1
+max_steps: 200               # untrained agents time out: keep each epoch short

@@ -1,0 +1,99 @@
+"""Figures 4, 5 and 6 from saved files only (DESIGN §6)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from .table import METHOD_LABELS  # noqa: E402
+
+COLORS = {"mps": "tab:red", "ddpg": "tab:blue", "qlearning": "tab:green"}
+OFFLINE_TITLES = {"stage0_empty": "(a) constant speed, empty road", "stage1_lane_change": "(b) other vehicles change lanes",
+                  "stage2_left_turn": "(c) left turn, oncoming vehicles", "stage3_u_turn": "(d) other vehicles turn around"}
+
+
+def ema(x: np.ndarray, weight: float = 0.95) -> np.ndarray:
+    out = np.empty(len(x))
+    acc = x[0] if len(x) else 0.0
+    for i, v in enumerate(x):
+        acc = weight * acc + (1 - weight) * v
+        out[i] = acc
+    return out
+
+
+def _curves(ax, metrics: pd.DataFrame, stage: str) -> None:
+    for method, g in metrics[metrics["stage"] == stage].groupby("method"):
+        runs = [ema(r.sort_values("stage_epoch")["return"].to_numpy()) for _, r in g.groupby("seed")]
+        n = min(len(r) for r in runs)
+        arr = np.stack([r[:n] for r in runs])
+        mean = arr.mean(0)
+        x = np.arange(n)
+        ax.plot(x, mean, color=COLORS.get(method), label=METHOD_LABELS.get(method, method))
+        if len(runs) > 1:
+            ax.fill_between(x, arr.min(0), arr.max(0), color=COLORS.get(method), alpha=0.2)
+    ax.set_xlabel("epoch")
+    ax.set_ylabel("return (EMA 0.95)")
+    ax.grid(alpha=0.3)
+
+
+def figure4(metrics: pd.DataFrame, path: Path) -> Path:
+    stages = [s for s in OFFLINE_TITLES if s in set(metrics["stage"])]
+    fig, axes = plt.subplots(1, len(stages), figsize=(4 * len(stages), 3.2), squeeze=False)
+    for ax, s in zip(axes[0], stages):
+        _curves(ax, metrics, s)
+        ax.set_title(OFFLINE_TITLES[s], fontsize=9)
+    axes[0][0].legend(fontsize=8)
+    fig.suptitle("Fig. 4: offline learning (mean over seeds, band = min-max)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def figure5(metrics: pd.DataFrame, path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    _curves(ax, metrics, "test")
+    ax.set_title("Fig. 5: test stage, all subtasks at p = 0.5 (learning continues)", fontsize=10)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def figure6(episode_files: list[Path], path: Path) -> Path:
+    """Speed, heading and spatio-temporal trajectory of the host, one recorded evaluation episode per method."""
+    from hmp.replay import EpisodeRecord
+
+    fig = plt.figure(figsize=(13, 3.8))
+    ax_v, ax_h = fig.add_subplot(1, 3, 1), fig.add_subplot(1, 3, 2)
+    ax_t = fig.add_subplot(1, 3, 3, projection="3d")
+    seen = set()
+    for f in sorted(episode_files):
+        rec = EpisodeRecord.load(f)
+        method = rec.method
+        if method in seen:
+            continue
+        seen.add(method)
+        host = rec.host_track()  # dict of arrays: t_s, x_m, y_m, yaw_rad, v_mps
+        c, lab = COLORS.get(method), METHOD_LABELS.get(method, method)
+        ax_v.plot(host["t_s"], host["v_mps"], color=c, label=lab)
+        ax_h.plot(host["t_s"], np.degrees(np.unwrap(host["yaw_rad"])), color=c, label=lab)
+        ax_t.plot(host["x_m"], host["y_m"], host["t_s"], color=c, label=lab)
+    ax_v.set(xlabel="t (s)", ylabel="speed (m/s)", title="(a) speed")
+    ax_h.set(xlabel="t (s)", ylabel="heading (deg)", title="(b) heading")
+    ax_t.set(xlabel="x (m)", ylabel="y (m)", zlabel="t (s)", title="(c) spatio-temporal trajectory")
+    for ax in (ax_v, ax_h):
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("Fig. 6: host kinematics in a recorded evaluation episode", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

@@ -1,0 +1,119 @@
+"""Table II from saved run directories (DESIGN §6): success per subtask (cumulative, as the paper's
+decreasing columns imply) and at the goal over the evaluation epochs, mean over seeds with a 95%
+bootstrap interval (scipy.stats.bootstrap), the paper's number beside each; beneath it, success
+conditional on the subtask being present, and the collision and time-out rates."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy.stats import bootstrap
+
+SUBTASKS = ("lane_change", "left_turn", "u_turn")
+ROW_LABELS = {"lane_change": "Other vehicles change lane", "left_turn": "Unprotected left turn",
+              "u_turn": "Other vehicles turn around", "goal": "Goal"}
+METHOD_LABELS = {"mps": "MPs", "ddpg": "DDPG", "qlearning": "Q Learning"}
+PAPER_TABLE2 = {  # He et al., ITSC 2022, Table II (3 runs, 200 evaluation epochs)
+    "mps": {"lane_change": 0.71, "left_turn": 0.68, "u_turn": 0.40, "goal": 0.40},
+    "ddpg": {"lane_change": 0.50, "left_turn": 0.49, "u_turn": 0.28, "goal": 0.28},
+    "qlearning": {"lane_change": 0.58, "left_turn": 0.55, "u_turn": 0.27, "goal": 0.27},
+}
+
+
+class NoRunsError(FileNotFoundError):
+    pass
+
+
+def find_runs(root: str | Path) -> list[Path]:
+    root = Path(root)
+    if not root.is_dir():
+        raise NoRunsError(f"{root}: no such directory")
+    runs = sorted(p.parent for p in root.rglob("config.json") if (p.parent / "metrics.csv").is_file())
+    if not runs:
+        raise NoRunsError(f"{root}: no run directories (config.json + metrics.csv) under it")
+    return runs
+
+
+def load_metrics(runs: list[Path]) -> pd.DataFrame:
+    frames = []
+    for r in runs:
+        cfg = json.loads((r / "config.json").read_text())
+        df = pd.read_csv(r / "metrics.csv")
+        df["method"], df["seed"] = cfg["method"], int(cfg["seed"])
+        frames.append(df)
+    return pd.concat(frames, ignore_index=True)
+
+
+def per_seed_rates(metrics: pd.DataFrame, eval_stage: str = "eval") -> pd.DataFrame:
+    """One row per (method, seed): the evaluation-epoch rates."""
+    ev = metrics[metrics["stage"] == eval_stage]
+    if ev.empty:
+        raise NoRunsError(f"no '{eval_stage}' epochs in the metrics: have the runs finished?")
+    rows = []
+    for (method, seed), g in ev.groupby(["method", "seed"]):
+        row = {"method": method, "seed": seed, "epochs": len(g), "goal": g["goal"].mean(),
+               "collision": g["collision"].mean(), "timeout": g["timeout"].mean()}
+        for n in SUBTASKS:
+            row[n] = g[f"{n}_passed"].mean()
+            pres = g[g[f"{n}_present"] == 1]
+            row[f"{n}_given_present"] = pres[f"{n}_passed"].mean() if len(pres) else np.nan
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def mean_ci(values: np.ndarray, seed: int = 0) -> tuple[float, float, float]:
+    v = np.asarray(values, float)
+    v = v[~np.isnan(v)]
+    if len(v) == 0:
+        return np.nan, np.nan, np.nan
+    if len(v) < 2 or np.all(v == v[0]):
+        return float(v.mean()), float(v.mean()), float(v.mean())
+    res = bootstrap((v,), np.mean, confidence_level=0.95, n_resamples=10_000, method="percentile",
+                    random_state=np.random.default_rng(seed))
+    return float(v.mean()), float(res.confidence_interval.low), float(res.confidence_interval.high)
+
+
+def table2(metrics: pd.DataFrame) -> pd.DataFrame:
+    """Tidy long table: method, row, mean, ci_low, ci_high, seeds, paper."""
+    rates = per_seed_rates(metrics)
+    out = []
+    cols = [*SUBTASKS, "goal", *[f"{n}_given_present" for n in SUBTASKS], "collision", "timeout"]
+    for method, g in rates.groupby("method"):
+        for c in cols:
+            m, lo, hi = mean_ci(g[c].to_numpy())
+            out.append({"method": method, "row": c, "mean": m, "ci_low": lo, "ci_high": hi, "seeds": len(g),
+                        "eval_epochs": int(g["epochs"].sum()), "paper": PAPER_TABLE2.get(method, {}).get(c, np.nan)})
+    return pd.DataFrame(out)
+
+
+def _pct(x: float) -> str:
+    return "–" if np.isnan(x) else f"{100 * x:.0f}%"
+
+
+def to_markdown(t: pd.DataFrame, provenance: str = "") -> str:
+    methods = [m for m in ("mps", "ddpg", "qlearning") if m in set(t["method"])] + \
+              sorted(set(t["method"]) - set(METHOD_LABELS))
+
+    def cell(method, row, with_paper=True):
+        r = t[(t["method"] == method) & (t["row"] == row)].iloc[0]
+        s = f"{_pct(r['mean'])} [{_pct(r['ci_low'])}, {_pct(r['ci_high'])}]"
+        return s + (f" (paper {_pct(r['paper'])})" if with_paper and not np.isnan(r["paper"]) else "")
+
+    seeds = {m: int(t[t["method"] == m]["seeds"].iloc[0]) for m in methods}
+    head = "| | " + " | ".join(f"{METHOD_LABELS.get(m, m)} ({seeds[m]} seeds)" for m in methods) + " |"
+    sep = "|---" * (len(methods) + 1) + "|"
+    lines = ["## Table II: success rates in evaluation (cumulative; mean [95% bootstrap CI] over seeds)", "",
+             head, sep]
+    for row in (*SUBTASKS, "goal"):
+        lines.append(f"| {ROW_LABELS[row]} | " + " | ".join(cell(m, row) for m in methods) + " |")
+    lines += ["", "### Beneath it: success given the subtask is present, and failure modes", "", head, sep]
+    for n in SUBTASKS:
+        lines.append(f"| {ROW_LABELS[n]}, given present | " + " | ".join(cell(m, f"{n}_given_present", False) for m in methods) + " |")
+    lines.append("| Collision rate | " + " | ".join(cell(m, "collision", False) for m in methods) + " |")
+    lines.append("| Time-out rate | " + " | ".join(cell(m, "timeout", False) for m in methods) + " |")
+    if provenance:
+        lines += ["", provenance]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,234 @@
+"""The experiment commands of the ``hmp`` CLI: train, test, eval, reproduce, table, figures, mps.
+
+Kept apart from ``hmp/cli.py`` so the CLI module stays a thin list of commands. Progress is shown with
+rich: stage, epoch, a moving average (EMA 0.95) of the return and the goal rate so far, per run.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+from typing import Optional
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+from .profile import METHODS
+
+console = Console(stderr=True)
+RESULTS_DIR = Path(__file__).resolve().parents[2] / "experiments" / "results"
+
+
+def _fail(msg: str, code: int = 2):
+    typer.echo(f"error: {msg}", err=True)
+    raise typer.Exit(code)
+
+
+def _errors():
+    from hmp.analysis.table import NoRunsError
+    from hmp.baselines import CheckpointError
+    from hmp.env import ScenarioError
+    from hmp.sumo import NetworkError, SumoError
+
+    from .profile import ProfileError
+    from .rundir import RunDirError
+
+    return (ProfileError, RunDirError, CheckpointError, ScenarioError, NetworkError, SumoError, NoRunsError,
+            FileNotFoundError, ValueError, KeyError, RuntimeError)
+
+
+def _progress() -> Progress:
+    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                    TextColumn("{task.fields[stage]:<18} return(EMA) {task.fields[ema]:>8} goal {task.fields[goal]:>5}"),
+                    TimeElapsedColumn(), console=console, refresh_per_second=2, disable=not console.is_terminal
+                    and os.environ.get("HMP_PROGRESS") != "1")
+
+
+class _Bars:
+    """One rich task per run; also prints a plain line every 10% when stderr is not a terminal."""
+
+    def __init__(self, progress: Progress) -> None:
+        self.p, self.tasks, self._last_pct = progress, {}, {}
+
+    def __call__(self, pr) -> None:
+        key = (pr.method, pr.seed)
+        if key not in self.tasks:
+            self.tasks[key] = self.p.add_task(f"{pr.method:<9} seed {pr.seed}", total=pr.total, stage="", ema="", goal="")
+        self.p.update(self.tasks[key], completed=pr.epoch, stage=pr.stage, ema=f"{pr.return_ema:.1f}",
+                      goal=f"{100 * pr.success_so_far:.0f}%")
+        pct = int(10 * pr.epoch / pr.total)
+        if self.p.disable and self._last_pct.get(key) != pct:
+            self._last_pct[key] = pct
+            console.print(f"[{pr.method} seed {pr.seed}] epoch {pr.epoch}/{pr.total} {pr.stage} "
+                          f"return(EMA) {pr.return_ema:.1f} goal so far {100 * pr.success_so_far:.0f}%", markup=False,
+                          highlight=False)
+
+
+def _run_phase(run: Path, phase: str, method: str | None, seed: int, profile: str, resume: bool, force: bool,
+               scenario: str | None) -> None:
+    from .profile import Profile, load_profile
+    from .runner import run_one
+
+    try:
+        if phase == "train":
+            if method not in METHODS:
+                _fail(f"unknown method {method!r}; choose one of {list(METHODS)}")
+            prof = load_profile(profile)
+            fresh = not resume
+        else:
+            cfg_file = run / "config.json"
+            if not cfg_file.is_file():
+                _fail(f"{run}: not a run directory (no config.json); start one with `hmp train`")
+            cfg = json.loads(cfg_file.read_text())
+            prof, method, seed, scenario = Profile.from_dict(cfg["profile"]), cfg["method"], cfg["seed"], cfg["scenario"]
+            fresh = False
+        names = [s.name for s in prof.stages]
+        until = {"train": prof.stage_start("test") if "test" in names else None,
+                 "test": prof.stage_start(names[-1]) if len(names) > 1 else None, "eval": None}[phase]
+        with _progress() as p:
+            run_one(method, seed, prof, run, resume=not fresh, force=force, scenario=scenario, until_epoch=until,
+                    on_epoch=_Bars(p))
+    except typer.Exit:
+        raise
+    except _errors() as exc:
+        _fail(str(exc))
+    typer.echo(f"{phase}: {method} seed {seed} -> {run}")
+
+
+def train(out: Path = typer.Option(..., "--out", help="Run directory to create."),
+          method: str = typer.Option("mps", help=f"One of {', '.join(METHODS)}."),
+          seed: int = typer.Option(0, help="Run seed."),
+          profile: str = typer.Option("full", help="Profile name in experiments/profiles/ or a YAML file."),
+          scenario: Optional[str] = typer.Option(None, help="Scenario YAML (default: the paper's intersection)."),
+          resume: bool = typer.Option(False, help="Continue a killed run in OUT."),
+          force: bool = typer.Option(False, help="Overwrite a non-empty OUT.")):
+    """Offline learning: stage 0 (empty road), then each subtask alone (paper III.B)."""
+    _run_phase(out, "train", method, seed, profile, resume, force, scenario)
+
+
+def test(run: Path = typer.Option(..., "--run", help="A run directory made by `hmp train`.")):
+    """Test stage: all subtasks, each present with probability 0.5; learning continues (Fig. 5)."""
+    _run_phase(run, "test", None, 0, "", True, False, None)
+
+
+def evaluate(run: Path = typer.Option(..., "--run", help="A run directory that finished `hmp test`.")):
+    """Evaluation: greedy, no learning; the epochs Table II is computed from."""
+    _run_phase(run, "eval", None, 0, "", True, False, None)
+
+
+def reproduce(profile: str = typer.Option("full", help="full (the paper's schedule) or quick (minutes)."),
+              out: Optional[Path] = typer.Option(None, help="Where runs and results go (default: experiments/results/<profile>)."),
+              jobs: int = typer.Option(os.cpu_count() or 1, min=1, help="Parallel runs (local pool)."),
+              executor: str = typer.Option("pool", help="pool (local processes) or ray."),
+              address: Optional[str] = typer.Option(None, help="Ray cluster address (with --executor ray)."),
+              seeds: Optional[int] = typer.Option(None, min=1, help="Override the profile's seed count."),
+              methods: Optional[str] = typer.Option(None, help="Comma-separated subset of methods."),
+              resume: bool = typer.Option(False, help="Continue unfinished runs; finished ones are kept."),
+              force: bool = typer.Option(False, help="Overwrite existing runs.")):
+    """All methods x seeds through the whole protocol in parallel, then Table II and Figs. 4-6."""
+    from .executors import plan, run_pool, run_ray
+    from .profile import load_profile
+
+    try:
+        prof = load_profile(profile)
+        chosen = prof.methods if methods is None else tuple(m.strip() for m in methods.split(","))
+        bad = set(chosen) - set(METHODS)
+        if bad:
+            _fail(f"unknown method(s) {sorted(bad)}; choose from {list(METHODS)}")
+        if executor not in ("pool", "ray"):
+            _fail(f"unknown executor {executor!r}; choose pool or ray")
+        root = out or RESULTS_DIR / prof.name
+        runs_root = root / "runs"
+        specs = plan(prof, runs_root, chosen, range(seeds or prof.seeds))
+        existing = [s for s in specs if Path(s.run_dir).exists() and any(Path(s.run_dir).iterdir())]
+        if existing and not (resume or force):
+            _fail(f"{runs_root}: {len(existing)} run(s) already exist; use --resume to continue or --force to overwrite")
+        t0 = time.time()
+        console.print(f"reproduce: {len(specs)} runs ({', '.join(chosen)} x {seeds or prof.seeds} seeds), profile "
+                      f"{prof.name} ({prof.total_epochs} epochs each), {executor} with {jobs} job(s) -> {root}")
+
+        def report(r):
+            if not r.ok:
+                console.print(f"[red]run failed[/red] {r.spec.method} seed {r.spec.seed}: {r.error.splitlines()[0]}")
+
+        if executor == "pool":
+            with _progress() as p:
+                results = run_pool(specs, prof, jobs, resume, force, None, _Bars(p), report)
+        else:
+            results = run_ray(specs, prof, address, jobs, resume, force, None, report)
+        failed = [r for r in results if not r.ok]
+        elapsed = time.time() - t0
+        console.print(f"runs finished in {elapsed / 60:.1f} min; {len(failed)} failed")
+        if len(failed) == len(results):
+            _fail("every run failed; see the messages above", 1)
+        _write_results(runs_root, root, prof.name, elapsed, jobs, executor)
+        if failed:
+            _fail(f"{len(failed)} run(s) failed; rerun with --resume to retry them", 1)
+    except typer.Exit:
+        raise
+    except _errors() as exc:
+        _fail(str(exc))
+
+
+def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | None = None, jobs: int | None = None,
+                   executor: str | None = None) -> None:
+    from hmp.analysis.table import find_runs, load_metrics, table2, to_markdown
+    from hmp.bench import machine_line
+
+
+
+    out.mkdir(parents=True, exist_ok=True)
+    runs = find_runs(runs_root)
+    metrics = load_metrics(runs)
+    t = table2(metrics)
+    t.to_csv(out / "table2.csv", index=False)
+    versions = sorted({json.loads((r / "config.json").read_text())["code_version"] for r in runs})
+    prov = (f"Produced by `hmp reproduce --profile {profile}` (runs under `{runs_root}`), code version(s) "
+            f"{', '.join(versions)}; {len(runs)} runs; table by `hmp table` on {time.strftime('%Y-%m-%d')}, "
+            f"machine: {machine_line()}" + (f"; sweep wall time {elapsed_s / 60:.1f} min with {jobs} {executor} job(s)."
+                                            if elapsed_s is not None else "."))
+    (out / "table2.md").write_text(to_markdown(t, prov))
+    _write_figures(metrics, runs, out)
+    console.print(f"wrote {out / 'table2.md'}, {out / 'table2.csv'} and figures")
+    typer.echo((out / "table2.md").read_text())
+
+
+
+def _write_figures(metrics, runs, out: Path) -> None:
+    from hmp.analysis.figures import figure4, figure5, figure6
+
+    figure4(metrics, out / "fig4_offline.png")
+    figure5(metrics, out / "fig5_test.png")
+    episodes = [f for r in runs for f in sorted((r / "episodes").glob("*.npz"))[:1]]
+    if episodes:
+        figure6(episodes, out / "fig6_kinematics.png")
+
+
+def table(runs: Path = typer.Argument(..., help="Directory holding run directories (searched recursively)."),
+          out: Optional[Path] = typer.Option(None, help="Where to write table2.md/csv and figures (default: RUNS/..)")):
+    """Table II (Markdown + CSV) and Figs. 4-6 from saved run directories."""
+    try:
+        _write_results(runs, out or runs.parent, "?" if out is None else out.name)
+    except typer.Exit:
+        raise
+    except _errors() as exc:
+        _fail(str(exc))
+
+
+def figures(runs: Path = typer.Argument(..., help="Directory holding run directories."),
+            out: Path = typer.Option(Path("."), help="Output directory for the PNGs.")):
+    """Figs. 4, 5 and 6 as PNG from saved files only."""
+    from hmp.analysis.table import find_runs, load_metrics
+
+    try:
+        rs = find_runs(runs)
+        out.mkdir(parents=True, exist_ok=True)
+        _write_figures(load_metrics(rs), rs, out)
+    except typer.Exit:
+        raise
+    except _errors() as exc:
+        _fail(str(exc))
+    typer.echo(f"figures written to {out}")

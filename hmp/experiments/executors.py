@@ -1,0 +1,126 @@
+"""Run many (method, seed) pairs: a local process pool (default) or Ray (DESIGN §6).
+
+Each run is its own process (libsumo allows one simulation per process; torch uses one thread per
+worker). A failed run is reported with its error and does not sink the sweep; rerunning the sweep with
+``resume=True`` retries only what did not finish.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import traceback
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Iterable
+
+from .profile import Profile
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    method: str
+    seed: int
+    run_dir: str
+
+
+@dataclass
+class RunResult:
+    spec: RunSpec
+    ok: bool
+    error: str = ""
+
+
+def run_dir_for(root: Path, method: str, seed: int) -> Path:
+    return Path(root) / method / f"seed{seed}"
+
+
+def plan(profile: Profile, root: Path, methods: Iterable[str] | None = None, seeds: Iterable[int] | None = None) -> list[RunSpec]:
+    methods = list(methods or profile.methods)
+    seeds = list(range(profile.seeds)) if seeds is None else list(seeds)
+    return [RunSpec(m, s, str(run_dir_for(root, m, s))) for s in seeds for m in methods]
+
+
+def _execute(spec: RunSpec, profile: Profile, resume: bool, force: bool, scenario: str | None, progress_queue=None) -> RunResult:
+    from .runner import run_one
+
+    done = Path(spec.run_dir) / "DONE"
+    if resume and done.exists():
+        return RunResult(spec, True)
+    cont = resume and Path(spec.run_dir, "config.json").exists()
+    cb = None
+    if progress_queue is not None:
+        cb = lambda p: progress_queue.put(p)  # noqa: E731
+    try:
+        run_one(spec.method, spec.seed, profile, spec.run_dir, resume=cont, force=force and not cont,
+                scenario=scenario, on_epoch=cb)
+        return RunResult(spec, True)
+    except Exception as exc:  # reported, never fatal to the sweep
+        return RunResult(spec, False, f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}")
+
+
+def run_pool(specs: list[RunSpec], profile: Profile, jobs: int, resume: bool = False, force: bool = False,
+             scenario: str | None = None, on_progress: Callable | None = None,
+             on_result: Callable[[RunResult], None] | None = None) -> list[RunResult]:
+    ctx = mp.get_context("spawn")  # a fresh interpreter per worker: no inherited libsumo/torch state
+    manager = ctx.Manager() if on_progress else None
+    queue = manager.Queue() if manager else None
+    results: list[RunResult] = []
+    with ProcessPoolExecutor(max_workers=max(1, jobs), mp_context=ctx, max_tasks_per_child=1) as pool:
+        futures = [pool.submit(_execute, s, profile, resume, force, scenario, queue) for s in specs]
+        pending = set(futures)
+        while pending:
+            done = [f for f in pending if f.done()]
+            for f in done:
+                pending.discard(f)
+                r = f.result()
+                results.append(r)
+                if on_result:
+                    on_result(r)
+            if queue is not None:
+                while not queue.empty():
+                    on_progress(queue.get())
+            if pending:
+                import time
+
+                time.sleep(0.2)
+    if queue is not None:
+        while not queue.empty():
+            on_progress(queue.get())
+        manager.shutdown()
+    return results
+
+
+def run_ray(specs: list[RunSpec], profile: Profile, address: str | None = None, num_cpus: int | None = None,
+            resume: bool = False, force: bool = False, scenario: str | None = None,
+            on_result: Callable[[RunResult], None] | None = None) -> list[RunResult]:
+    try:
+        import ray
+    except ImportError:
+        raise RuntimeError("the Ray executor needs Ray: pip install -e '.[ray]'") from None
+    started = False
+    if not ray.is_initialized():
+        ray.init(address=address, num_cpus=None if address else num_cpus, include_dashboard=False,
+                 log_to_driver=False, ignore_reinit_error=True)
+        started = True
+    try:
+        remote = ray.remote(num_cpus=1, max_calls=1)(_execute)  # max_calls=1: one libsumo per worker process
+        refs = {remote.remote(s, profile, resume, force, scenario): s for s in specs}
+        results = []
+        pending = list(refs)
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            try:
+                r = ray.get(ready[0])
+            except Exception as exc:  # the worker died
+                r = RunResult(refs[ready[0]], False, f"ray worker failed: {exc}")
+            results.append(r)
+            if on_result:
+                on_result(r)
+        return results
+    finally:
+        if started:
+            ray.shutdown()
+
+
+__all__ = ["RunResult", "RunSpec", "plan", "run_dir_for", "run_pool", "run_ray"]

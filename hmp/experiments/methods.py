@@ -1,0 +1,28 @@
+"""The three methods behind one agent interface (``hmp.hrl.interface``): name -> factory."""
+
+from __future__ import annotations
+
+from typing import Callable
+
+from .profile import METHODS
+
+
+def make_agent(method: str, env, seed: int):
+    """A fresh agent for ``env`` (an ``IntersectionEnv``), seeded."""
+    low, high = env.observation_space.low, env.observation_space.high
+    if method == "ddpg":
+        from hmp.baselines import FlatDDPG
+
+        return FlatDDPG(low, high, seed=seed)
+    if method == "qlearning":
+        from hmp.baselines import TabularQ
+
+        return TabularQ(seed=seed)
+    if method == "mps":
+        from hmp.hrl import make_intersection_agent
+
+        return make_intersection_agent(env, seed=seed)
+    raise ValueError(f"unknown method {method!r}; known: {list(METHODS)}")
+
+
+FACTORIES: dict[str, Callable] = {m: make_agent for m in METHODS}

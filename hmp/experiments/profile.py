@@ -1,0 +1,116 @@
+"""Protocol profiles (DESIGN §6): data files in ``experiments/profiles/``, not code.
+
+A profile lists the stages (name, epochs, whether the agent learns, subtask presence), seeds, methods,
+checkpoint interval and how many evaluation episodes to record. ``extends: full`` plus ``epoch_scale``
+derives a shorter profile from the paper's schedule; ``max_steps`` overrides the 1000-step episode cap.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import yaml
+
+PROFILE_DIR = Path(__file__).resolve().parents[2] / "experiments" / "profiles"
+METHODS = ("mps", "ddpg", "qlearning")
+
+
+class ProfileError(ValueError):
+    pass
+
+
+@dataclass(frozen=True)
+class Stage:
+    name: str
+    epochs: int
+    learn: bool
+    presence: dict[str, float]
+
+
+@dataclass(frozen=True)
+class Profile:
+    name: str
+    stages: tuple[Stage, ...]
+    seeds: int
+    methods: tuple[str, ...]
+    checkpoint_every: int
+    record_eval_episodes: int
+    max_steps: int = 1000
+
+    @property
+    def total_epochs(self) -> int:
+        return sum(s.epochs for s in self.stages)
+
+    def stage_at(self, epoch: int) -> tuple[Stage, int]:
+        """The stage of a global epoch index and the epoch's index within it."""
+        for s in self.stages:
+            if epoch < s.epochs:
+                return s, epoch
+            epoch -= s.epochs
+        raise IndexError(epoch)
+
+    def stage_start(self, name: str) -> int:
+        start = 0
+        for s in self.stages:
+            if s.name == name:
+                return start
+            start += s.epochs
+        raise KeyError(name)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Profile":
+        """The inverse of :meth:`to_dict` (a run directory's config.json holds the resolved profile)."""
+        return cls(name=d["name"], stages=tuple(Stage(**s) for s in d["stages"]), seeds=int(d["seeds"]),
+                   methods=tuple(d["methods"]), checkpoint_every=int(d["checkpoint_every"]),
+                   record_eval_episodes=int(d["record_eval_episodes"]), max_steps=int(d["max_steps"]))
+
+
+_KEYS = {"extends", "seeds", "methods", "checkpoint_every", "record_eval_episodes", "stages", "epoch_scale",
+         "max_steps"}
+
+
+def available_profiles() -> list[str]:
+    return sorted(p.stem for p in PROFILE_DIR.glob("*.yaml"))
+
+
+def load_profile(name_or_path: str) -> Profile:
+    path = Path(name_or_path)
+    if not path.suffix:
+        path = PROFILE_DIR / f"{name_or_path}.yaml"
+    if not path.is_file():
+        raise ProfileError(f"unknown profile {name_or_path!r}: choose one of {available_profiles()} or give a YAML file")
+    try:
+        raw = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise ProfileError(f"{path}: not valid YAML ({exc})") from None
+    if not isinstance(raw, dict) or set(raw) - _KEYS:
+        raise ProfileError(f"{path}: unknown key(s) {sorted(set(raw) - _KEYS) if isinstance(raw, dict) else raw}")
+    if "extends" in raw:
+        base = load_profile(raw["extends"]).to_dict()
+        base["stages"] = [dict(s) for s in base["stages"]]
+        merged = {**base, **{k: v for k, v in raw.items() if k != "extends"}}
+    else:
+        merged = dict(raw)
+    scale = float(merged.pop("epoch_scale", 1.0))
+    merged.pop("name", None)
+    try:
+        stages = tuple(Stage(name=str(s["name"]), epochs=max(1, math.ceil(int(s["epochs"]) * scale)),
+                             learn=bool(s["learn"]), presence={k: float(v) for k, v in s["presence"].items()})
+                       for s in merged["stages"])
+        methods = tuple(merged["methods"])
+        bad = set(methods) - set(METHODS)
+        if bad:
+            raise ProfileError(f"{path}: methods: unknown {sorted(bad)}; known: {list(METHODS)}")
+        return Profile(name=path.stem, stages=stages, seeds=int(merged["seeds"]), methods=methods,
+                       checkpoint_every=int(merged["checkpoint_every"]),
+                       record_eval_episodes=int(merged.get("record_eval_episodes", 0)),
+                       max_steps=int(merged.get("max_steps", 1000)))
+    except (KeyError, TypeError, ValueError) as exc:
+        if isinstance(exc, ProfileError):
+            raise
+        raise ProfileError(f"{path}: malformed profile ({type(exc).__name__}: {exc})") from None

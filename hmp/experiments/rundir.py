@@ -1,0 +1,117 @@
+"""A run directory (DESIGN §6): resolved config, code version, per-epoch metrics, checkpoints, episodes.
+
+    <run>/config.json          method, seed, profile (resolved), scenario, code version, started
+    <run>/metrics.csv          one row per epoch, appended and fsynced after every epoch
+    <run>/checkpoints/LATEST   name of the newest complete checkpoint directory (replaced atomically)
+    <run>/checkpoints/ckpt-<next epoch>/   agent state + runner.json
+    <run>/episodes/*.npz       recorded episodes (hmp.replay format) for replay and Fig. 6
+    <run>/DONE                 written when the last epoch is done
+
+A checkpoint directory is complete before LATEST names it, so a run killed at any moment resumes from
+the last complete one; metrics rows after that checkpoint are dropped and re-run (no gaps, no duplicates).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import pandas as pd
+
+
+class RunDirError(RuntimeError):
+    pass
+
+
+def code_version() -> str:
+    root = Path(__file__).resolve().parents[2]
+    try:
+        rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root, capture_output=True,
+                               text=True, check=True).stdout.strip()
+        return rev + ("-dirty" if dirty else "")
+    except (OSError, subprocess.CalledProcessError):
+        from hmp import __version__
+
+        return f"hmp-{__version__} (no git)"
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+class MetricsWriter:
+    """Appends one CSV row per epoch, flushed and fsynced, so a crash loses at most the current epoch."""
+
+    def __init__(self, path: Path, columns: list[str]) -> None:
+        self.path, self.columns = path, columns
+        new = not path.exists() or path.stat().st_size == 0
+        self._f = open(path, "a", newline="")
+        self._w = csv.DictWriter(self._f, fieldnames=columns, extrasaction="raise")
+        if new:
+            self._w.writeheader()
+            self._f.flush()
+
+    def append(self, row: dict) -> None:
+        self._w.writerow(row)
+        self._f.flush()
+        os.fsync(self._f.fileno())
+
+    def close(self) -> None:
+        self._f.close()
+
+
+def truncate_metrics(path: Path, next_epoch: int) -> None:
+    """Keep the rows of epochs < next_epoch (the ones a checkpoint covers)."""
+    if not path.exists():
+        return
+    try:
+        df = pd.read_csv(path)
+    except pd.errors.EmptyDataError:
+        path.unlink()
+        return
+    kept = df[df["epoch"] < next_epoch]
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    os.close(fd)
+    kept.to_csv(tmp, index=False)
+    os.replace(tmp, path)
+
+
+class Checkpoints:
+    def __init__(self, run_dir: Path) -> None:
+        self.dir = run_dir / "checkpoints"
+
+    def latest(self) -> Path | None:
+        pointer = self.dir / "LATEST"
+        if not pointer.is_file():
+            return None
+        d = self.dir / pointer.read_text().strip()
+        if not (d / "runner.json").is_file():
+            raise RunDirError(f"{pointer}: names {d.name}, which is incomplete; the run directory is damaged")
+        return d
+
+    def save(self, next_epoch: int, save_agent, runner_state: dict) -> Path:
+        self.dir.mkdir(parents=True, exist_ok=True)
+        name = f"ckpt-{next_epoch:06d}"
+        tmp = Path(tempfile.mkdtemp(dir=self.dir, prefix=f".{name}."))
+        save_agent(tmp / "agent")
+        atomic_write_text(tmp / "runner.json", json.dumps({**runner_state, "next_epoch": next_epoch}))
+        final = self.dir / name
+        if final.exists():
+            shutil.rmtree(final)
+        os.replace(tmp, final)
+        atomic_write_text(self.dir / "LATEST", name)
+        for old in self.dir.glob("ckpt-*"):
+            if old.name != name:
+                shutil.rmtree(old, ignore_errors=True)
+        return final

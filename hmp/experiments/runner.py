@@ -1,0 +1,174 @@
+"""One run: one method, one seed, through every stage of a profile (DESIGN §6).
+
+The loop is deliberately plain (CleanRL style): for each epoch, pick the stage, reset the env with the
+epoch's seed, let the agent act (exploring while the stage learns, greedy in evaluation), feed every
+transition to ``agent.observe`` when the stage learns, append the epoch's metrics row, checkpoint.
+Epoch ``e`` of run seed ``s`` always resets the env with the same seed, so results do not depend on
+where a run was interrupted and resumed.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .methods import make_agent
+from .profile import Profile
+from .rundir import Checkpoints, MetricsWriter, RunDirError, atomic_write_text, code_version, truncate_metrics
+
+SUBTASKS = ("lane_change", "left_turn", "u_turn")
+
+
+def metric_columns(subtasks=SUBTASKS) -> list[str]:
+    cols = ["epoch", "stage", "stage_epoch", "return", "steps", "collision", "collision_kind", "goal", "timeout",
+            "mean_speed_mps"]
+    for n in subtasks:
+        cols += [f"{n}_present", f"{n}_moved", f"{n}_passed"]
+    return cols + ["n_mps", "mps_used"]
+
+
+def epoch_seed(run_seed: int, epoch: int) -> int:
+    return int(np.random.SeedSequence([run_seed, epoch]).generate_state(1)[0])
+
+
+@dataclass
+class Progress:
+    """What a progress display gets after every epoch."""
+
+    method: str
+    seed: int
+    stage: str
+    epoch: int
+    total: int
+    return_ema: float
+    success_so_far: float
+
+
+def prepare_run_dir(run_dir: Path, resume: bool, force: bool) -> None:
+    if run_dir.exists() and any(run_dir.iterdir()):
+        if resume:
+            if not (run_dir / "config.json").is_file():
+                raise RunDirError(f"{run_dir}: not a run directory (no config.json); nothing to resume")
+            return
+        if not force:
+            raise RunDirError(f"{run_dir}: directory is not empty; use --resume to continue it or --force to "
+                              "overwrite it")
+        shutil.rmtree(run_dir)
+    elif resume:
+        raise RunDirError(f"{run_dir}: no run to resume here")
+    run_dir.mkdir(parents=True, exist_ok=True)
+
+
+def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, resume: bool = False,
+            force: bool = False, scenario: str | None = None, stop_after: int | None = None,
+            until_epoch: int | None = None, on_epoch: Callable[[Progress], None] | None = None) -> Path:
+    """Run (or resume) one method/seed; returns the run directory.
+
+    ``until_epoch`` stops before that global epoch (``hmp train`` stops at the test stage, ``hmp test``
+    at the evaluation); ``stop_after`` ends the call after that many epochs (tests use it to simulate a
+    kill)."""
+    import torch
+
+    torch.set_num_threads(1)  # DESIGN §8: small networks are many times slower on two threads
+    from hmp.env import EnvConfig, IntersectionEnv
+
+    run_dir = Path(run_dir)
+    prepare_run_dir(run_dir, resume, force)
+    env = IntersectionEnv(scenario=scenario, presence=0.0, config=EnvConfig(max_steps=profile.max_steps))
+    try:
+        agent = make_agent(method, env, seed)
+        ckpts = Checkpoints(run_dir)
+        start = 0
+        if resume:
+            latest = ckpts.latest()
+            if latest is not None:
+                state = json.loads((latest / "runner.json").read_text())
+                agent.load(latest / "agent")
+                start = int(state["next_epoch"])
+            truncate_metrics(run_dir / "metrics.csv", start)
+        else:
+            config = {"method": method, "seed": seed, "profile": profile.to_dict(), "scenario": str(env.scenario.file),
+                      "code_version": code_version(), "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
+            atomic_write_text(run_dir / "config.json", json.dumps(config, indent=2))
+        (run_dir / "episodes").mkdir(exist_ok=True)
+        writer = MetricsWriter(run_dir / "metrics.csv", metric_columns(env.subtask_names))
+        ema, goals, done_epochs = None, 0, 0
+        eval_start = profile.stage_start(profile.stages[-1].name)
+        current_stage = None
+        end = profile.total_epochs if until_epoch is None else min(until_epoch, profile.total_epochs)
+        for epoch in range(start, end):
+            stage, stage_epoch = profile.stage_at(epoch)
+            if stage is not current_stage:
+                env.unwrapped.set_stage(stage.presence)
+                agent.set_learning(stage.learn)
+                current_stage = stage
+            recorder = None
+            if not stage.learn and epoch - eval_start < profile.record_eval_episodes:
+                recorder = _recorder()
+            row = _run_epoch(env, agent, epoch_seed(seed, epoch), stage.learn, recorder, method,
+                             run_dir / "episodes" / f"{method}_seed{seed}_epoch{epoch:05d}.npz")
+            row.update(epoch=epoch, stage=stage.name, stage_epoch=stage_epoch)
+            writer.append(row)
+            ema = row["return"] if ema is None else 0.95 * ema + 0.05 * row["return"]
+            goals += int(row["goal"])
+            done_epochs += 1
+            last_of_stage = stage_epoch == stage.epochs - 1
+            if last_of_stage or (epoch + 1) % profile.checkpoint_every == 0:
+                ckpts.save(epoch + 1, agent.save, {"method": method, "seed": seed})
+            if on_epoch:
+                on_epoch(Progress(method, seed, stage.name, epoch + 1, profile.total_epochs, ema, goals / done_epochs))
+            if stop_after is not None and done_epochs >= stop_after:
+                writer.close()
+                return run_dir
+        writer.close()
+        if end == profile.total_epochs:
+            atomic_write_text(run_dir / "DONE", time.strftime("%Y-%m-%dT%H:%M:%S"))
+        return run_dir
+    finally:
+        env.close()
+
+
+def _recorder():
+    try:
+        from hmp.replay import EpisodeRecorder
+    except ImportError:  # replay not installed in this tree
+        return None
+    return EpisodeRecorder()
+
+
+def _run_epoch(env, agent, env_seed: int, learn: bool, recorder, method: str, record_path: Path) -> dict:
+    obs, info = env.reset(seed=env_seed)
+    if recorder is not None:
+        recorder.start(env, env_seed, method)
+    ret, steps, speed_sum = 0.0, 0, 0.0
+    while True:
+        action = agent.act(obs, explore=learn)
+        next_obs, reward, terminated, truncated, info = env.step(action)
+        if learn:
+            agent.observe(obs, action, reward, next_obs, terminated, truncated, info)
+        if recorder is not None:
+            recorder.record(env, action, reward, info, mp_id=agent.current_mp())
+        ret += reward
+        steps += 1
+        speed_sum += info["speed_mps"]
+        obs = next_obs
+        if terminated or truncated:
+            break
+    agent.end_episode()
+    if recorder is not None:
+        recorder.finish().save(record_path)
+    ep = agent.episode_info()
+    row = {"return": round(ret, 6), "steps": steps, "collision": int(info["collision"]),
+           "collision_kind": info["collision_kind"], "goal": int(info["goal"]), "timeout": int(truncated),
+           "mean_speed_mps": round(speed_sum / steps, 6), "n_mps": ep.get("n_mps", 0), "mps_used": ep.get("mps_used", "")}
+    for n in env.unwrapped.subtask_names:
+        row[f"{n}_present"] = int(info[f"subtask_{n}_present"])
+        row[f"{n}_moved"] = int(info[f"subtask_{n}_moved"])
+        row[f"{n}_passed"] = int(info[f"subtask_{n}_passed"])
+    return row
