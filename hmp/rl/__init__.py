@@ -1,0 +1,50 @@
+"""Shared RL pieces of hmp (no dependency on the environment).
+
+* :mod:`hmp.rl.networks`  - :class:`Actor` (BatchNorm), :class:`Critic`, growable :class:`QNetwork`
+* :mod:`hmp.rl.scaling`   - :class:`BoxScaler`: raw SUMO observations -> [-1, 1]
+* :mod:`hmp.rl.buffer`    - :class:`ReplayBuffer` (NumPy ring buffer, SMDP ``k``, option masks)
+* :mod:`hmp.rl.ddpg`      - :class:`DDPG` (execution layer / flat baseline), :func:`soft_update`
+* :mod:`hmp.rl.ddqn`      - :class:`DDQN` (decision layer: double DQN over options, growable)
+* :mod:`hmp.rl.schedules` - epsilon schedules and their proposed defaults
+* :mod:`hmp.rl.bench`     - update-time micro-benchmarks
+
+Hyperparameter defaults follow the paper's Table I. Call ``torch.set_num_threads(1)`` in each worker.
+"""
+
+from hmp.rl.buffer import Batch, ReplayBuffer, TensorBatch, as_tensors
+from hmp.rl.ddpg import DDPG, DDPGConfig, hard_update, seeded_init, soft_update
+from hmp.rl.ddqn import DDQN, DDQNConfig
+from hmp.rl.networks import Actor, Critic, QNetwork
+from hmp.rl.scaling import BoxScaler
+from hmp.rl.schedules import (
+    DDPG_EPSILON,
+    DDQN_EPSILON,
+    ConstantSchedule,
+    EpsilonConfig,
+    ExponentialSchedule,
+    LinearSchedule,
+)
+
+__all__ = [
+    "Actor",
+    "Batch",
+    "BoxScaler",
+    "ConstantSchedule",
+    "Critic",
+    "DDPG",
+    "DDPGConfig",
+    "DDPG_EPSILON",
+    "DDQN",
+    "DDQNConfig",
+    "DDQN_EPSILON",
+    "EpsilonConfig",
+    "ExponentialSchedule",
+    "LinearSchedule",
+    "QNetwork",
+    "ReplayBuffer",
+    "TensorBatch",
+    "as_tensors",
+    "hard_update",
+    "seeded_init",
+    "soft_update",
+]

@@ -1,0 +1,59 @@
+"""Micro-benchmarks of the learners (called by ``hmp bench``; not tests).
+
+Thread count is the caller's job: call ``torch.set_num_threads(1)`` first to measure what a worker
+process sees (DESIGN.md §8).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from hmp.rl.buffer import ReplayBuffer
+from hmp.rl.ddpg import DDPG, DDPGConfig
+from hmp.rl.ddqn import DDQN, DDQNConfig
+
+__all__ = ["time_ddpg_update", "time_ddqn_update"]
+
+
+def _fill(buf: ReplayBuffer, rng: np.random.Generator, n_actions: int | None = None) -> None:
+    n = buf.capacity
+    action = (
+        rng.integers(0, n_actions, n) if buf.discrete else rng.uniform(-1, 1, (n, buf.action_dim))
+    )
+    buf.add_batch(
+        rng.normal(size=(n, buf.obs_dim)), action, rng.normal(size=n),
+        rng.normal(size=(n, buf.obs_dim)), rng.random(n) < 0.05, 1,
+        None if buf.mask_dim == 0 else rng.random((n, buf.mask_dim)) < 0.7,
+    )
+
+
+def time_ddpg_update(n: int = 200, obs_dim: int = 8, config: DDPGConfig = DDPGConfig(), warmup: int = 10) -> float:
+    """Milliseconds per DDPG training step (sample a batch of ``config.batch_size`` from a 10k buffer +
+    :meth:`DDPG.update`), averaged over ``n`` steps after ``warmup``; defaults = Table I nets (400-300)."""
+    rng = np.random.default_rng(0)
+    agent = DDPG(obs_dim, 1, config, seed=0)
+    buf = ReplayBuffer(10_000, obs_dim, 1, seed=0)
+    _fill(buf, rng)
+    for _ in range(warmup):
+        agent.update(buf.sample(config.batch_size))
+    t0 = time.perf_counter()
+    for _ in range(n):
+        agent.update(buf.sample(config.batch_size))
+    return (time.perf_counter() - t0) * 1e3 / n
+
+
+def time_ddqn_update(n: int = 200, obs_dim: int = 8, n_actions: int = 5, config: DDQNConfig = DDQNConfig(),
+                     warmup: int = 10) -> float:
+    """Milliseconds per DDQN training step (sample + masked double-Q update), like :func:`time_ddpg_update`."""
+    rng = np.random.default_rng(0)
+    agent = DDQN(obs_dim, n_actions, config, seed=0)
+    buf = ReplayBuffer(10_000, obs_dim, discrete=True, mask_dim=n_actions, seed=0)
+    _fill(buf, rng, n_actions)
+    for _ in range(warmup):
+        agent.update(buf.sample(config.batch_size))
+    t0 = time.perf_counter()
+    for _ in range(n):
+        agent.update(buf.sample(config.batch_size))
+    return (time.perf_counter() - t0) * 1e3 / n

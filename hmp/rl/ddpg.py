@@ -1,0 +1,316 @@
+"""DDPG (paper II.C, eqs. 2-5; Lillicrap et al., 2016), the intra-option policy of a motion primitive and
+the flat baseline.
+
+The learner owns its networks and optimisers, not its replay memory: :meth:`DDPG.make_buffer` builds a
+:class:`~hmp.rl.buffer.ReplayBuffer` of the configured size, and the caller's loop decides when to
+update (``len(buffer) >= config.learning_starts``), e.g. with :meth:`DDPG.train_from`.
+
+Observations are stored raw in the buffer; the learner scales them with a
+:class:`~hmp.rl.scaling.BoxScaler` (when ``obs_low``/``obs_high`` are given) in :meth:`act`,
+:meth:`compute_targets` and :meth:`update` alike.
+
+BatchNorm (actor only, paper III.C(2)):
+
+* :meth:`act` / :meth:`act_batch` run the online actor in eval mode (running statistics; works for a
+  single observation; acting does not change the statistics);
+* :meth:`update` runs the online actor in train mode (batch statistics; the running statistics are
+  updated) for the policy gradient;
+* the target actor is always evaluated in eval mode, with running statistics that follow the online
+  actor's by the same soft update as the weights (:func:`soft_update` blends floating-point buffers
+  too). The target therefore tracks the policy as it acts.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from hmp.rl.buffer import Batch, ReplayBuffer, TensorBatch, as_tensors
+from hmp.rl.networks import DDPG_FINAL_INIT, Actor, Critic
+from hmp.rl.scaling import BoxScaler
+
+__all__ = ["DDPGConfig", "DDPG", "soft_update", "hard_update", "seeded_init", "make_adam"]
+
+
+@dataclass(frozen=True)
+class DDPGConfig:
+    """DDPG hyperparameters. Defaults: paper Table I where it has a value, else as noted."""
+
+    actor_hidden: tuple[int, ...] = (400, 300)  # Table I: 2 hidden layers, 400 and 300
+    critic_hidden: tuple[int, ...] = (400, 300)  # Table I: 2 hidden layers, 400 and 300
+    actor_lr: float = 1e-4  # Table I, Adam
+    critic_lr: float = 1e-3  # Table I, Adam
+    batch_size: int = 64  # Table I
+    gamma: float = 0.99  # Table I, discount per env step
+    tau: float = 0.01  # Table I, soft target update (eq. 5)
+    buffer_size: int = 100_000  # not in the paper; transitions (~300 episodes of ~340 steps)
+    learning_starts: int = 1_000  # not in the paper; transitions stored before the first update
+    critic_weight_decay: float = 0.0  # not in the paper (Lillicrap et al. used 1e-2); L2 on the critic
+    max_grad_norm: float | None = None  # not in the paper; clip each network's gradient norm if set
+    final_init: float | None = DDPG_FINAL_INIT  # not in the paper; U(-3e-3, 3e-3) output layers (Lillicrap)
+
+
+@torch.no_grad()
+def soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:
+    """Polyak update, eq. 5: ``target <- tau * source + (1 - tau) * target`` in place.
+
+    Applies to every parameter and to every floating-point buffer (BatchNorm running mean/var); integer
+    buffers (``num_batches_tracked``) are copied. Computed as ``target * (1 - tau) + tau * source``
+    in the parameters' dtype. ``target`` and ``source`` must have the same architecture.
+    """
+    t_params = list(target.parameters())
+    s_params = list(source.parameters())
+    if len(t_params) != len(s_params):
+        raise ValueError("soft_update: target and source have different parameter lists")
+    t_float = [b for b in target.buffers() if b.is_floating_point()]
+    s_float = [b for b in source.buffers() if b.is_floating_point()]
+    t_all, s_all = t_params + t_float, s_params + s_float
+    if t_all:
+        torch._foreach_mul_(t_all, 1.0 - tau)
+        torch._foreach_add_(t_all, s_all, alpha=tau)
+    for tb, sb in zip(target.buffers(), source.buffers(), strict=True):
+        if not tb.is_floating_point():
+            tb.copy_(sb)
+
+
+@torch.no_grad()
+def hard_update(target: nn.Module, source: nn.Module) -> None:
+    """``target <- source`` (parameters and buffers)."""
+    target.load_state_dict(source.state_dict())
+
+
+class seeded_init:
+    """Context manager: seed torch's CPU RNG with ``seed`` for network construction, then restore it,
+    so building a learner is deterministic and leaves the global torch RNG untouched."""
+
+    def __init__(self, seed: int) -> None:
+        self.seed = int(seed) % (2**63)
+        self._fork = None
+
+    def __enter__(self) -> None:
+        self._fork = torch.random.fork_rng(devices=[])
+        self._fork.__enter__()
+        torch.manual_seed(self.seed)
+
+    def __exit__(self, *exc) -> None:
+        self._fork.__exit__(*exc)
+
+
+def make_adam(params, lr: float, weight_decay: float = 0.0) -> torch.optim.Adam:
+    """Adam (Table I: "all the networks are trained with Adam"), PyTorch defaults betas=(0.9, 0.999),
+    eps=1e-8; the fused CPU kernel (about 2.5x faster on 400-300 nets) where this torch build has it."""
+    params = list(params)
+    try:
+        return torch.optim.Adam(params, lr=lr, weight_decay=weight_decay, fused=True)
+    except (RuntimeError, TypeError, ValueError):  # pragma: no cover - older torch / unsupported device
+        return torch.optim.Adam(params, lr=lr, weight_decay=weight_decay)
+
+
+def _np_rng_state(rng: np.random.Generator) -> dict:
+    return rng.bit_generator.state
+
+
+class DDPG:
+    """Deep deterministic policy gradient with epsilon-greedy exploration.
+
+    Args:
+        obs_dim: observation size (8 in the paper's eq. 1).
+        act_dim: action size (1: throttle > 0, brake < 0).
+        config: hyperparameters.
+        obs_low, obs_high: observation bounds for the :class:`BoxScaler`; both ``None`` = no scaling.
+        seed: seeds network init (without touching torch's global RNG) and the exploration RNG.
+
+    Attributes: ``actor``, ``actor_target``, ``critic``, ``critic_target`` (``nn.Module``),
+    ``actor_optimizer``, ``critic_optimizer`` (Adam), ``scaler`` (``BoxScaler | None``), ``rng``
+    (exploration ``np.random.Generator``), ``n_updates``.
+    """
+
+    def __init__(
+        self,
+        obs_dim: int,
+        act_dim: int = 1,
+        config: DDPGConfig = DDPGConfig(),
+        obs_low: np.ndarray | None = None,
+        obs_high: np.ndarray | None = None,
+        seed: int = 0,
+    ) -> None:
+        if (obs_low is None) != (obs_high is None):
+            raise ValueError("give both obs_low and obs_high, or neither")
+        self.obs_dim = int(obs_dim)
+        self.act_dim = int(act_dim)
+        self.config = config
+        self.seed = int(seed)
+        self.scaler = None if obs_low is None else BoxScaler(obs_low, obs_high)
+        if self.scaler is not None and self.scaler.dim != self.obs_dim:
+            raise ValueError(f"obs bounds have dim {self.scaler.dim}, obs_dim is {self.obs_dim}")
+        with seeded_init(self.seed):
+            self.actor = Actor(self.obs_dim, self.act_dim, config.actor_hidden, final_init=config.final_init)
+            self.critic = Critic(self.obs_dim, self.act_dim, config.critic_hidden, final_init=config.final_init)
+        self.actor_target = copy.deepcopy(self.actor).eval()
+        self.critic_target = copy.deepcopy(self.critic).eval()
+        for p in (*self.actor_target.parameters(), *self.critic_target.parameters()):
+            p.requires_grad_(False)
+        self.actor_optimizer = make_adam(self.actor.parameters(), config.actor_lr)
+        self.critic_optimizer = make_adam(self.critic.parameters(), config.critic_lr, config.critic_weight_decay)
+        self.rng = np.random.default_rng(self.seed)
+        self.n_updates = 0
+
+    # ------------------------------------------------------------------ helpers
+    def _scale(self, obs: torch.Tensor) -> torch.Tensor:
+        return obs if self.scaler is None else self.scaler.torch(obs)
+
+    def make_buffer(self, seed: int | None = None) -> ReplayBuffer:
+        """A continuous-action :class:`ReplayBuffer` of ``config.buffer_size`` rows."""
+        return ReplayBuffer(self.config.buffer_size, self.obs_dim, self.act_dim, seed=seed)
+
+    # ------------------------------------------------------------------ acting
+    @torch.no_grad()
+    def act_batch(self, obs: np.ndarray) -> np.ndarray:
+        """Greedy actions ``(B, obs_dim) -> (B, act_dim)`` float32 in [-1, 1] (actor in eval mode)."""
+        x = torch.as_tensor(np.asarray(obs, dtype=np.float32).reshape(-1, self.obs_dim))
+        was_training = self.actor.training
+        self.actor.eval()
+        try:
+            return self.actor(self._scale(x)).numpy()
+        finally:
+            self.actor.train(was_training)
+
+    def act(self, obs: np.ndarray, epsilon: float = 0.0, rng: np.random.Generator | None = None) -> np.ndarray:
+        """Epsilon-greedy action ``(act_dim,)`` float32 in [-1, 1] (paper II.E(2)).
+
+        With probability ``epsilon`` an action drawn uniformly from [-1, 1]^act_dim, else the actor's
+        action ``pi(s)`` (eval mode). Randomness comes from ``rng`` or, if ``None``, ``self.rng``: one
+        ``random()`` draw per call, plus ``act_dim`` uniforms when exploring.
+        """
+        rng = self.rng if rng is None else rng
+        if epsilon > 0.0 and rng.random() < epsilon:
+            return rng.uniform(-1.0, 1.0, size=self.act_dim).astype(np.float32)
+        return self.act_batch(obs)[0]
+
+    # ------------------------------------------------------------------ learning
+    @torch.no_grad()
+    def compute_targets(self, batch: Batch | TensorBatch) -> torch.Tensor:
+        """Eq. 2 with SMDP duration: ``y = r + gamma**k * (1 - terminated) * Q'(s', pi'(s'))``, ``(B,)``."""
+        b = as_tensors(batch)
+        next_obs = self._scale(b.next_obs)
+        self.actor_target.eval()
+        q_next = self.critic_target(next_obs, self.actor_target(next_obs))
+        discount = torch.pow(self.config.gamma, b.k.to(torch.float32))
+        not_done = 1.0 - b.terminated.to(torch.float32)
+        return b.reward + discount * not_done * q_next
+
+    def update(self, batch: Batch | TensorBatch) -> dict[str, float]:
+        """One gradient step on critic (eq. 3) and actor (eq. 4), then soft target updates (eq. 5).
+
+        Returns ``critic_loss`` (MSE), ``actor_loss`` (``-mean Q(s, pi(s))``), ``q_mean``
+        (``mean Q(s, a)`` of the batch actions, before the step).
+        """
+        cfg = self.config
+        b = as_tensors(batch)
+        obs = self._scale(b.obs)
+        act = b.action.to(torch.float32).reshape(-1, self.act_dim)
+        y = self.compute_targets(b)
+
+        # Critic: minimise (y - Q(s, a))^2 (eq. 3).
+        q = self.critic(obs, act)
+        critic_loss = F.mse_loss(q, y)
+        self.critic_optimizer.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        if cfg.max_grad_norm is not None:
+            nn.utils.clip_grad_norm_(self.critic.parameters(), cfg.max_grad_norm)
+        self.critic_optimizer.step()
+
+        # Actor: ascend Q(s, pi(s)) (eq. 4); the critic is frozen for this pass (no weight grads).
+        self.actor.train()
+        critic_params = list(self.critic.parameters())
+        for p in critic_params:
+            p.requires_grad_(False)
+        try:
+            actor_loss = -self.critic(obs, self.actor(obs)).mean()
+            self.actor_optimizer.zero_grad(set_to_none=True)
+            actor_loss.backward()
+        finally:
+            for p in critic_params:
+                p.requires_grad_(True)
+        if cfg.max_grad_norm is not None:
+            nn.utils.clip_grad_norm_(self.actor.parameters(), cfg.max_grad_norm)
+        self.actor_optimizer.step()
+
+        soft_update(self.critic_target, self.critic, cfg.tau)
+        soft_update(self.actor_target, self.actor, cfg.tau)
+        self.n_updates += 1
+        return {
+            "critic_loss": critic_loss.item(),
+            "actor_loss": actor_loss.item(),
+            "q_mean": q.detach().mean().item(),
+        }
+
+    def train_from(self, buffer: ReplayBuffer, n_updates: int = 1) -> dict[str, float] | None:
+        """``n_updates`` updates on batches of ``config.batch_size`` sampled from ``buffer`` (its RNG),
+        if it holds at least ``config.learning_starts`` rows; returns the last metrics or ``None``."""
+        if len(buffer) < max(self.config.learning_starts, 1):
+            return None
+        metrics = None
+        for _ in range(n_updates):
+            metrics = self.update(buffer.sample(self.config.batch_size))
+        return metrics
+
+    # ------------------------------------------------------------------ checkpoints
+    def state_dict(self) -> dict:
+        """Everything needed to resume: networks, targets, optimiser states, counters, RNG, scaler.
+
+        Values are tensors, plain Python containers and numbers: ``torch.save`` / ``torch.load``
+        (``weights_only=True``) round-trip it.
+        """
+        return {
+            "obs_dim": self.obs_dim,
+            "act_dim": self.act_dim,
+            "config": asdict(self.config),
+            "actor": self.actor.state_dict(),
+            "actor_target": self.actor_target.state_dict(),
+            "critic": self.critic.state_dict(),
+            "critic_target": self.critic_target.state_dict(),
+            "actor_optimizer": self.actor_optimizer.state_dict(),
+            "critic_optimizer": self.critic_optimizer.state_dict(),
+            "n_updates": self.n_updates,
+            "rng_state": _np_rng_state(self.rng),
+            "scaler": None if self.scaler is None else {
+                "low": torch.from_numpy(self.scaler.low.copy()),
+                "high": torch.from_numpy(self.scaler.high.copy()),
+            },
+        }
+
+    def load_state_dict(self, d: dict) -> None:
+        """Restore :meth:`state_dict` into a learner built with the same sizes and config."""
+        if (int(d["obs_dim"]), int(d["act_dim"])) != (self.obs_dim, self.act_dim):
+            raise ValueError(
+                f"DDPG.load_state_dict: saved dims {(d['obs_dim'], d['act_dim'])} != "
+                f"{(self.obs_dim, self.act_dim)}"
+            )
+        self.actor.load_state_dict(d["actor"])
+        self.actor_target.load_state_dict(d["actor_target"])
+        self.critic.load_state_dict(d["critic"])
+        self.critic_target.load_state_dict(d["critic_target"])
+        self.actor_optimizer.load_state_dict(d["actor_optimizer"])
+        self.critic_optimizer.load_state_dict(d["critic_optimizer"])
+        self.n_updates = int(d["n_updates"])
+        self.rng.bit_generator.state = d["rng_state"]
+        sc = d.get("scaler")
+        self.scaler = None if sc is None else BoxScaler(np.asarray(sc["low"]), np.asarray(sc["high"]))
+
+    def clone(self, seed: int | None = None) -> DDPG:
+        """Deep copy (networks, targets, optimiser states, scaler). With ``seed`` the copy gets a fresh
+        exploration RNG; otherwise it continues an identical copy of this one's RNG stream."""
+        other = copy.deepcopy(self)
+        if seed is not None:
+            other.seed = int(seed)
+            other.rng = np.random.default_rng(seed)
+        return other
+
+    def __repr__(self) -> str:
+        return f"DDPG(obs_dim={self.obs_dim}, act_dim={self.act_dim}, n_updates={self.n_updates})"

@@ -1,0 +1,148 @@
+"""DDPG: eq. 2 target by hand, update, checkpoints, clone."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import torch
+from torch import nn
+
+from hmp.rl import DDPG, Batch, DDPGConfig, ReplayBuffer
+
+SMALL = DDPGConfig(actor_hidden=(16, 16), critic_hidden=(16, 16))
+
+
+class FixedPolicy(nn.Module):
+    """pi'(s) = 0.5 * s_0."""
+
+    def forward(self, obs):
+        return 0.5 * obs[:, :1]
+
+
+class FixedCritic(nn.Module):
+    """Q'(s, a) = s_1 + 2 a."""
+
+    def forward(self, obs, act):
+        return obs[:, 1] + 2.0 * act[:, 0]
+
+
+def _batch(next_obs, reward, terminated, k, obs_dim=2):
+    n = len(reward)
+    return Batch(
+        obs=np.zeros((n, obs_dim), np.float32),
+        action=np.zeros((n, 1), np.float32),
+        reward=np.asarray(reward, np.float32),
+        next_obs=np.asarray(next_obs, np.float32),
+        terminated=np.asarray(terminated, bool),
+        k=np.asarray(k, np.int32),
+        next_mask=None,
+    )
+
+
+def test_target_gamma_k_and_terminated_by_hand():
+    agent = DDPG(2, 1, replace(SMALL, gamma=0.9))
+    agent.actor_target, agent.critic_target = FixedPolicy(), FixedCritic()
+    b = _batch(next_obs=[[2.0, 1.0], [2.0, 1.0], [-4.0, 3.0], [1.0, 1.0]],
+               reward=[1.0, 1.0, -2.0, 0.5], terminated=[False, False, False, True], k=[1, 3, 2, 5])
+    # Q'(s', pi'(s')) = s'_1 + 2 * 0.5 * s'_0 = s'_0 + s'_1 -> [3, 3, -1, 2]
+    expected = [1 + 0.9 * 3, 1 + 0.9**3 * 3, -2 + 0.9**2 * -1, 0.5]
+    torch.testing.assert_close(agent.compute_targets(b), torch.tensor(expected))
+
+
+def test_target_uses_scaled_next_obs():
+    agent = DDPG(2, 1, SMALL, obs_low=np.array([0.0, -1.0]), obs_high=np.array([10.0, 1.0]))
+    agent.actor_target, agent.critic_target = FixedPolicy(), FixedCritic()
+    b = _batch(next_obs=[[7.5, 0.5]], reward=[0.0], terminated=[False], k=[1])
+    # scaled s' = [7.5 / 5 - 1, 0.5] = [0.5, 0.5] -> Q' = 0.5 + 0.5 = 1.0
+    torch.testing.assert_close(agent.compute_targets(b), torch.tensor([0.99]))
+
+
+def _filled_buffer(seed=0, n=256, obs_dim=3):
+    rng = np.random.default_rng(seed)
+    buf = ReplayBuffer(n, obs_dim, 1, seed=seed)
+    buf.add_batch(rng.normal(size=(n, obs_dim)), rng.uniform(-1, 1, (n, 1)), rng.normal(size=n),
+                  rng.normal(size=(n, obs_dim)), rng.random(n) < 0.1, rng.integers(1, 4, n))
+    return buf
+
+
+def test_critic_fits_fixed_targets_and_targets_follow_by_tau():
+    # tau = 0: targets never move (exactly), so the critic regresses onto fixed y (eq. 3).
+    agent = DDPG(3, 1, DDPGConfig(actor_hidden=(32, 32), critic_hidden=(64, 64), tau=0.0), seed=1)
+    batch = _filled_buffer().sample(64)
+    tgt_before = [p.clone() for p in agent.critic_target.parameters()]
+    losses = [agent.update(batch)["critic_loss"] for _ in range(300)]
+    assert losses[-1] < 0.2 * losses[0]
+    assert all(torch.equal(a, b) for a, b in zip(tgt_before, agent.critic_target.parameters()))
+    assert agent.n_updates == 300
+    assert all(not p.requires_grad for p in agent.critic_target.parameters())
+    assert all(p.requires_grad for p in agent.critic.parameters())
+
+    agent.config = DDPGConfig(actor_hidden=(32, 32), critic_hidden=(64, 64), tau=0.01)
+    m = agent.update(batch)
+    assert set(m) == {"critic_loss", "actor_loss", "q_mean"} and all(np.isfinite(list(m.values())))
+    assert all(not torch.equal(a, b) for a, b in zip(tgt_before, agent.critic_target.parameters()))
+
+
+class _PeakedCritic(nn.Module):
+    """Q(s, a) = -(a - 0.5)^2: the best action is 0.5 in every state."""
+
+    def __init__(self):
+        super().__init__()
+        self.unused = nn.Parameter(torch.zeros(1))
+
+    def forward(self, obs, act):
+        return -((act[:, 0] - 0.5) ** 2) + 0.0 * self.unused
+
+
+def test_actor_ascends_q():
+    agent = DDPG(3, 1, DDPGConfig(actor_hidden=(32, 32), critic_hidden=(8, 8), actor_lr=1e-3), seed=2)
+    agent.critic, agent.critic_target = _PeakedCritic(), _PeakedCritic()
+    agent.critic_optimizer = torch.optim.Adam(agent.critic.parameters(), lr=0.0)
+    batch = _filled_buffer().sample(64)
+    actor_losses = [agent.update(batch)["actor_loss"] for _ in range(300)]
+    assert actor_losses[-1] < 0.05 * actor_losses[0]
+    # In eval mode (running BatchNorm statistics), as act() uses it:
+    np.testing.assert_allclose(agent.act_batch(batch.obs), 0.5, atol=0.05)
+
+
+def test_state_dict_round_trip_resumes_identically(tmp_path):
+    buf = _filled_buffer()
+    a = DDPG(3, 1, SMALL, obs_low=-np.ones(3) * 5, obs_high=np.ones(3) * 5, seed=0)
+    for _ in range(5):
+        a.update(buf.sample(64))
+    torch.save(a.state_dict(), tmp_path / "ddpg.pt")
+    b = DDPG(3, 1, SMALL, seed=99)
+    b.load_state_dict(torch.load(tmp_path / "ddpg.pt", weights_only=True))
+    obs = np.random.default_rng(0).normal(size=(8, 3)).astype(np.float32)
+    np.testing.assert_array_equal(a.act_batch(obs), b.act_batch(obs))
+    assert b.n_updates == 5 and a.act(obs[0], epsilon=0.5)[0] == b.act(obs[0], epsilon=0.5)[0]
+    batch = buf.sample(64)
+    assert a.update(batch) == b.update(batch)  # optimiser moments restored too
+    for x, y in zip(a.actor.state_dict().values(), b.actor.state_dict().values()):
+        assert torch.equal(x, y)
+    with pytest.raises(ValueError):
+        DDPG(4, 1, SMALL).load_state_dict(a.state_dict())
+
+
+def test_clone_is_independent():
+    buf = _filled_buffer()
+    a = DDPG(3, 1, SMALL, seed=0)
+    a.update(buf.sample(64))
+    c = a.clone(seed=5)
+    obs = np.zeros((2, 3), np.float32)
+    np.testing.assert_array_equal(a.act_batch(obs), c.act_batch(obs))
+    for _ in range(3):
+        c.update(buf.sample(64))
+    assert not np.array_equal(a.act_batch(obs), c.act_batch(obs))
+    assert a.n_updates == 1 and c.n_updates == 4
+    assert c.actor_optimizer.param_groups[0]["params"][0] is next(c.actor.parameters())
+
+
+def test_seed_makes_networks_identical_and_leaves_global_rng():
+    state = torch.random.get_rng_state()
+    a, b = DDPG(3, 1, SMALL, seed=7), DDPG(3, 1, SMALL, seed=7)
+    assert torch.equal(torch.random.get_rng_state(), state)
+    for x, y in zip(a.actor.parameters(), b.actor.parameters()):
+        assert torch.equal(x, y)
+    c = DDPG(3, 1, SMALL, seed=8)
+    assert not torch.equal(next(a.actor.parameters()), next(c.actor.parameters()))
