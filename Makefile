@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 PROFILE ?= full
 SEEDS ?= 5
 JOBS ?= $(shell nproc)
-APT_PACKAGES := xvfb
+APT_PACKAGES := xvfb xauth libx11-6 libxext6 libxrender1 libxcb1 libatomic1 libgl1 libglx-mesa0 libgl1-mesa-dri
 
 .PHONY: setup test demo net bench-env reproduce-table2 clean-venv
 
@@ -26,7 +26,7 @@ $(STAMP): pyproject.toml .apt.stamp
 	test -x $(PY) || python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q torch==2.13.0
-	$(PY) -m pip install -q -e ".[test,media]"
+	$(PY) -m pip install -q -e ".[test,ray,media]"
 	@touch $@
 
 setup: $(STAMP)

@@ -81,11 +81,12 @@ def figure6(episode_files: list[Path], path: Path) -> Path:
         if method in seen:
             continue
         seen.add(method)
-        host = rec.host_track()  # dict of arrays: t_s, x_m, y_m, yaw_rad, v_mps
-        c, lab = COLORS.get(method), METHOD_LABELS.get(method, method)
-        ax_v.plot(host["t_s"], host["v_mps"], color=c, label=lab)
-        ax_h.plot(host["t_s"], np.degrees(np.unwrap(host["yaw_rad"])), color=c, label=lab)
-        ax_t.plot(host["x_m"], host["y_m"], host["t_s"], color=c, label=lab)
+        x, y, yaw, v = rec.pose("host", ("x_m", "y_m", "yaw_rad", "v_mps")).T
+        t = np.arange(rec.n_frames) * rec.step_length_s
+        c, lab = COLORS.get(method), f"{METHOD_LABELS.get(method, method)} ({rec.outcome()})"
+        ax_v.plot(t, v, color=c, label=lab)
+        ax_h.plot(t, np.degrees(np.unwrap(yaw)), color=c, label=lab)
+        ax_t.plot(x, y, t, color=c, label=lab)
     ax_v.set(xlabel="t (s)", ylabel="speed (m/s)", title="(a) speed")
     ax_h.set(xlabel="t (s)", ylabel="heading (deg)", title="(b) heading")
     ax_t.set(xlabel="x (m)", ylabel="y (m)", zlabel="t (s)", title="(c) spatio-temporal trajectory")

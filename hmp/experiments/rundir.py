@@ -21,7 +21,6 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-import pandas as pd
 
 
 class RunDirError(RuntimeError):
@@ -72,19 +71,25 @@ class MetricsWriter:
 
 
 def truncate_metrics(path: Path, next_epoch: int) -> None:
-    """Keep the rows of epochs < next_epoch (the ones a checkpoint covers)."""
+    """Keep the complete rows of epochs < next_epoch (the ones a checkpoint covers); drop the rest,
+    including a half-written last line left by a kill."""
     if not path.exists():
         return
-    try:
-        df = pd.read_csv(path)
-    except pd.errors.EmptyDataError:
+    text = path.read_text()
+    lines = text.splitlines(keepends=True)
+    if not lines or not lines[0].endswith("\n"):
         path.unlink()
         return
-    kept = df[df["epoch"] < next_epoch]
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    os.close(fd)
-    kept.to_csv(tmp, index=False)
-    os.replace(tmp, path)
+    header = next(csv.reader([lines[0]]))
+    kept = [lines[0]]
+    for line in lines[1:]:
+        if not line.endswith("\n"):
+            break  # a partial row from a kill mid-write
+        fields = next(csv.reader([line]))
+        if len(fields) != len(header) or int(fields[0]) >= next_epoch:
+            break
+        kept.append(line)
+    atomic_write_text(path, "".join(kept))
 
 
 class Checkpoints:

@@ -1,0 +1,57 @@
+"""Executors: the local pool and Ray give the same results for the same seeds; a failure is reported,
+not fatal; the CLI runs the whole protocol end to end and writes the table and figures."""
+
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+
+from hmp.experiments import load_profile
+from hmp.experiments.executors import RunSpec, plan, run_pool, run_ray
+
+
+@pytest.fixture(scope="module")
+def tiny():
+    return load_profile("tiny")
+
+
+def _metrics(spec):
+    return pd.read_csv(f"{spec.run_dir}/metrics.csv")
+
+
+def test_pool_and_ray_give_the_same_results(tmp_path, tiny):
+    pytest.importorskip("ray", reason="Ray is the optional [ray] extra; `make test` installs it")
+    pool_specs = plan(tiny, tmp_path / "pool", ["qlearning"], [0, 1])
+    ray_specs = plan(tiny, tmp_path / "ray", ["qlearning"], [0, 1])
+    assert all(r.ok for r in run_pool(pool_specs, tiny, jobs=2))
+    assert all(r.ok for r in run_ray(ray_specs, tiny, num_cpus=2))
+    for a, b in zip(pool_specs, ray_specs):
+        pd.testing.assert_frame_equal(_metrics(a), _metrics(b))
+    assert not _metrics(pool_specs[0]).equals(_metrics(pool_specs[1]))  # the seeds really differ
+
+
+def test_a_failed_run_does_not_sink_the_sweep(tmp_path, tiny):
+    good = plan(tiny, tmp_path, ["qlearning"], [0])[0]
+    bad = RunSpec("no_such_method", 0, str(tmp_path / "bad"))
+    results = {r.spec.method: r for r in run_pool([bad, good], tiny, jobs=2)}
+    assert results["qlearning"].ok
+    assert not results["no_such_method"].ok and "unknown method" in results["no_such_method"].error
+
+
+def test_cli_reproduce_end_to_end_writes_table_and_figures(tmp_path):
+    out = tmp_path / "results"
+    r = subprocess.run([sys.executable, "-m", "hmp.cli", "reproduce", "--profile", "tiny", "--out", str(out),
+                        "--jobs", "2", "--methods", "ddpg,qlearning"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    md = (out / "table2.md").read_text()
+    assert "Table II" in md and "Unprotected left turn" in md and "(paper 49%)" in md
+    t = pd.read_csv(out / "table2.csv")
+    assert set(t["method"]) == {"ddpg", "qlearning"}
+    assert {"lane_change", "left_turn", "u_turn", "goal", "collision", "timeout"} <= set(t["row"])
+    for fig in ("fig4_offline.png", "fig5_test.png"):
+        assert (out / fig).stat().st_size > 10_000
+    # a second run into the same place is refused without --resume/--force
+    r2 = subprocess.run([sys.executable, "-m", "hmp.cli", "reproduce", "--profile", "tiny", "--out", str(out),
+                         "--methods", "qlearning"], capture_output=True, text=True)
+    assert r2.returncode == 2 and "already exist" in r2.stderr

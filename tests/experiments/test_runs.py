@@ -1,0 +1,115 @@
+"""Run directories: resume after a kill gives contiguous epochs, the same seed gives the same metrics,
+bad input gets a clear message (DESIGN §6)."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from hmp.experiments import RunDirError, load_profile, run_one
+from hmp.experiments.rundir import truncate_metrics
+
+HMP = [sys.executable, "-m", "hmp.cli"]  # the installed `hmp` script runs the same app
+
+
+@pytest.fixture(scope="module")
+def tiny():
+    return load_profile("tiny")
+
+
+@pytest.mark.parametrize("method", ["ddpg", "qlearning"])
+def test_killed_mid_stage_and_resumed_matches_an_uninterrupted_run(tmp_path, tiny, method):
+    whole = run_one(method, 3, tiny, tmp_path / "whole")
+    part = tmp_path / "part"
+    run_one(method, 3, tiny, part, stop_after=5)  # epoch 5 is mid-stage; the last checkpoint is at epoch 3
+    assert len(pd.read_csv(part / "metrics.csv")) == 5 and not (part / "DONE").exists()
+    run_one(method, 3, tiny, part, resume=True)
+    a, b = pd.read_csv(whole / "metrics.csv"), pd.read_csv(part / "metrics.csv")
+    assert list(b["epoch"]) == list(range(tiny.total_epochs))  # contiguous, no duplicates
+    pd.testing.assert_frame_equal(a, b)  # and the same numbers as a run never interrupted
+    assert (part / "DONE").exists()
+
+
+def test_sigkill_then_resume_gives_contiguous_epochs(tmp_path):
+    run = tmp_path / "run"
+    proc = subprocess.Popen([*HMP, "train", "--method", "ddpg", "--profile", "tiny", "--out", str(run)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    metrics = run / "metrics.csv"
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        if metrics.exists() and metrics.read_text().count("\n") >= 3:  # header + >= 2 epochs
+            break
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    subprocess.run([*HMP, "train", "--method", "ddpg", "--profile", "tiny", "--out", str(run), "--resume"],
+                   check=True, capture_output=True)
+    df = pd.read_csv(metrics)
+    assert list(df["epoch"]) == list(range(load_profile("tiny").stage_start("test")))
+
+
+def test_same_seed_twice_gives_identical_metrics_file(tmp_path, tiny):
+    a = run_one("ddpg", 11, tiny, tmp_path / "a")
+    b = run_one("ddpg", 11, tiny, tmp_path / "b")
+    assert (a / "metrics.csv").read_bytes() == (b / "metrics.csv").read_bytes()
+    c = run_one("ddpg", 12, tiny, tmp_path / "c")
+    assert (a / "metrics.csv").read_bytes() != (c / "metrics.csv").read_bytes()
+
+
+def test_run_directory_contents(tmp_path, tiny):
+    run = run_one("qlearning", 0, tiny, tmp_path / "r")
+    cfg = json.loads((run / "config.json").read_text())
+    assert cfg["method"] == "qlearning" and cfg["profile"]["name"] == "tiny" and cfg["code_version"]
+    df = pd.read_csv(run / "metrics.csv")
+    for col in ["epoch", "stage", "return", "steps", "collision", "goal", "timeout", "mean_speed_mps",
+                "lane_change_present", "left_turn_moved", "u_turn_passed", "n_mps", "mps_used"]:
+        assert col in df.columns
+    assert (run / "checkpoints" / "LATEST").read_text().startswith("ckpt-")
+    assert list(df["stage"].unique()) == [s.name for s in tiny.stages]
+
+
+def test_partial_last_row_is_dropped(tmp_path):
+    f = tmp_path / "metrics.csv"
+    f.write_text("epoch,x\n0,1\n1,2\n2,3\n3,")
+    truncate_metrics(f, 10)
+    assert f.read_text() == "epoch,x\n0,1\n1,2\n2,3\n"
+    truncate_metrics(f, 2)
+    assert f.read_text() == "epoch,x\n0,1\n1,2\n"
+
+
+def test_non_empty_directory_is_not_overwritten_without_force(tmp_path, tiny):
+    run = tmp_path / "r"
+    run.mkdir()
+    (run / "precious.txt").write_text("keep me")
+    with pytest.raises(RunDirError, match="not empty.*--resume.*--force"):
+        run_one("qlearning", 0, tiny, run)
+    assert (run / "precious.txt").read_text() == "keep me"
+    with pytest.raises(RunDirError, match="no run to resume"):
+        run_one("qlearning", 0, tiny, tmp_path / "absent", resume=True)
+
+
+def _cli(*args):
+    return subprocess.run([*HMP, *args], capture_output=True, text=True)
+
+
+def test_cli_bad_input_gets_one_clear_line(tmp_path, tiny):
+    r = _cli("train", "--method", "sarsa", "--out", str(tmp_path / "x"))
+    assert r.returncode == 2 and r.stderr.strip() == "error: unknown method 'sarsa'; choose one of ['mps', 'ddpg', 'qlearning']"
+    r = _cli("train", "--profile", "huge", "--out", str(tmp_path / "x"))
+    assert r.returncode == 2 and "unknown profile 'huge'" in r.stderr and "Traceback" not in r.stderr
+    r = _cli("test", "--run", str(tmp_path / "missing"))
+    assert r.returncode == 2 and "not a run directory" in r.stderr
+    r = _cli("train", "--bogus-option")
+    assert r.returncode == 2 and "No such option" in r.stderr
+    # a corrupt checkpoint
+    run = run_one("ddpg", 0, tiny, tmp_path / "c", until_epoch=tiny.stage_start("test"))
+    ckpt = run / "checkpoints" / (run / "checkpoints" / "LATEST").read_text() / "agent" / "flat_ddpg.pt"
+    ckpt.write_bytes(ckpt.read_bytes()[:100])
+    r = _cli("test", "--run", str(run))
+    assert r.returncode == 2 and "corrupt checkpoint" in r.stderr and "Traceback" not in r.stderr
