@@ -63,6 +63,10 @@ app.command()(_exp.reproduce)
 app.command()(_exp.table)
 app.command()(_exp.figures)
 
+from hmp.replay.cli import replay_command as _replay  # noqa: E402
+
+app.command("replay")(_replay)
+
 
 @bench_app.command("env")
 def bench_env(steps: int = typer.Option(50_000, min=100, help="Env steps to time."),
@@ -73,6 +77,22 @@ def bench_env(steps: int = typer.Option(50_000, min=100, help="Env steps to time
     r = env_throughput(steps, seed)
     typer.echo(f"env throughput: {r['steps_per_s']:,.0f} steps/s ({r['steps']} steps, {r['episodes']} resets, "
                f"{r['seconds']:.2f} s), all three subtasks present, random actions")
+    typer.echo(f"machine: {machine_line()}")
+
+
+@bench_app.command("learn")
+def bench_learn(steps: int = typer.Option(2000, min=100, help="Timed learning steps (after a warm-up)."),
+                seed: int = typer.Option(0)):
+    """One env step + one DDPG update, beside the bare update and Stable-Baselines3's DDPG (same nets)."""
+    from hmp.bench import learning_step, machine_line
+
+    r = learning_step(steps, seed=seed)
+    typer.echo(f"hmp env step + DDPG update : {r['hmp_steps_per_s']:7.1f} steps/s ({r['hmp_step_ms']:.2f} ms)")
+    typer.echo(f"(a) bare DDPG update       : {r['bare_updates_per_s']:7.1f} updates/s ({r['bare_update_ms']:.2f} ms)"
+               f"  -> hmp is {100 * r['hmp_steps_per_s'] / r['bare_updates_per_s']:.0f}% of it")
+    typer.echo(f"(b) Stable-Baselines3 DDPG : {r['sb3_steps_per_s']:7.1f} steps/s ({r['sb3_step_ms']:.2f} ms)"
+               f"  -> hmp is {r['hmp_steps_per_s'] / r['sb3_steps_per_s']:.2f}x")
+    typer.echo("networks: actor/critic 400-300, batch 64, one update per env step, one thread, all subtasks present")
     typer.echo(f"machine: {machine_line()}")
 
 
