@@ -40,3 +40,55 @@ def env_throughput(steps: int = 50_000, seed: int = 0, presence: float = 1.0) ->
     dt = time.perf_counter() - t0
     env.close()
     return {"steps": steps, "episodes": episodes, "seconds": dt, "steps_per_s": steps / dt}
+
+
+def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0) -> dict:
+    """Steps/s of one env step + one DDPG update (Table I nets, batch 64, one update per env step), beside
+    (a) the bare DDPG update on the same networks and (b) Stable-Baselines3's DDPG with the same network
+    sizes, batch size and update ratio on the same env, all in this process on one thread."""
+    import numpy as np
+    import torch
+
+    torch.set_num_threads(1)
+    from dataclasses import replace
+
+    from hmp.baselines import FlatDDPG, FlatDDPGConfig
+    from hmp.env import IntersectionEnv
+    from hmp.rl import DDPGConfig
+    from hmp.rl.bench import time_ddpg_update
+
+    out: dict = {}
+    out["bare_update_ms"] = time_ddpg_update(n=steps // 2)
+    env = IntersectionEnv(presence=1.0)
+    cfg = FlatDDPGConfig(ddpg=replace(DDPGConfig(), learning_starts=warmup // 2), train_every_steps=1, gradient_steps=1)
+    agent = FlatDDPG(env.observation_space.low, env.observation_space.high, cfg, seed=seed)
+
+    def run(n):
+        obs, _ = env.reset(seed=seed)
+        for _ in range(n):
+            a = agent.act(obs, explore=True)
+            nxt, r, term, trunc, info = env.step(a)
+            agent.observe(obs, a, r, nxt, term, trunc, info)
+            obs = nxt if not (term or trunc) else env.reset()[0]
+
+    run(warmup)
+    t0 = time.perf_counter()
+    run(steps)
+    out["hmp_step_ms"] = (time.perf_counter() - t0) * 1e3 / steps
+    try:
+        from stable_baselines3 import DDPG as SB3DDPG
+
+        model = SB3DDPG("MlpPolicy", env, learning_starts=warmup // 2, batch_size=64, train_freq=1, gradient_steps=1,
+                        buffer_size=100_000, policy_kwargs={"net_arch": [400, 300]}, seed=seed, device="cpu", verbose=0)
+        model.learn(total_timesteps=warmup)
+        t0 = time.perf_counter()
+        model.learn(total_timesteps=steps, reset_num_timesteps=False)
+        out["sb3_step_ms"] = (time.perf_counter() - t0) * 1e3 / steps
+    except ImportError:
+        out["sb3_step_ms"] = float("nan")
+    env.close()
+    out["bare_updates_per_s"] = 1e3 / out["bare_update_ms"]
+    out["hmp_steps_per_s"] = 1e3 / out["hmp_step_ms"]
+    out["sb3_steps_per_s"] = 1e3 / out["sb3_step_ms"]
+
+    return out

@@ -8,9 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
+from hmp.hrl.interface import Agent
+from hmp.options._config import config_from_dict, config_to_dict
 from hmp.rl import DDPG, DDPG_EPSILON, DDPGConfig, EpsilonConfig
 
-from .common import atomic_torch_save, load_torch
+from .common import CheckpointError, atomic_torch_save, load_torch
 
 
 @dataclass(frozen=True)
@@ -21,10 +23,10 @@ class FlatDDPGConfig:
     gradient_steps: int = 1  # updates per round: 0.25 updates per env step
 
 
-class FlatDDPG:
-    """The agent interface (see ``hmp.hrl.interface``) around one :class:`hmp.rl.DDPG`."""
+class FlatDDPG(Agent):
+    """The agent interface (``hmp.hrl.interface.Agent``) around one :class:`hmp.rl.DDPG`."""
 
-    method = "ddpg"
+    name = "ddpg"
 
     def __init__(self, obs_low: np.ndarray, obs_high: np.ndarray, config: FlatDDPGConfig = FlatDDPGConfig(),
                  seed: int = 0) -> None:
@@ -32,8 +34,8 @@ class FlatDDPG:
         self.ddpg = DDPG(len(obs_low), 1, config.ddpg, obs_low=obs_low, obs_high=obs_high, seed=seed)
         self.buffer = self.ddpg.make_buffer(seed=seed + 1)
         self.epsilon = config.epsilon.make()
+        self.obs_low, self.obs_high = np.asarray(obs_low, np.float32), np.asarray(obs_high, np.float32)
         self.steps = 0
-        self.learning = True
         self._last: dict[str, float] = {}
 
     def act(self, obs: np.ndarray, explore: bool) -> np.ndarray:
@@ -41,8 +43,6 @@ class FlatDDPG:
         return self.ddpg.act(obs, epsilon=eps)
 
     def observe(self, obs, action, reward, next_obs, terminated, truncated, info) -> dict[str, float]:
-        if not self.learning:
-            return {}
         self.buffer.add(obs, action, reward, next_obs, terminated)
         self.steps += 1
         if self.steps % self.config.train_every_steps == 0:
@@ -54,26 +54,29 @@ class FlatDDPG:
     def end_episode(self) -> dict[str, float]:
         return {"epsilon": self.epsilon(self.steps), **self._last}
 
-    def set_learning(self, learning: bool) -> None:
-        self.learning = learning
-
-    def episode_info(self) -> dict:
-        return {"n_mps": 0, "mps_used": ""}
-
-    def current_mp(self) -> int:
-        return -1
+    def metrics(self) -> dict:
+        return {"n_mps": 0, "current_mp": -1, "mps_used": []}
 
     def save(self, directory: str | Path) -> None:
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
-        atomic_torch_save({"ddpg": self.ddpg.state_dict(), "buffer": self.buffer.state_dict(), "steps": self.steps},
-                          d / "flat_ddpg.pt")
+        atomic_torch_save({"config": config_to_dict(self.config), "seed": self.seed, "obs_low": self.obs_low,
+                           "obs_high": self.obs_high, "ddpg": self.ddpg.state_dict(),
+                           "buffer": self.buffer.state_dict(), "steps": self.steps}, d / "flat_ddpg.pt")
 
-    def load(self, directory: str | Path) -> None:
-        state = load_torch(Path(directory) / "flat_ddpg.pt")
-        self.ddpg.load_state_dict(state["ddpg"])
-        self.buffer.load_state_dict(state["buffer"])
-        self.steps = int(state["steps"])
+    @classmethod
+    def load(cls, directory: str | Path) -> "FlatDDPG":
+        path = Path(directory) / "flat_ddpg.pt"
+        state = load_torch(path)
+        try:
+            agent = cls(state["obs_low"], state["obs_high"], config_from_dict(FlatDDPGConfig, state["config"]),
+                        int(state["seed"]))
+            agent.ddpg.load_state_dict(state["ddpg"])
+            agent.buffer.load_state_dict(state["buffer"])
+            agent.steps = int(state["steps"])
+        except (KeyError, TypeError, ValueError, RuntimeError) as exc:
+            raise CheckpointError(f"{path}: corrupt checkpoint ({type(exc).__name__}: {exc})") from None
+        return agent
 
 
 __all__ = ["FlatDDPG", "FlatDDPGConfig"]

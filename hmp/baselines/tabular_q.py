@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hmp.hrl.interface import Agent
+from hmp.options._config import config_from_dict, config_to_dict
 from hmp.rl import EpsilonConfig
 
 from .common import CheckpointError
@@ -52,8 +54,8 @@ def discretise(obs: np.ndarray, cfg: TabularQConfig) -> tuple[int, ...]:
             int(np.searchsorted(cfg.other_speed_edges_mps, ov)))
 
 
-class TabularQ:
-    method = "qlearning"
+class TabularQ(Agent):
+    name = "qlearning"
 
     def __init__(self, config: TabularQConfig = TabularQConfig(), seed: int = 0) -> None:
         self.config, self.seed = config, seed
@@ -61,7 +63,6 @@ class TabularQ:
         self.rng = np.random.default_rng(seed)
         self.epsilon = config.epsilon.make()
         self.steps = 0
-        self.learning = True
 
     def _row(self, key) -> np.ndarray:
         row = self.q.get(key)
@@ -79,8 +80,6 @@ class TabularQ:
         return ACTIONS[i:i + 1].copy()
 
     def observe(self, obs, action, reward, next_obs, terminated, truncated, info) -> dict[str, float]:
-        if not self.learning:
-            return {}
         c = self.config
         a = int(np.argmin(np.abs(ACTIONS - float(np.asarray(action).reshape(-1)[0]))))
         row = self._row(discretise(obs, c))
@@ -93,19 +92,14 @@ class TabularQ:
     def end_episode(self) -> dict[str, float]:
         return {"epsilon": self.epsilon(self.steps), "states": float(len(self.q))}
 
-    def set_learning(self, learning: bool) -> None:
-        self.learning = learning
-
-    def episode_info(self) -> dict:
-        return {"n_mps": 0, "mps_used": ""}
-
-    def current_mp(self) -> int:
-        return -1
+    def metrics(self) -> dict:
+        return {"n_mps": 0, "current_mp": -1, "mps_used": []}
 
     def save(self, directory: str | Path) -> None:
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
-        state = {"steps": self.steps, "rng": self.rng.bit_generator.state,
+        state = {"config": config_to_dict(self.config), "seed": self.seed, "steps": self.steps,
+                 "rng": self.rng.bit_generator.state,
                  "q": [[list(k), v.tolist()] for k, v in self.q.items()]}
         fd, tmp = tempfile.mkstemp(dir=d, suffix=".tmp")
         with os.fdopen(fd, "w") as f:
@@ -114,14 +108,17 @@ class TabularQ:
             os.fsync(f.fileno())
         os.replace(tmp, d / "tabular_q.json")
 
-    def load(self, directory: str | Path) -> None:
+    @classmethod
+    def load(cls, directory: str | Path) -> "TabularQ":
         path = Path(directory) / "tabular_q.json"
         if not path.is_file():
             raise CheckpointError(f"{path}: checkpoint not found")
         try:
             state = json.loads(path.read_text())
-            self.q = {tuple(k): np.asarray(v, float) for k, v in state["q"]}
-            self.steps = int(state["steps"])
-            self.rng.bit_generator.state = state["rng"]
+            agent = cls(config_from_dict(TabularQConfig, state["config"]), int(state["seed"]))
+            agent.q = {tuple(k): np.asarray(v, float) for k, v in state["q"]}
+            agent.steps = int(state["steps"])
+            agent.rng.bit_generator.state = state["rng"]
         except (ValueError, KeyError, TypeError) as exc:
-            raise CheckpointError(f"{path}: corrupt checkpoint ({exc})") from None
+            raise CheckpointError(f"{path}: corrupt checkpoint ({type(exc).__name__}: {exc})") from None
+        return agent

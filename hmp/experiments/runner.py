@@ -89,7 +89,7 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
             latest = ckpts.latest()
             if latest is not None:
                 state = json.loads((latest / "runner.json").read_text())
-                agent.load(latest / "agent")
+                agent = type(agent).load(latest / "agent")
                 start = int(state["next_epoch"])
             truncate_metrics(run_dir / "metrics.csv", start)
         else:
@@ -106,7 +106,6 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
             stage, stage_epoch = profile.stage_at(epoch)
             if stage is not current_stage:
                 env.unwrapped.set_stage(stage.presence)
-                agent.set_learning(stage.learn)
                 current_stage = stage
             recorder = None
             if not stage.learn and epoch - eval_start < profile.record_eval_episodes:
@@ -153,20 +152,19 @@ def _run_epoch(env, agent, env_seed: int, learn: bool, recorder, method: str, re
         if learn:
             agent.observe(obs, action, reward, next_obs, terminated, truncated, info)
         if recorder is not None:
-            recorder.record(env, action, reward, info, mp_id=agent.current_mp())
+            recorder.record(env, action, reward, info, mp_id=int(agent.metrics().get("current_mp", -1)))
         ret += reward
         steps += 1
         speed_sum += info["speed_mps"]
         obs = next_obs
         if terminated or truncated:
             break
-    agent.end_episode()
+    ep = agent.end_episode()
     if recorder is not None:
         recorder.finish().save(record_path)
-    ep = agent.episode_info()
     row = {"return": round(ret, 6), "steps": steps, "collision": int(info["collision"]),
            "collision_kind": info["collision_kind"], "goal": int(info["goal"]), "timeout": int(truncated),
-           "mean_speed_mps": round(speed_sum / steps, 6), "n_mps": ep.get("n_mps", 0), "mps_used": ep.get("mps_used", "")}
+           "mean_speed_mps": round(speed_sum / steps, 6), "n_mps": int(ep.get("n_mps", 0)), "mps_used": " ".join(str(m) for m in ep.get("mps_used", []))}
     for n in env.unwrapped.subtask_names:
         row[f"{n}_present"] = int(info[f"subtask_{n}_present"])
         row[f"{n}_moved"] = int(info[f"subtask_{n}_moved"])

@@ -1,0 +1,63 @@
+"""Baselines: the documented discretisation, save/load round trips, the shared interface."""
+
+import math
+
+import numpy as np
+import pytest
+
+from hmp.baselines import CheckpointError, FlatDDPG, TabularQ, TabularQConfig, discretise
+from hmp.hrl.interface import Agent
+
+LOW = np.array([-310, -310, -math.pi, 0] * 2, np.float32)
+HIGH = np.array([310, 310, math.pi, 12] * 2, np.float32)
+
+
+def test_discretisation_known_answers():
+    cfg = TabularQConfig()
+    # host at (1.75, -80) heading north at 4.2 m/s; other 8 m ahead (north), stopped
+    obs = np.array([1.75, -80.0, math.pi / 2, 4.2, 1.75, -72.0, math.pi / 2, 0.0])
+    assert discretise(obs, cfg) == (0, -16, 4, 1, 0, 0)
+    # the same vehicle 8 m to the host's left (west) and moving at 7 m/s
+    obs2 = np.array([1.75, -80.0, math.pi / 2, 4.2, -6.25, -80.0, 0.0, 7.0])
+    assert discretise(obs2, cfg)[3:] == (1, 1, 3)
+    # the virtual vehicle of an empty road (100 m ahead) is in the last distance bin
+    obs3 = np.array([1.75, -80.0, math.pi / 2, 4.2, 1.75, 20.0, math.pi / 2, 4.2])
+    assert discretise(obs3, cfg)[3] == len(cfg.distance_edges_m)
+
+
+def test_tabular_q_update_by_hand():
+    agent = TabularQ(seed=0)
+    s = np.array([1.75, -80.0, math.pi / 2, 4.2, 1.75, 20.0, math.pi / 2, 4.2])
+    s2 = s + np.array([0, 0.5, 0, 0, 0, 0.5, 0, 0])
+    agent.observe(s, np.array([1.0]), 1.0, s2, False, False, {})
+    assert agent.q[discretise(s, agent.config)][4] == pytest.approx(0.1 * 1.0)  # alpha * (r + gamma * 0 - 0)
+    agent.observe(s, np.array([1.0]), 1.0, s2, True, False, {})
+    assert agent.q[discretise(s, agent.config)][4] == pytest.approx(0.1 + 0.1 * (1.0 - 0.1))
+    assert agent.act(s, explore=False)[0] == 1.0  # greedy picks the only valued action
+
+
+@pytest.mark.parametrize("make", [lambda: FlatDDPG(LOW, HIGH, seed=3), lambda: TabularQ(seed=3)])
+def test_save_load_gives_the_same_actions(tmp_path, make):
+    agent = make()
+    assert isinstance(agent, Agent)
+    rng = np.random.default_rng(0)
+    obs = rng.uniform(LOW / 2, HIGH / 2, (20, 8)).astype(np.float32)
+    for o in obs:  # learn a little so the state is not the initial one
+        agent.observe(o, agent.act(o, True), 1.0, o, False, False, {})
+    agent.save(tmp_path)
+    loaded = type(agent).load(tmp_path)
+    for o in obs:
+        assert np.array_equal(agent.act(o, explore=False), loaded.act(o, explore=False))
+
+
+def test_corrupt_or_missing_checkpoint_is_a_clear_error(tmp_path):
+    with pytest.raises(CheckpointError, match="checkpoint not found"):
+        FlatDDPG.load(tmp_path)
+    FlatDDPG(LOW, HIGH).save(tmp_path)
+    f = tmp_path / "flat_ddpg.pt"
+    f.write_bytes(f.read_bytes()[: len(f.read_bytes()) // 3])
+    with pytest.raises(CheckpointError, match="corrupt checkpoint"):
+        FlatDDPG.load(tmp_path)
+    (tmp_path / "tabular_q.json").write_text("{not json")
+    with pytest.raises(CheckpointError, match="corrupt checkpoint"):
+        TabularQ.load(tmp_path)
