@@ -5,11 +5,11 @@ PY := $(VENV)/bin/python
 HMP := $(VENV)/bin/hmp
 STAMP := $(VENV)/.installed
 PROFILE ?= full
-SEEDS ?= 5
+SEEDS ?= $(if $(filter quick,$(PROFILE)),2,5)
 JOBS ?= $(shell nproc)
 APT_PACKAGES := xvfb xauth libx11-6 libxext6 libxrender1 libxcb1 libatomic1 libgl1 libglx-mesa0 libgl1-mesa-dri
 
-.PHONY: setup test demo net bench-env reproduce-table2 clean-venv
+.PHONY: setup test demo net bench-env bench-learn reproduce-table2 clean-venv
 
 # System packages: Xvfb runs sumo-gui headless for replay screenshots. Installed only if missing.
 .apt.stamp:
@@ -43,5 +43,12 @@ net: $(STAMP)
 bench-env: $(STAMP)
 	$(HMP) bench env
 
+bench-learn: $(STAMP)
+	$(HMP) bench learn
+
 clean-venv:
 	rm -rf $(VENV) .apt.stamp
+
+# The main job: Table II. PROFILE=quick gives a first look in minutes; full is the paper's schedule.
+reproduce-table2: $(STAMP)
+	$(HMP) reproduce --profile $(PROFILE) --seeds $(SEEDS) --jobs $(JOBS) $(if $(RESUME),--resume,)

@@ -120,7 +120,8 @@ def evaluate(run: Path = typer.Option(..., "--run", help="A run directory that f
 
 
 def reproduce(profile: str = typer.Option("full", help="full (the paper's schedule) or quick (minutes)."),
-              out: Optional[Path] = typer.Option(None, help="Where runs and results go (default: experiments/results/<profile>)."),
+              out: Optional[Path] = typer.Option(None, help="Where runs and results go (default: experiments/results for "
+                                                             "full, experiments/results/<profile> otherwise)."),
               jobs: int = typer.Option(os.cpu_count() or 1, min=1, help="Parallel runs (local pool)."),
               executor: str = typer.Option("pool", help="pool (local processes) or ray."),
               address: Optional[str] = typer.Option(None, help="Ray cluster address (with --executor ray)."),
@@ -140,7 +141,7 @@ def reproduce(profile: str = typer.Option("full", help="full (the paper's schedu
             _fail(f"unknown method(s) {sorted(bad)}; choose from {list(METHODS)}")
         if executor not in ("pool", "ray"):
             _fail(f"unknown executor {executor!r}; choose pool or ray")
-        root = out or RESULTS_DIR / prof.name
+        root = out or (RESULTS_DIR if prof.name == "full" else RESULTS_DIR / prof.name)
         runs_root = root / "runs"
         specs = plan(prof, runs_root, chosen, range(seeds or prof.seeds))
         existing = [s for s in specs if Path(s.run_dir).exists() and any(Path(s.run_dir).iterdir())]

@@ -19,9 +19,9 @@ def make_agent(method: str, env, seed: int):
 
         return TabularQ(seed=seed)
     if method == "mps":
-        from hmp.hrl import make_intersection_agent
+        from hmp.hrl import HierarchicalAgent
 
-        return make_intersection_agent(env, seed=seed)
+        return HierarchicalAgent.from_env(env, seed=seed)
     raise ValueError(f"unknown method {method!r}; known: {list(METHODS)}")
 
 

@@ -89,7 +89,7 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
             latest = ckpts.latest()
             if latest is not None:
                 state = json.loads((latest / "runner.json").read_text())
-                agent = type(agent).load(latest / "agent")
+                agent = _load_agent(type(agent), latest / "agent")
                 start = int(state["next_epoch"])
             truncate_metrics(run_dir / "metrics.csv", start)
         else:
@@ -106,6 +106,7 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
             stage, stage_epoch = profile.stage_at(epoch)
             if stage is not current_stage:
                 env.unwrapped.set_stage(stage.presence)
+                agent.set_stage(stage.name)
                 current_stage = stage
             recorder = None
             if not stage.learn and epoch - eval_start < profile.record_eval_episodes:
@@ -119,7 +120,7 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
             done_epochs += 1
             last_of_stage = stage_epoch == stage.epochs - 1
             if last_of_stage or (epoch + 1) % profile.checkpoint_every == 0:
-                ckpts.save(epoch + 1, agent.save, {"method": method, "seed": seed})
+                ckpts.save(epoch + 1, agent.save_checkpoint, {"method": method, "seed": seed})
             if on_epoch:
                 on_epoch(Progress(method, seed, stage.name, epoch + 1, profile.total_epochs, ema, goals / done_epochs))
             if stop_after is not None and done_epochs >= stop_after:
@@ -131,6 +132,17 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
         return run_dir
     finally:
         env.close()
+
+
+def _load_agent(cls, directory: Path):
+    from hmp.baselines import CheckpointError
+
+    try:
+        return cls.load(directory)
+    except CheckpointError:
+        raise
+    except Exception as exc:  # whatever a truncated or foreign file makes torch/json/numpy raise
+        raise CheckpointError(f"{directory}: corrupt checkpoint ({type(exc).__name__}: {exc})") from None
 
 
 def _recorder():

@@ -1,0 +1,480 @@
+"""The hierarchical agent (paper II.A, II.E): DDQN over motion primitives, DDPG inside each.
+
+Acting (:meth:`HierarchicalAgent.act`): while an MP runs, its DDPG acts. When none runs, the decision
+layer picks one among the MPs *available* in the state (``s in I`` and ``s not in beta``; the others
+are masked out of the DDQN's argmax). When no MP is available the manager's *fallback* (the global
+DDPG) drives until one is. An MP runs until its termination set, its timeout, the goal or the
+episode's end; with ``interrupt_on_novel`` also when the state becomes uncovered (a new situation:
+the fallback, which learns from every step, takes over and the MP manager sees the novelty).
+
+Learning (:meth:`HierarchicalAgent.observe`), every env step:
+
+* the fallback stores every transition and takes ``fallback_updates_per_step`` DDPG steps: on every
+  step (``fallback_update_mode="always"``) or, the default ``"uncovered"``, only on steps it drives or
+  whose state no MP covers (where it will drive, and what a new MP will be copied from); once the
+  chain covers the route this saves about a third of the per-step cost (3 x 400-300 updates -> 2);
+* intra-option DDPGs learn off-policy: the transition goes to the running MP's replay memory and (with
+  ``share_transitions``) to that of every MP whose initiation set contains ``s``; each of at most
+  ``max_mp_updates_per_step`` of them (running MP first) takes ``mp_updates_per_step`` DDPG steps once
+  its memory holds a batch. The intra-option reward is the env reward (eqs. 9-13); ``terminated`` is
+  the env's (collision, goal): an MP's value bootstraps through its termination set;
+* the DDQN takes ``ddqn_updates_per_step`` steps on SMDP transitions ``(s0, o, R, s', terminated, k,
+  mask(s'))`` with ``R = sum_{i<k} gamma^i r_i``, one per finished MP run (eqs. 6-8; the target
+  discounts by ``gamma**k``). Runs of the fallback are not DDQN transitions;
+* at the episode's end the MP manager labels the episode for the gathering MP, adds finished MPs to
+  the library and the DDQN, and applies the novelty test (:mod:`hmp.hrl.manager`).
+
+Exploration, epsilon-greedy in both layers (the paper names no schedule; these are hmp's):
+
+* decision layer, per decision: ``upper_epsilon`` 1.0 -> 0.05 over 2000 decisions; after each new MP
+  epsilon is at least ``upper_epsilon_after_new_mp`` (0.5 -> 0.05 over 500 decisions since it was
+  added), so the new node gets tried;
+* intra-option DDPG, per env step of that MP: ``mp_epsilon`` 0.2 -> 0.02 over 10,000 steps (an MP
+  starts as a copy of the trained fallback);
+* fallback, per env step it drives: ``fallback_epsilon`` 0.5 -> 0.05 over 20,000 steps. This is the
+  "random walk" of paper II.D: a uniform random throttle/brake walk barely moves the car.
+
+``act(obs, explore=False)`` is greedy in both layers. Evaluation calls ``act`` only (no ``observe``):
+MPs still end at their termination set / timeout, nothing is stored or learnt.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from hmp.hrl.interface import Agent
+from hmp.hrl.library import MPLibrary, load_option, save_option
+from hmp.hrl.manager import ManagerConfig, MPManager
+from hmp.options._config import config_from_dict, config_to_dict
+from hmp.options.chain import ChainConfig, TrajectoryRecorder
+from hmp.options.option import Phase
+from hmp.rl import DDQN, EpsilonConfig
+
+__all__ = ["HierarchicalConfig", "HierarchicalAgent", "FALLBACK"]
+
+FALLBACK = -1  # "option index" of the fallback / global DDPG
+FORMAT = "hmp.hierarchical/1"
+
+
+@dataclass(frozen=True)
+class HierarchicalConfig:
+    """Settings of :class:`HierarchicalAgent` (module docstring explains each)."""
+
+    chain: ChainConfig = field(default_factory=ChainConfig)
+    manager: ManagerConfig = field(default_factory=ManagerConfig)
+    upper_epsilon: EpsilonConfig = EpsilonConfig("linear", 1.0, 0.05, 2_000)  # per decision
+    upper_epsilon_after_new_mp: EpsilonConfig = EpsilonConfig("linear", 0.5, 0.05, 500)  # per decision
+    mp_epsilon: EpsilonConfig = EpsilonConfig("linear", 0.2, 0.02, 10_000)  # per env step of that MP
+    fallback_epsilon: EpsilonConfig = EpsilonConfig("linear", 0.5, 0.05, 20_000)  # per fallback step
+    fallback_updates_per_step: int = 1
+    fallback_update_mode: str = "uncovered"  # "always" | "uncovered" (module docstring)
+    mp_updates_per_step: int = 1
+    max_mp_updates_per_step: int = 2
+    ddqn_updates_per_step: int = 1
+    share_transitions: bool = True
+    interrupt_on_novel: bool = True
+    update_every_steps: int = 4  # learn every N env steps (all layers); bounds the cost of a full run
+
+
+    def __post_init__(self) -> None:
+        if self.fallback_update_mode not in ("always", "uncovered"):
+            raise ValueError("HierarchicalConfig.fallback_update_mode must be 'always' or 'uncovered'")
+
+
+class HierarchicalAgent(Agent):
+    """MPs + MP manager + DDQN behind the :class:`~hmp.hrl.interface.Agent` interface.
+
+    Args:
+        obs_dim: state size (8).
+        obs_low, obs_high: finite observation bounds used to scale network inputs (both or neither).
+        config: settings.
+        seed: seeds every network, buffer and exploration draw.
+    """
+
+    name = "mps"
+
+    def __init__(
+        self,
+        obs_dim: int = 8,
+        obs_low: np.ndarray | None = None,
+        obs_high: np.ndarray | None = None,
+        config: HierarchicalConfig = HierarchicalConfig(),
+        seed: int = 0,
+    ) -> None:
+        self.obs_dim = int(obs_dim)
+        self.obs_low = None if obs_low is None else np.asarray(obs_low, dtype=np.float32)
+        self.obs_high = None if obs_high is None else np.asarray(obs_high, dtype=np.float32)
+        self.config = config
+        self.seed = int(seed)
+        self.manager = MPManager(config.manager, config.chain, obs_dim, self.obs_low, self.obs_high, seed)
+        self.rng = np.random.default_rng(seed + 7)
+        self._upper_eps = config.upper_epsilon.make()
+        self._upper_eps_new = config.upper_epsilon_after_new_mp.make()
+        self._mp_eps = config.mp_epsilon.make()
+        self._fb_eps = config.fallback_epsilon.make()
+        self.gamma = config.manager.ddqn.gamma
+        # counters
+        self.epoch = 0  # learning episodes finished
+        self.step = 0  # learning env steps observed
+        self.n_decisions = 0  # exploring decisions of the DDQN (its epsilon counter)
+        self.decisions_at_new_mp: int | None = None
+        self.fallback_steps = 0  # exploring steps of the fallback (its epsilon counter)
+        self._reset_episode()
+
+    @classmethod
+    def from_env(cls, env, config: HierarchicalConfig = HierarchicalConfig(), seed: int = 0) -> HierarchicalAgent:
+        """Bounds from ``env.observation_space`` (must be finite)."""
+        space = env.observation_space
+        return cls(int(np.prod(space.shape)), space.low, space.high, config, seed)
+
+    # ------------------------------------------------------------------ conveniences
+    @property
+    def library(self) -> MPLibrary:
+        return self.manager.library
+
+    @property
+    def ddqn(self) -> DDQN | None:
+        return self.manager.ddqn
+
+    def set_stage(self, stage: str) -> None:
+        """Label recorded in the creation metadata of MPs made from now on."""
+        self.manager.stage = str(stage)
+
+    def _reset_episode(self) -> None:
+        self._cur = None  # None: nothing running; FALLBACK; or a library index
+        self._s0 = None
+        self._R = 0.0
+        self._k = 0
+        self._exec_states: list[np.ndarray] = []
+        self._pending = False  # act() was called and no observe() followed yet
+        self._cache = None  # (obs, inside, avail, covered) of the latest next_obs
+        self._rec = TrajectoryRecorder(self.obs_dim, 1)
+        self._ep = {"mps_used": [], "decisions": 0, "fallback_steps": 0, "mp_steps": 0, "return": 0.0,
+                    "interrupts": 0, "timeouts": 0, "terminations": 0}
+        self._episode_open = False
+
+    # ------------------------------------------------------------------ epsilon
+    def upper_epsilon(self) -> float:
+        eps = self._upper_eps(self.n_decisions)
+        if self.decisions_at_new_mp is not None:
+            eps = max(eps, self._upper_eps_new(self.n_decisions - self.decisions_at_new_mp))
+        return eps
+
+    def _evaluate(self, obs: np.ndarray):
+        c = self._cache
+        if c is not None and np.array_equal(c[0], obs):
+            return c[1], c[2], c[3]
+        inside, avail, covered = self.library.evaluate(obs)
+        self._cache = (obs.copy(), inside, avail, covered)
+        return inside, avail, covered
+
+    # ------------------------------------------------------------------ acting
+    def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
+        obs = np.asarray(obs, dtype=np.float32).reshape(self.obs_dim)
+        if self._pending:  # no observe() since the last act(): advance the running MP without learning
+            self._advance_unobserved(obs)
+        if self._cur is None:
+            self._decide(obs, explore)
+        if self._cur == FALLBACK:
+            eps = self._fb_eps(self.fallback_steps) if explore else 0.0
+            if explore:
+                self.fallback_steps += 1
+            action = self.manager.fallback.act(obs, eps, self.rng)
+        else:
+            option = self.library[self._cur]
+            eps = self._mp_eps(option.n_policy_steps) if explore else 0.0
+            if explore:
+                option.n_policy_steps += 1
+            action = option.policy.act(obs, eps, self.rng)
+        self._pending = True
+        return np.asarray(action, dtype=np.float32).reshape(1)
+
+    def _decide(self, obs: np.ndarray, explore: bool) -> None:
+        _, avail, _ = self._evaluate(obs)
+        if avail.any() and self.ddqn is not None:
+            eps = self.upper_epsilon() if explore else 0.0
+            idx = self.ddqn.act(obs, avail, eps, self.rng)
+            if explore:
+                self.n_decisions += 1
+            self._ep["decisions"] += 1
+            mp_id = self.library[idx].id
+            if mp_id not in self._ep["mps_used"]:
+                self._ep["mps_used"].append(mp_id)
+        else:
+            idx = FALLBACK
+        self._cur, self._s0, self._R, self._k = idx, obs.copy(), 0.0, 0
+        self._exec_states = []
+
+    def _end_reason(self, next_obs: np.ndarray, goal: bool, done: bool) -> str | None:
+        inside, avail, covered = self._evaluate(next_obs)
+        if self._cur == FALLBACK:
+            if done:
+                return "episode_end"
+            return "mp_available" if avail.any() else None
+        if goal:
+            return "goal"
+        if done:
+            return "episode_end"
+        if self.library.terminal_from_inside(self._cur, inside):
+            return "termination"
+        if self._k >= self.library[self._cur].timeout_steps:
+            return "timeout"
+        if self.config.interrupt_on_novel and not covered:
+            return "novel"
+        return None
+
+    def _advance_unobserved(self, obs: np.ndarray) -> None:
+        self._pending = False
+        if self._cur is None:
+            return
+        self._k += 1
+        reason = self._end_reason(obs, False, False)
+        if reason is not None:
+            self._cur = None
+
+    # ------------------------------------------------------------------ learning
+    def observe(self, obs, action, reward, next_obs, terminated, truncated, info) -> dict[str, float]:
+        obs = np.asarray(obs, dtype=np.float32).reshape(self.obs_dim)
+        next_obs = np.asarray(next_obs, dtype=np.float32).reshape(self.obs_dim)
+        a = np.asarray(action, dtype=np.float32).reshape(1)
+        r = float(reward)
+        terminated, truncated = bool(terminated), bool(truncated)
+        goal = bool(info.get("goal", False)) if info else False
+        done = terminated or truncated
+        cfg = self.config
+        mgr = self.manager
+        if self._cur is None:  # observe without act (e.g. replayed data): attribute it to a decision now
+            self._decide(obs, explore=False)
+        self._pending = False
+        self._episode_open = True
+        self._rec.append(obs, a, r, next_obs, terminated, goal)
+        self.step += 1
+        self._ep["return"] += r
+        metrics: dict[str, float] = {}
+
+        # 1) replay memories
+        mgr.fallback_buffer.add(obs, a, r, next_obs, terminated)
+        receivers: list[int] = [] if self._cur == FALLBACK else [self._cur]
+        if cfg.share_transitions and len(self.library):
+            inside, _, _ = self._evaluate(obs)
+            receivers += [int(j) for j in np.flatnonzero(inside) if int(j) != self._cur]
+        for j in receivers:
+            self.library[j].buffer.add(obs, a, r, next_obs, terminated)
+
+        # 2) learning (every ``update_every_steps`` env steps)
+        learn_now = self.step % cfg.update_every_steps == 0
+        fb = mgr.fallback
+        fb_learns = (cfg.fallback_update_mode == "always" or self._cur == FALLBACK
+                     or not self._evaluate(obs)[2])
+        if learn_now and fb_learns and len(mgr.fallback_buffer) >= max(fb.config.learning_starts, fb.config.batch_size):
+            for _ in range(cfg.fallback_updates_per_step):
+                m = fb.update(mgr.fallback_buffer.sample(fb.config.batch_size))
+            metrics["fallback_critic_loss"] = m["critic_loss"] if cfg.fallback_updates_per_step else 0.0
+        for j in receivers[: cfg.max_mp_updates_per_step] if learn_now else ():
+            o = self.library[j]
+            bs = o.policy.config.batch_size
+            if len(o.buffer) >= bs:
+                for _ in range(cfg.mp_updates_per_step):
+                    o.policy.update(o.buffer.sample(bs))
+        if learn_now and self.ddqn is not None and len(mgr.upper_buffer) >= max(self.ddqn.config.learning_starts, 1):
+            for _ in range(cfg.ddqn_updates_per_step):
+                m = self.ddqn.update(mgr.upper_buffer.sample(self.ddqn.config.batch_size))
+            metrics["ddqn_loss"] = m["loss"] if cfg.ddqn_updates_per_step else 0.0
+
+        # 3) SMDP bookkeeping of the running option
+        if self._cur == FALLBACK:
+            self._ep["fallback_steps"] += 1
+        else:
+            self._R += (self.gamma ** self._k) * r
+            self._exec_states.append(obs)
+            self._ep["mp_steps"] += 1
+        self._k += 1
+        metrics["option"] = float(self._cur)
+        reason = self._end_reason(next_obs, goal, done)
+        if reason is not None:
+            self._close_option(next_obs, terminated, truncated, goal, reason)
+        if done:
+            self._rec.truncated = truncated and not terminated
+            self._finish_episode()
+        return metrics
+
+    def _close_option(self, next_obs, terminated: bool, truncated: bool, goal: bool, reason: str) -> None:
+        idx = self._cur
+        self._cur = None
+        if idx == FALLBACK or idx is None:
+            return
+        option = self.library[idx]
+        option.stats.steps_executed += self._k
+        _, avail, _ = self._evaluate(next_obs)
+        self.manager.upper_buffer.add(self._s0, idx, self._R, next_obs, terminated, self._k,
+                                      np.zeros_like(avail) if terminated else avail)
+        if reason in ("goal", "termination"):
+            success = True
+            self._ep["terminations"] += 1
+        elif reason == "timeout" or (reason == "episode_end" and terminated and not goal):
+            success = False
+            self._ep["timeouts"] += int(reason == "timeout")
+        else:  # truncated episode, or interrupted by a novel state: no label
+            success = None
+            self._ep["interrupts"] += int(reason == "novel")
+        if success is not None:
+            self.manager.record_execution(option, np.asarray(self._exec_states), success, self.epoch, self.step)
+
+    def _finish_episode(self) -> dict:
+        traj = self._rec.finish()
+        n_before = self.manager.n_mps
+        summary = self.manager.end_episode(traj, self.epoch, self.step)
+        if self.manager.n_mps > n_before and n_before > 0:
+            self.decisions_at_new_mp = self.n_decisions
+        out = {
+            "epoch": self.epoch,
+            "n_mps": self.manager.n_mps,
+            "mps_used": list(self._ep["mps_used"]),
+            "decisions": self._ep["decisions"],
+            "fallback_steps": self._ep["fallback_steps"],
+            "mp_steps": self._ep["mp_steps"],
+            "mp_terminations": self._ep["terminations"],
+            "mp_timeouts": self._ep["timeouts"],
+            "mp_interrupts": self._ep["interrupts"],
+            "uncovered_steps": summary["uncovered_steps"],
+            "novel": summary["novel"],
+            "mps_added": summary["added"],
+            "mps_started": summary["started"],
+            "mps_discarded": summary["discarded"],
+            "chain_complete": summary["chain_complete"],
+            "gathering": summary["gathering"],
+            "upper_epsilon": self.upper_epsilon(),
+            "fallback_epsilon": self._fb_eps(self.fallback_steps),
+        }
+        self.epoch += 1
+        self._reset_episode()
+        self._last_episode = out
+        self._finished = True
+        return out
+
+    def end_episode(self) -> dict[str, Any]:
+        if self._episode_open:  # the caller stopped before terminated/truncated: close as truncated
+            self._close_option(self._rec._obs[-1] if self._rec._obs else np.zeros(self.obs_dim), False, True,
+                               False, "episode_end")
+            self._rec.truncated = True
+            return self._finish_episode()
+        if getattr(self, "_finished", False):  # observe() already finished it
+            self._finished = False
+            return self._last_episode
+        out = {  # an episode without observe() (evaluation)
+            "epoch": self.epoch,
+            "n_mps": self.manager.n_mps,
+            "mps_used": list(self._ep["mps_used"]),
+            "decisions": self._ep["decisions"],
+        }
+        self._reset_episode()
+        return out
+
+    # ------------------------------------------------------------------ inspection
+    def metrics(self) -> dict[str, Any]:
+        cur = self._cur
+        cur_id = -1 if cur is None or cur == FALLBACK else self.library[cur].id
+        g = self.manager.chain.gathering
+        return {
+            "n_mps": self.manager.n_mps,
+            "current_mp": cur_id,
+            "current_mp_name": "fallback" if cur == FALLBACK else ("none" if cur is None else self.library[cur].name),
+            "mps_used": list(self._ep["mps_used"]),
+            "epoch": self.epoch,
+            "step": self.step,
+            "chain_complete": self.manager.chain.complete,
+            "gathering": None if g is None else g.id,
+            "ddqn_actions": 0 if self.ddqn is None else self.ddqn.n_actions,
+            "upper_epsilon": self.upper_epsilon(),
+        }
+
+    # ------------------------------------------------------------------ persistence
+    def save(self, directory: str | Path, include_buffers: bool = False) -> None:
+        """Library, fallback, DDQN, counters (and, with ``include_buffers``, every replay memory)."""
+        d = Path(directory)
+        d.mkdir(parents=True, exist_ok=True)
+        mgr = self.manager
+        self.library.save(d / "library", include_buffers)
+        torch.save(mgr.fallback.state_dict(), d / "fallback.pt")
+        if self.ddqn is not None:
+            torch.save(self.ddqn.state_dict(), d / "ddqn.pt")
+        g = mgr.chain.gathering
+        gathering = save_option(g, d / "gathering", include_buffers) if g is not None else None
+        if include_buffers:
+            np.savez(d / "fallback_buffer.npz", **mgr.fallback_buffer.state_dict())
+            if mgr.upper_buffer is not None:
+                np.savez(d / "upper_buffer.npz", **mgr.upper_buffer.state_dict())
+        meta = {
+            "format": FORMAT,
+            "config": config_to_dict(self.config),
+            "obs_dim": self.obs_dim,
+            "obs_low": None if self.obs_low is None else self.obs_low.tolist(),
+            "obs_high": None if self.obs_high is None else self.obs_high.tolist(),
+            "seed": self.seed,
+            "counters": {"epoch": self.epoch, "step": self.step, "n_decisions": self.n_decisions,
+                         "decisions_at_new_mp": self.decisions_at_new_mp, "fallback_steps": self.fallback_steps},
+            "rng_state": self.rng.bit_generator.state,
+            "manager": mgr.state(),
+            "gathering": gathering,
+        }
+        (d / "agent.json").write_text(json.dumps(meta, indent=2, default=_json_default))
+
+    def save_checkpoint(self, directory: str | Path) -> None:
+        self.save(directory, include_buffers=True)
+
+    @classmethod
+    def load(cls, directory: str | Path) -> HierarchicalAgent:
+        d = Path(directory)
+        meta = json.loads((d / "agent.json").read_text())
+        if meta.get("format") != FORMAT:
+            raise ValueError(f"{d / 'agent.json'}: format {meta.get('format')!r}, expected {FORMAT!r}")
+        config = config_from_dict(HierarchicalConfig, meta["config"], "config")
+        low = None if meta["obs_low"] is None else np.asarray(meta["obs_low"], dtype=np.float32)
+        high = None if meta["obs_high"] is None else np.asarray(meta["obs_high"], dtype=np.float32)
+        agent = cls(int(meta["obs_dim"]), low, high, config, int(meta["seed"]))
+        mgr = agent.manager
+        lib = MPLibrary.load(d / "library")
+        lib.feature_map = mgr.chain.feature_map
+        for o in lib:
+            o.classifier.feature_map = mgr.chain.feature_map
+        mgr.library = lib
+        mgr.fallback.load_state_dict(torch.load(d / "fallback.pt", weights_only=True))
+        if (d / "ddqn.pt").exists():
+            sd = torch.load(d / "ddqn.pt", weights_only=True)
+            mgr.ddqn = DDQN(agent.obs_dim, int(sd["n_actions"]), config.manager.ddqn, low, high, seed=agent.seed + 3)
+            mgr.ddqn.load_state_dict(sd)
+            mgr.upper_buffer = mgr.ddqn.make_buffer(seed=agent.seed + 4)
+            if (d / "upper_buffer.npz").exists():
+                with np.load(d / "upper_buffer.npz") as z:
+                    mgr.upper_buffer.load_state_dict({k: z[k] for k in z.files})
+        if (d / "fallback_buffer.npz").exists():
+            with np.load(d / "fallback_buffer.npz") as z:
+                mgr.fallback_buffer.load_state_dict({k: z[k] for k in z.files})
+        mgr.load_state(meta["manager"])
+        if meta.get("gathering") is not None:
+            by_id = {o.id: o for o in lib}
+            g = load_option(meta["gathering"], d / "gathering", mgr.chain.feature_map, config.chain.classifier, by_id)
+            g.phase = Phase.GATHERING
+            mgr.chain.gathering = g
+        c = meta["counters"]
+        agent.epoch, agent.step = int(c["epoch"]), int(c["step"])
+        agent.n_decisions, agent.fallback_steps = int(c["n_decisions"]), int(c["fallback_steps"])
+        agent.decisions_at_new_mp = c["decisions_at_new_mp"]
+        agent.rng.bit_generator.state = meta["rng_state"]
+        return agent
+
+
+def _json_default(o):
+    if isinstance(o, (np.integer,)):
+        return int(o)
+    if isinstance(o, (np.floating,)):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON-serialisable: {type(o).__name__}")

@@ -1,0 +1,254 @@
+"""The MP library (paper II.A(1)): the executable motion primitives, in DDQN order, with persistence.
+
+Index ``i`` of an option in the library is its DDQN action (node) ``i``; options are only appended.
+
+Directory layout written by :meth:`MPLibrary.save` (no pickle anywhere)::
+
+    library.json              format, feature map, classifier config, one entry per MP: id, name,
+                              phase, termination, parent_id, timeout, creation metadata (epoch, step,
+                              stage, reason, kind, wall time), counters, DDPG constructor arguments
+    mp_<id>/classifier.npz    support vectors, dual coefficients, offset, threshold (InitiationClassifier)
+    mp_<id>/samples.npz       stored positive / negative samples
+    mp_<id>/policy.pt         DDPG.state_dict() (torch.save; loads with weights_only=True)
+    mp_<id>/buffer.npz        replay memory (only with include_buffers=True)
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from hmp.options._config import config_from_dict, config_to_dict
+from hmp.options.classifier import ClassifierConfig, InitiationClassifier
+from hmp.options.features import FeatureMap
+from hmp.options.option import CreationInfo, Option, OptionStats, Phase, TerminationKind
+from hmp.rl import DDPG, DDPGConfig, ReplayBuffer
+
+__all__ = ["MPLibrary", "save_option", "load_option"]
+
+FORMAT = "hmp.mplibrary/1"
+
+
+class MPLibrary:
+    """Ordered collection of executable options sharing one :class:`FeatureMap`."""
+
+    def __init__(self, feature_map: FeatureMap, classifier_config: ClassifierConfig = ClassifierConfig()) -> None:
+        self.feature_map = feature_map
+        self.classifier_config = classifier_config
+        self.options: list[Option] = []
+        self._index: dict[int, int] = {}  # option id -> library index
+
+    # ------------------------------------------------------------------ container
+    def add(self, option: Option) -> int:
+        """Append an executable option; returns its index (= its DDQN action)."""
+        if not option.executable:
+            raise ValueError(f"{option.name} is not executable (phase {option.phase.value}, not fitted)")
+        if option.id in self._index:
+            raise ValueError(f"an option with id {option.id} is already in the library")
+        self._index[option.id] = len(self.options)
+        self.options.append(option)
+        return len(self.options) - 1
+
+    def __len__(self) -> int:
+        return len(self.options)
+
+    def __iter__(self) -> Iterator[Option]:
+        return iter(self.options)
+
+    def __getitem__(self, index: int) -> Option:
+        return self.options[index]
+
+    def index_of(self, option: Option) -> int:
+        return self._index[option.id]
+
+    def by_id(self, option_id: int) -> Option:
+        return self.options[self._index[int(option_id)]]
+
+    # ------------------------------------------------------------------ sets
+    def inside(self, state: np.ndarray) -> np.ndarray:
+        """``(n,)`` bool: ``state`` in each option's initiation set (features computed once)."""
+        if not self.options:
+            return np.zeros(0, dtype=bool)
+        f = self.feature_map.one(state)
+        return np.fromiter((o.classifier.contains_features(f) for o in self.options), dtype=bool,
+                           count=len(self.options))
+
+    def terminal_from_inside(self, i: int, inside: np.ndarray) -> bool:
+        """Whether the state whose membership vector is ``inside`` is in option ``i``'s termination set
+        (the goal excluded: that is an event, not a state test)."""
+        o = self.options[i]
+        if o.termination is TerminationKind.PARENT:
+            j = self._index.get(o.parent.id)
+            return bool(inside[j]) if j is not None else False
+        if o.termination is TerminationKind.COVERED:
+            return bool(inside.any() and (inside.sum() - int(inside[i])) > 0)
+        return False
+
+    def evaluate(self, state: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+        """``(inside, available, covered)`` for one state: membership per option, the mask of options
+        that may start here (``s in I`` and ``s not in beta``), and whether any option covers ``s``."""
+        inside = self.inside(state)
+        avail = inside.copy()
+        for i in np.flatnonzero(inside):
+            if self.terminal_from_inside(int(i), inside):
+                avail[i] = False
+        return inside, avail, bool(inside.any())
+
+    def availability(self, state: np.ndarray) -> np.ndarray:
+        return self.evaluate(state)[1]
+
+    def covered(self, state: np.ndarray) -> bool:
+        return bool(self.inside(state).any())
+
+    def covered_batch(self, states: np.ndarray) -> np.ndarray:
+        """``(B,)`` bool, vectorised."""
+        states = np.asarray(states, dtype=np.float64).reshape(-1, 8)
+        out = np.zeros(len(states), dtype=bool)
+        if not self.options or not len(states):
+            return out
+        feats = self.feature_map(states)
+        for o in self.options:
+            out |= o.classifier._decision(feats) >= 0.0
+        return out
+
+    # ------------------------------------------------------------------ acting / inspection
+    def act(self, index: int, obs: np.ndarray) -> np.ndarray:
+        """Greedy action of option ``index``."""
+        return self.options[index].policy.act(obs, 0.0)
+
+    def describe(self) -> list[dict]:
+        """One row per MP (for a table): identity, phase, termination, when/why created, set size, use."""
+        rows = []
+        for i, o in enumerate(self.options):
+            st = o.stats
+            neg = o.negatives.data
+            neg_inside = float(o.classifier.predict(neg).mean()) if len(neg) else float("nan")
+            rows.append({
+                "index": i,
+                "id": o.id,
+                "name": o.name,
+                "phase": o.phase.value,
+                "termination": o.describe_termination(),
+                "kind": o.created.kind,
+                "created_epoch": o.created.epoch,
+                "created_step": o.created.step,
+                "stage": o.created.stage,
+                "reason": o.created.reason,
+                "classifier": o.classifier.mode,
+                "n_support": o.classifier.n_support,
+                "n_positives": len(o.positives),
+                "n_negatives": len(o.negatives),
+                "negatives_inside": neg_inside,
+                "executions": st.executions,
+                "success_rate": (st.successes / st.executions) if st.executions else float("nan"),
+                "steps_executed": st.steps_executed,
+                "ddpg_updates": o.policy.n_updates,
+                "init_gradient_steps": st.init_gradient_steps,
+            })
+        return rows
+
+    def table(self) -> str:
+        """:meth:`describe` as a Markdown table."""
+        rows = self.describe()
+        if not rows:
+            return "(empty MP library)"
+        cols = ["index", "name", "phase", "termination", "kind", "created_epoch", "reason", "n_support",
+                "n_positives", "executions", "success_rate"]
+        lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+        for r in rows:
+            vals = [f"{r[c]:.2f}" if isinstance(r[c], float) else str(r[c]) for c in cols]
+            lines.append("| " + " | ".join(vals) + " |")
+        return "\n".join(lines)
+
+    # ------------------------------------------------------------------ persistence
+    def save(self, directory: str | Path, include_buffers: bool = False) -> None:
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        entries = [save_option(o, directory / f"mp_{o.id:03d}", include_buffers) for o in self.options]
+        meta = {
+            "format": FORMAT,
+            "features": self.feature_map.to_dict(),
+            "classifier": config_to_dict(self.classifier_config),
+            "options": entries,
+        }
+        (directory / "library.json").write_text(json.dumps(meta, indent=2))
+
+    @classmethod
+    def load(cls, directory: str | Path, include_buffers: bool = True) -> MPLibrary:
+        directory = Path(directory)
+        meta = json.loads((directory / "library.json").read_text())
+        if meta.get("format") != FORMAT:
+            raise ValueError(f"{directory / 'library.json'}: format {meta.get('format')!r}, expected {FORMAT!r}")
+        fmap = FeatureMap.from_dict(meta["features"])
+        ccfg = config_from_dict(ClassifierConfig, meta["classifier"], "classifier")
+        lib = cls(fmap, ccfg)
+        by_id: dict[int, Option] = {}
+        for entry in meta["options"]:
+            o = load_option(entry, directory / f"mp_{int(entry['id']):03d}", fmap, ccfg, by_id, include_buffers)
+            by_id[o.id] = o
+            lib.add(o)
+        return lib
+
+
+def save_option(o: Option, directory: Path, include_buffers: bool = False) -> dict:
+    """Write one option's arrays and networks to ``directory``; returns its JSON entry."""
+    directory.mkdir(parents=True, exist_ok=True)
+    np.savez(directory / "classifier.npz", **o.classifier.state_dict())
+    np.savez(directory / "samples.npz", positives=o.positives.data, negatives=o.negatives.data,
+             positives_seen=o.positives.seen, negatives_seen=o.negatives.seen)
+    torch.save(o.policy.state_dict(), directory / "policy.pt")
+    if include_buffers:
+        np.savez(directory / "buffer.npz", **o.buffer.state_dict())
+    entry = o.metadata()
+    pol = o.policy
+    entry["policy_init"] = {
+        "obs_dim": pol.obs_dim,
+        "act_dim": pol.act_dim,
+        "config": config_to_dict(pol.config),
+        "seed": pol.seed,
+        "obs_low": None if pol.scaler is None else pol.scaler.low.tolist(),
+        "obs_high": None if pol.scaler is None else pol.scaler.high.tolist(),
+    }
+    entry["buffer_capacity"] = o.buffer.capacity
+    entry["max_samples"] = o.positives.cap
+    return entry
+
+
+def load_option(entry: dict, directory: Path, fmap: FeatureMap, ccfg: ClassifierConfig,
+                by_id: dict[int, Option], include_buffers: bool = True) -> Option:
+    """Rebuild an option from its JSON entry and ``directory`` (``by_id``: already loaded parents)."""
+    pi = entry["policy_init"]
+    low = None if pi["obs_low"] is None else np.asarray(pi["obs_low"], dtype=np.float32)
+    high = None if pi["obs_high"] is None else np.asarray(pi["obs_high"], dtype=np.float32)
+    policy = DDPG(int(pi["obs_dim"]), int(pi["act_dim"]), config_from_dict(DDPGConfig, pi["config"], "ddpg"),
+                  low, high, seed=int(pi["seed"]))
+    policy.load_state_dict(torch.load(directory / "policy.pt", weights_only=True))
+    clf = InitiationClassifier(fmap, ccfg)
+    with np.load(directory / "classifier.npz") as z:
+        clf.load_state_dict({k: z[k] for k in z.files})
+    buffer = ReplayBuffer(int(entry["buffer_capacity"]), policy.obs_dim, policy.act_dim)
+    if include_buffers and (directory / "buffer.npz").exists():
+        with np.load(directory / "buffer.npz") as z:
+            buffer.load_state_dict({k: z[k] for k in z.files})
+    parent_id = entry.get("parent_id")
+    parent = by_id.get(int(parent_id)) if parent_id is not None else None
+    if entry["termination"] == TerminationKind.PARENT.value and parent is None:
+        raise ValueError(f"{directory}: parent mp {parent_id} not found (parents must be saved first)")
+    created = CreationInfo(**entry["created"])
+    o = Option(
+        id=int(entry["id"]), classifier=clf, policy=policy, buffer=buffer,
+        termination=TerminationKind(entry["termination"]), parent=parent,
+        timeout_steps=int(entry["timeout_steps"]), created=created, phase=Phase(entry["phase"]),
+        name=entry["name"], max_samples=int(entry.get("max_samples", 2000)),
+    )
+    o.stats = OptionStats(**entry["stats"])
+    o.n_policy_steps = int(entry.get("n_policy_steps", 0))
+    with np.load(directory / "samples.npz") as z:
+        o.positives.set(z["positives"], int(z["positives_seen"]))
+        o.negatives.set(z["negatives"], int(z["negatives_seen"]))
+    return o
+

@@ -1,0 +1,58 @@
+"""Frozen-dataclass configs <-> plain dicts (JSON), with unknown keys as errors (DESIGN §8)."""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+from typing import Any
+
+__all__ = ["config_to_dict", "config_from_dict"]
+
+
+def config_to_dict(cfg: Any) -> dict:
+    """``dataclasses.asdict`` with tuples as lists (JSON-friendly)."""
+
+    def conv(v):
+        if isinstance(v, dict):
+            return {k: conv(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [conv(x) for x in v]
+        return v
+
+    return conv(dataclasses.asdict(cfg))
+
+
+def config_from_dict(cls: type, d: dict | None, where: str = "") -> Any:
+    """Build dataclass ``cls`` from ``d`` (overrides only; missing keys keep defaults).
+
+    Nested dataclass fields are built recursively; lists become tuples where the default is a tuple.
+    Raises ``ValueError`` naming the path of an unknown key.
+    """
+    if d is None:
+        return cls()
+    if dataclasses.is_dataclass(d) and isinstance(d, cls):
+        return d
+    if not isinstance(d, dict):
+        raise ValueError(f"{where or cls.__name__}: expected a mapping, got {type(d).__name__}")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(d) - set(fields))
+    if unknown:
+        raise ValueError(f"{where or cls.__name__}: unknown key(s) {unknown}; known: {sorted(fields)}")
+    kwargs = {}
+    for name, value in d.items():
+        typ = hints.get(name)
+        path = f"{where}.{name}" if where else name
+        if isinstance(typ, type) and dataclasses.is_dataclass(typ):
+            kwargs[name] = config_from_dict(typ, value, path)
+            continue
+        origin = typing.get_origin(typ)
+        if isinstance(value, list) and (origin is tuple or typ is tuple):
+            value = tuple(value)
+        elif isinstance(value, list):
+            f = fields[name]
+            default = f.default if f.default is not dataclasses.MISSING else None
+            if isinstance(default, tuple):
+                value = tuple(value)
+        kwargs[name] = value
+    return cls(**kwargs)

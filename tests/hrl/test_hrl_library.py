@@ -1,0 +1,72 @@
+import json
+import math
+
+import numpy as np
+
+from hmp.hrl import HierarchicalAgent, MPLibrary
+from hmp.options import PointMassRoadEnv, TerminationKind
+
+
+def probe_states(n=40, seed=0):
+    rng = np.random.default_rng(seed)
+    S = np.zeros((n, 8), np.float32)
+    S[:, 0] = rng.uniform(0, 30, n)
+    S[:, 3] = rng.uniform(0, 7, n)
+    S[:, 4] = S[:, 0] + 100
+    S[:, 7] = S[:, 3]
+    S[n // 2:, 4] = 18.0  # half with a crossing vehicle
+    S[n // 2:, 5] = rng.uniform(-20, 0, n - n // 2)
+    S[n // 2:, 6] = math.pi / 2
+    S[n // 2:, 7] = 4.0
+    return S
+
+
+def test_library_save_load_gives_identical_actions_and_sets(plain_agent_dir, tmp_path):
+    lib = MPLibrary.load(plain_agent_dir / "library")
+    assert len(lib) >= 2
+    lib.save(tmp_path / "again")
+    lib2 = MPLibrary.load(tmp_path / "again")
+    S = probe_states()
+    for i in range(len(lib)):
+        a1 = np.stack([lib.act(i, s) for s in S])
+        a2 = np.stack([lib2.act(i, s) for s in S])
+        np.testing.assert_array_equal(a1, a2)
+        np.testing.assert_array_equal(lib[i].classifier.predict(S), lib2[i].classifier.predict(S))
+    for s in S:
+        np.testing.assert_array_equal(lib.availability(s), lib2.availability(s))
+    # explicit chain structure survives: parents are Option objects again
+    for o in lib2:
+        if o.termination is TerminationKind.PARENT:
+            assert o.parent is lib2.by_id(o.parent.id)
+
+
+def test_library_metadata_and_describe(plain_agent_dir):
+    meta = json.loads((plain_agent_dir / "library" / "library.json").read_text())
+    assert meta["format"] == "hmp.mplibrary/1"
+    first = meta["options"][0]
+    assert first["termination"] == "goal" and first["created"]["kind"] == "chain"
+    assert {"epoch", "step", "reason", "stage", "wall_time"} <= set(first["created"])
+    lib = MPLibrary.load(plain_agent_dir / "library")
+    rows = lib.describe()
+    assert [r["index"] for r in rows] == list(range(len(lib)))
+    assert rows[0]["termination"] == "goal" and rows[1]["termination"] == f"I({lib[0].name})"
+    assert all(r["reason"] for r in rows)
+    assert "| index |" in lib.table()
+
+
+def test_agent_save_load_acts_identically(plain_agent_dir, tmp_path):
+    a1 = HierarchicalAgent.load(plain_agent_dir)
+    a1.save(tmp_path / "copy")
+    a2 = HierarchicalAgent.load(tmp_path / "copy")
+    env = PointMassRoadEnv(crossing_presence=0.5)
+    for seed in range(3):
+        obs, _ = env.reset(seed=seed)
+        for _ in range(300):
+            act1, act2 = a1.act(obs, explore=False), a2.act(obs, explore=False)
+            np.testing.assert_array_equal(act1, act2)
+            assert a1.metrics()["current_mp"] == a2.metrics()["current_mp"]
+            obs, _, term, trunc, _ = env.step(act1)
+            if term or trunc:
+                break
+        assert a1.end_episode()["mps_used"] == a2.end_episode()["mps_used"]
+    assert a2.manager.chain.complete and a2.ddqn.n_actions == len(a2.library)

@@ -1,0 +1,103 @@
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from hmp.hrl import HierarchicalAgent, MPManager, run_episode
+from hmp.hrl.quick import toy_config
+from hmp.options import CreationInfo, PointMassRoadEnv, TerminationKind, Trajectory
+
+
+def fitted_option(mgr, x0, x1, seed=0):
+    chain = mgr.chain
+    o = chain.new_option(TerminationKind.GOAL, None, CreationInfo(0, 0, "test", "chain"))
+    S = np.zeros((100, 8), np.float32)
+    S[:, 0] = np.random.default_rng(seed).uniform(x0, x1, 100)
+    S[:, 4] = S[:, 0] + 100
+    o.positives.add(S)
+    chain.initialise(o, None, 0)
+    return o
+
+
+def road_traj(x0=0.0, x1=30.0, n=60, vehicle=False):
+    obs = np.zeros((n + 1, 8), np.float32)
+    obs[:, 0] = np.linspace(x0, x1, n + 1)
+    obs[:, 3] = 5.0
+    obs[:, 4] = obs[:, 0] + 100
+    obs[:, 7] = 5.0
+    if vehicle:  # a crossing vehicle near the road
+        obs[:, 4], obs[:, 5], obs[:, 6], obs[:, 7] = 18.0, np.linspace(-15, 5, n + 1), math.pi / 2, 4.0
+    goal = np.zeros(n, bool)
+    return Trajectory(obs, np.zeros((n, 1), np.float32), np.zeros(n, np.float32), goal.copy(), goal)
+
+
+def test_ddqn_gains_a_node_per_mp_and_keeps_old_values():
+    mgr = MPManager(toy_config().manager, toy_config().chain, seed=0)
+    assert mgr.ddqn is None
+    o0 = fitted_option(mgr, 0, 15)
+    assert mgr.add_mp(o0) == 0 and mgr.ddqn.n_actions == 1 and mgr.upper_buffer.mask_dim == 1
+    s = road_traj().obs[:5]
+    q_before = mgr.ddqn.q_values_batch(s).copy()
+    o1 = fitted_option(mgr, 15, 30, seed=1)
+    assert mgr.add_mp(o1) == 1
+    assert mgr.ddqn.n_actions == 2 == mgr.n_mps and mgr.upper_buffer.mask_dim == 2
+    np.testing.assert_array_equal(mgr.ddqn.q_values_batch(s)[:, :1], q_before)
+    assert [e["event"] for e in mgr.events] == ["added", "added"]
+
+
+def test_novelty_is_debounced_and_needs_no_label():
+    mgr = MPManager(toy_config().manager, toy_config().chain, seed=0)
+    mgr.add_mp(fitted_option(mgr, -5, 35))
+    mgr.chain.complete = True
+    for ep in range(10):  # known situation: nothing starts
+        out = mgr.end_episode(road_traj(), ep, 0)
+        assert out["uncovered_steps"] < 10 and not out["novel"] and not out["started"]
+    noisy = road_traj(n=60)
+    noisy.obs[10:14, 4] = 25.0  # a few odd states (4 < novelty_min_steps)
+    for ep in range(10, 20):
+        assert not mgr.end_episode(noisy, ep, 0)["started"]
+    out = mgr.end_episode(road_traj(vehicle=True), 20, 0)  # one novel episode: not yet
+    assert out["novel"] and not out["started"]
+    out = mgr.end_episode(road_traj(vehicle=True), 21, 0)  # second (novelty_min_episodes = 2)
+    assert out["started"] and mgr.chain.gathering.created.kind == "novelty"
+    assert mgr.chain.gathering.termination is TerminationKind.COVERED
+    assert mgr.n_mps == 1  # not in the library before its classifier is fit
+
+
+def test_max_mps_caps_the_library():
+    cfg = toy_config()
+    mgr = MPManager(type(cfg.manager)(max_mps=1, ddqn=cfg.manager.ddqn, fallback=cfg.manager.fallback,
+                                      novelty_min_steps=10, novelty_min_episodes=1, novelty_window=2),
+                    cfg.chain, seed=0)
+    mgr.add_mp(fitted_option(mgr, -5, 35))
+    mgr.chain.complete = True
+    for ep in range(5):
+        assert not mgr.end_episode(road_traj(vehicle=True), ep, 0)["started"]
+    with pytest.raises(RuntimeError):
+        mgr.add_mp(fitted_option(mgr, 0, 1))
+
+
+def test_switching_on_a_vehicle_creates_a_new_mp_unchanged_creates_none(plain_agent_dir):
+    torch.manual_seed(0)
+    agent = HierarchicalAgent.load(plain_agent_dir)
+    n0 = agent.manager.n_mps
+    assert agent.ddqn.n_actions == n0
+    plain = PointMassRoadEnv()
+    for ep in range(8):  # situation unchanged: no MP created, none even started
+        m = run_episode(plain, agent, seed=20_000 + ep)
+        assert not m["mps_started"] and not m["mps_added"]
+    assert agent.manager.n_mps == n0 and agent.manager.chain.gathering is None
+    crossing = PointMassRoadEnv(crossing_presence=1.0)  # the manager is not told
+    for ep in range(15):
+        run_episode(crossing, agent, seed=30_000 + ep)
+        if agent.manager.n_mps > n0:
+            break
+    assert agent.manager.n_mps >= n0 + 1
+    assert agent.ddqn.n_actions == agent.manager.n_mps
+    new = agent.library[n0]
+    assert new.created.kind == "novelty" and new.created.reason.startswith("novelty")
+    # the new MP covers states with the crossing vehicle near, which the plain MPs do not
+    S = new.positives.data
+    assert new.classifier.predict(S).mean() > 0.9
+    assert not any(agent.library[i].classifier.predict(S).mean() > 0.5 for i in range(n0))
