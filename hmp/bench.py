@@ -92,3 +92,56 @@ def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0) -> dict:
     out["sb3_steps_per_s"] = 1e3 / out["sb3_step_ms"]
 
     return out
+
+
+def stage0_check(train_epochs: int = 80, eval_episodes: int = 20, seed: int = 0, method: str = "mps",
+                 progress=None) -> dict:
+    """Stage 0 (empty road) for ``train_epochs`` learning epochs, then ``eval_episodes`` greedy ones.
+
+    Returns the goal rate and mean speed of the greedy episodes, the number of MPs, whether the chain
+    covers the start state, and the wall time (DESIGN §5; issue: "reaches the goal at about 5 m/s")."""
+    import numpy as np
+    import torch
+
+    torch.set_num_threads(1)
+    from hmp.env import IntersectionEnv
+    from hmp.experiments.methods import make_agent
+
+    env = IntersectionEnv(presence=0.0)
+    agent = make_agent(method, env, seed)
+    agent.set_stage("stage0_empty")
+    t0 = time.perf_counter()
+    train_goals = []
+    for ep in range(train_epochs):
+        obs, _ = env.reset(seed=1000 * seed + ep)
+        while True:
+            a = agent.act(obs, explore=True)
+            nxt, r, term, trunc, info = env.step(a)
+            agent.observe(obs, a, r, nxt, term, trunc, info)
+            obs = nxt
+            if term or trunc:
+                break
+        m = agent.end_episode()
+        train_goals.append(info["goal"])
+        if progress:
+            progress(ep, info, m)
+    train_s = time.perf_counter() - t0
+    goals, speeds, steps = [], [], []
+    for ep in range(eval_episodes):
+        obs, _ = env.reset(seed=10_000 + ep)
+        v = []
+        while True:
+            obs, r, term, trunc, info = env.step(agent.act(obs, explore=False))
+            v.append(info["speed_mps"])
+            if term or trunc:
+                break
+        agent.end_episode()
+        goals.append(info["goal"])
+        speeds.append(float(np.mean(v)))
+        steps.append(info["step"])
+    env.close()
+    met = agent.metrics()
+    return {"train_epochs": train_epochs, "train_seconds": train_s, "train_goal_rate": float(np.mean(train_goals)),
+            "eval_goal_rate": float(np.mean(goals)), "eval_mean_speed_mps": float(np.mean(speeds)),
+            "eval_mean_steps": float(np.mean(steps)), "n_mps": met.get("n_mps", 0),
+            "chain_complete": met.get("chain_complete", None)}

@@ -62,6 +62,7 @@ app.command("eval")(_exp.evaluate)
 app.command()(_exp.reproduce)
 app.command()(_exp.table)
 app.command()(_exp.figures)
+app.add_typer(_exp.mps_app, name="mps")
 
 from hmp.replay.cli import replay_command as _replay  # noqa: E402
 
@@ -93,6 +94,27 @@ def bench_learn(steps: int = typer.Option(2000, min=100, help="Timed learning st
     typer.echo(f"(b) Stable-Baselines3 DDPG : {r['sb3_steps_per_s']:7.1f} steps/s ({r['sb3_step_ms']:.2f} ms)"
                f"  -> hmp is {r['hmp_steps_per_s'] / r['sb3_steps_per_s']:.2f}x")
     typer.echo("networks: actor/critic 400-300, batch 64, one update per env step, one thread, all subtasks present")
+    typer.echo(f"machine: {machine_line()}")
+
+
+@bench_app.command("stage0")
+def bench_stage0(epochs: int = typer.Option(80, min=1, help="Learning epochs on the empty road."),
+                 episodes: int = typer.Option(20, min=1, help="Greedy episodes after training."),
+                 seed: int = typer.Option(0), method: str = typer.Option("mps", help="mps, ddpg or qlearning")):
+    """Stage 0 check: learn on the empty road, then drive greedily; goal rate, speed and MPs."""
+    from hmp.bench import machine_line, stage0_check
+
+    def show(ep, info, m):
+        if (ep + 1) % 10 == 0:
+            typer.echo(f"  epoch {ep + 1}: {'goal' if info['goal'] else 'no goal'}, steps {info['step']}, "
+                       f"MPs {m.get('n_mps', 0)}", err=True)
+
+    r = stage0_check(epochs, episodes, seed, method, show)
+    typer.echo(f"stage 0, {method}, seed {seed}: {r['train_epochs']} learning epochs in {r['train_seconds']:.0f} s "
+               f"(goal in {100 * r['train_goal_rate']:.0f}% of them); MPs {r['n_mps']}, chain covers start: "
+               f"{r['chain_complete']}")
+    typer.echo(f"greedy: goal in {100 * r['eval_goal_rate']:.0f}% of {episodes} episodes, mean speed "
+               f"{r['eval_mean_speed_mps']:.2f} m/s, mean {r['eval_mean_steps']:.0f} steps")
     typer.echo(f"machine: {machine_line()}")
 
 

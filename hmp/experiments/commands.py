@@ -233,3 +233,53 @@ def figures(runs: Path = typer.Argument(..., help="Directory holding run directo
     except _errors() as exc:
         _fail(str(exc))
     typer.echo(f"figures written to {out}")
+
+
+mps_app = typer.Typer(no_args_is_help=True, help="List and inspect a motion-primitive library.")
+
+
+def _library_dir(path: Path) -> Path:
+    """A library directory, an agent directory, a checkpoint, or a run directory (its latest checkpoint)."""
+    from .rundir import Checkpoints
+
+    for cand in (path, path / "library", path / "agent" / "library"):
+        if (cand / "library.json").is_file():
+            return cand
+    if (path / "config.json").is_file():
+        latest = Checkpoints(path).latest()
+        if latest is not None and (latest / "agent" / "library" / "library.json").is_file():
+            return latest / "agent" / "library"
+        _fail(f"{path}: this run has no MP library (method is not mps, or no checkpoint yet)")
+    _fail(f"{path}: no MP library here (expected library.json, an agent directory or a run directory)")
+
+
+def _load_library(path: Path):
+    from hmp.hrl import MPLibrary
+
+    d = _library_dir(path)
+    try:
+        return MPLibrary.load(d, include_buffers=False), d
+    except typer.Exit:
+        raise
+    except Exception as exc:
+        _fail(f"{d}: corrupt MP library ({type(exc).__name__}: {exc})")
+
+
+@mps_app.command("list")
+def mps_list(path: Path = typer.Argument(..., help="Run directory, checkpoint, agent or library directory.")):
+    """One row per MP: phase, termination, when and why it was created, set size, use."""
+    lib, d = _load_library(path)
+    typer.echo(f"MP library {d}: {len(lib)} MP(s)\n")
+    typer.echo(lib.table())
+
+
+@mps_app.command("show")
+def mps_show(path: Path = typer.Argument(..., help="Run directory, checkpoint, agent or library directory."),
+             mp_id: int = typer.Argument(..., help="The MP's id (see `hmp mps list`).")):
+    """Everything recorded about one MP."""
+    lib, _ = _load_library(path)
+    rows = {r["id"]: r for r in lib.describe()}
+    if mp_id not in rows:
+        _fail(f"no MP with id {mp_id}; ids: {sorted(rows)}")
+    for k, v in rows[mp_id].items():
+        typer.echo(f"{k:>18}: {v}")
