@@ -187,10 +187,10 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
     t = table2(metrics)
     t.to_csv(out / "table2.csv", index=False)
     versions = sorted({json.loads((r / "config.json").read_text())["code_version"] for r in runs})
-    prov = (f"Produced by `hmp reproduce --profile {profile}` (runs under `{runs_root}`), code version(s) "
-            f"{', '.join(versions)}; {len(runs)} runs; table by `hmp table` on {time.strftime('%Y-%m-%d')}, "
-            f"machine: {machine_line()}" + (f"; sweep wall time {elapsed_s / 60:.1f} min with {jobs} {executor} job(s)."
-                                            if elapsed_s is not None else "."))
+    made_by = f"`hmp reproduce --profile {profile}`" if elapsed_s is not None else f"`hmp table {runs_root}`"
+    prov = (f"Produced by {made_by} from {len(runs)} runs under `{runs_root}`, code version(s) {', '.join(versions)}, "
+            f"on {time.strftime('%Y-%m-%d')}; machine: {machine_line()}"
+            + (f"; sweep wall time {elapsed_s / 60:.1f} min with {jobs} {executor} job(s)." if elapsed_s is not None else "."))
     (out / "table2.md").write_text(to_markdown(t, prov))
     _write_figures(metrics, runs, out)
     console.print(f"wrote {out / 'table2.md'}, {out / 'table2.csv'} and figures")
@@ -212,7 +212,7 @@ def table(runs: Path = typer.Argument(..., help="Directory holding run directori
           out: Optional[Path] = typer.Option(None, help="Where to write table2.md/csv and figures (default: RUNS/..)")):
     """Table II (Markdown + CSV) and Figs. 4-6 from saved run directories."""
     try:
-        _write_results(runs, out or runs.parent, "?" if out is None else out.name)
+        _write_results(runs, out or runs.parent, "")
     except typer.Exit:
         raise
     except _errors() as exc:

@@ -2,6 +2,7 @@
 
     <run>/config.json          method, seed, profile (resolved), scenario, code version, started
     <run>/metrics.csv          one row per epoch, appended and fsynced after every epoch
+    <run>/timing.csv           wall seconds per epoch (apart, so metrics.csv is identical for the same seed)
     <run>/checkpoints/LATEST   name of the newest complete checkpoint directory (replaced atomically)
     <run>/checkpoints/ckpt-<next epoch>/   agent state + runner.json
     <run>/episodes/*.npz       recorded episodes (hmp.replay format) for replay and Fig. 6

@@ -98,6 +98,8 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
             atomic_write_text(run_dir / "config.json", json.dumps(config, indent=2))
         (run_dir / "episodes").mkdir(exist_ok=True)
         writer = MetricsWriter(run_dir / "metrics.csv", metric_columns(env.subtask_names))
+        truncate_metrics(run_dir / "timing.csv", start)
+        timing = MetricsWriter(run_dir / "timing.csv", ["epoch", "wall_s"])  # kept apart: metrics stay deterministic
         ema, goals, done_epochs = None, 0, 0
         eval_start = profile.stage_start(profile.stages[-1].name)
         current_stage = None
@@ -111,10 +113,12 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
             recorder = None
             if not stage.learn and epoch - eval_start < profile.record_eval_episodes:
                 recorder = _recorder()
+            t_epoch = time.perf_counter()
             row = _run_epoch(env, agent, epoch_seed(seed, epoch), stage.learn, recorder, method,
                              run_dir / "episodes" / f"{method}_seed{seed}_epoch{epoch:05d}.npz")
             row.update(epoch=epoch, stage=stage.name, stage_epoch=stage_epoch)
             writer.append(row)
+            timing.append({"epoch": epoch, "wall_s": round(time.perf_counter() - t_epoch, 4)})
             ema = row["return"] if ema is None else 0.95 * ema + 0.05 * row["return"]
             goals += int(row["goal"])
             done_epochs += 1
@@ -125,8 +129,10 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
                 on_epoch(Progress(method, seed, stage.name, epoch + 1, profile.total_epochs, ema, goals / done_epochs))
             if stop_after is not None and done_epochs >= stop_after:
                 writer.close()
+                timing.close()
                 return run_dir
         writer.close()
+        timing.close()
         if end == profile.total_epochs:
             atomic_write_text(run_dir / "DONE", time.strftime("%Y-%m-%dT%H:%M:%S"))
         return run_dir
