@@ -94,8 +94,26 @@ def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0) -> dict:
     return out
 
 
+def _learn_epochs(env, agent, n: int, seed0: int, progress=None) -> list[dict]:
+    out = []
+    for ep in range(n):
+        obs, _ = env.reset(seed=seed0 + ep)
+        while True:
+            a = agent.act(obs, explore=True)
+            nxt, r, term, trunc, info = env.step(a)
+            agent.observe(obs, a, r, nxt, term, trunc, info)
+            obs = nxt
+            if term or trunc:
+                break
+        m = agent.end_episode()
+        out.append(info)
+        if progress:
+            progress(ep, info, m)
+    return out
+
+
 def stage0_check(train_epochs: int = 80, eval_episodes: int = 20, seed: int = 0, method: str = "mps",
-                 progress=None) -> dict:
+                 progress=None, then_epochs: int = 0) -> dict:
     """Stage 0 (empty road) for ``train_epochs`` learning epochs, then ``eval_episodes`` greedy ones.
 
     Returns the goal rate and mean speed of the greedy episodes, the number of MPs, whether the chain
@@ -111,20 +129,7 @@ def stage0_check(train_epochs: int = 80, eval_episodes: int = 20, seed: int = 0,
     agent = make_agent(method, env, seed)
     agent.set_stage("stage0_empty")
     t0 = time.perf_counter()
-    train_goals = []
-    for ep in range(train_epochs):
-        obs, _ = env.reset(seed=1000 * seed + ep)
-        while True:
-            a = agent.act(obs, explore=True)
-            nxt, r, term, trunc, info = env.step(a)
-            agent.observe(obs, a, r, nxt, term, trunc, info)
-            obs = nxt
-            if term or trunc:
-                break
-        m = agent.end_episode()
-        train_goals.append(info["goal"])
-        if progress:
-            progress(ep, info, m)
+    train_goals = [i["goal"] for i in _learn_epochs(env, agent, train_epochs, 1000 * seed, progress)]
     train_s = time.perf_counter() - t0
     goals, speeds, steps = [], [], []
     for ep in range(eval_episodes):
@@ -139,9 +144,22 @@ def stage0_check(train_epochs: int = 80, eval_episodes: int = 20, seed: int = 0,
         goals.append(info["goal"])
         speeds.append(float(np.mean(v)))
         steps.append(info["step"])
-    env.close()
     met = agent.metrics()
-    return {"train_epochs": train_epochs, "train_seconds": train_s, "train_goal_rate": float(np.mean(train_goals)),
+    manager = {}
+    if then_epochs:  # the MP manager: unchanged stage first, then the lane-change subtask switched on
+        before = agent.metrics()
+        _learn_epochs(env, agent, then_epochs, 50_000 + 1000 * seed)
+        unchanged = agent.metrics()
+        env.set_stage({"lane_change": 1.0})
+        agent.set_stage("stage1_lane_change")
+        _learn_epochs(env, agent, then_epochs, 60_000 + 1000 * seed)
+        switched = agent.metrics()
+        manager = {"mps_after_stage0": before.get("n_mps", 0), "ddqn_after_stage0": before.get("ddqn_actions", 0),
+                   "mps_after_unchanged": unchanged.get("n_mps", 0), "ddqn_after_unchanged": unchanged.get("ddqn_actions", 0),
+                   "mps_after_lane_change": switched.get("n_mps", 0),
+                   "ddqn_after_lane_change": switched.get("ddqn_actions", 0)}
+    env.close()
+    return {**manager, "train_epochs": train_epochs, "train_seconds": train_s, "train_goal_rate": float(np.mean(train_goals)),
             "eval_goal_rate": float(np.mean(goals)), "eval_mean_speed_mps": float(np.mean(speeds)),
             "eval_mean_steps": float(np.mean(steps)), "n_mps": met.get("n_mps", 0),
             "chain_complete": met.get("chain_complete", None)}

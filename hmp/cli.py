@@ -100,7 +100,9 @@ def bench_learn(steps: int = typer.Option(2000, min=100, help="Timed learning st
 @bench_app.command("stage0")
 def bench_stage0(epochs: int = typer.Option(80, min=1, help="Learning epochs on the empty road."),
                  episodes: int = typer.Option(20, min=1, help="Greedy episodes after training."),
-                 seed: int = typer.Option(0), method: str = typer.Option("mps", help="mps, ddpg or qlearning")):
+                 seed: int = typer.Option(0), method: str = typer.Option("mps", help="mps, ddpg or qlearning"),
+                 then: int = typer.Option(0, min=0, help="Then N more epochs unchanged and N with the lane-change "
+                                                         "subtask on, counting the MPs the manager creates.")):
     """Stage 0 check: learn on the empty road, then drive greedily; goal rate, speed and MPs."""
     from hmp.bench import machine_line, stage0_check
 
@@ -109,12 +111,17 @@ def bench_stage0(epochs: int = typer.Option(80, min=1, help="Learning epochs on 
             typer.echo(f"  epoch {ep + 1}: {'goal' if info['goal'] else 'no goal'}, steps {info['step']}, "
                        f"MPs {m.get('n_mps', 0)}", err=True)
 
-    r = stage0_check(epochs, episodes, seed, method, show)
+    r = stage0_check(epochs, episodes, seed, method, show, then)
     typer.echo(f"stage 0, {method}, seed {seed}: {r['train_epochs']} learning epochs in {r['train_seconds']:.0f} s "
                f"(goal in {100 * r['train_goal_rate']:.0f}% of them); MPs {r['n_mps']}, chain covers start: "
                f"{r['chain_complete']}")
     typer.echo(f"greedy: goal in {100 * r['eval_goal_rate']:.0f}% of {episodes} episodes, mean speed "
                f"{r['eval_mean_speed_mps']:.2f} m/s, mean {r['eval_mean_steps']:.0f} steps")
+    if then:
+        typer.echo(f"MP manager: after stage 0 {r['mps_after_stage0']} MPs (DDQN {r['ddqn_after_stage0']} outputs); "
+                   f"+{then} epochs unchanged: {r['mps_after_unchanged']} MPs (DDQN {r['ddqn_after_unchanged']}); "
+                   f"+{then} epochs with lane_change on: {r['mps_after_lane_change']} MPs "
+                   f"(DDQN {r['ddqn_after_lane_change']})")
     typer.echo(f"machine: {machine_line()}")
 
 

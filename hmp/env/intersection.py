@@ -126,6 +126,7 @@ class IntersectionEnv(gym.Env):
                                       speed, at_once, SUBTASK_COLORS[i % len(SUBTASK_COLORS)]))
             if moves and st.trigger_m is not None:
                 self._triggers.append((st.trigger_m, vid))
+        self._triggers.sort()
         self.bridge.reset(sumo_seed, host, others)
         self._episode = ep
         self._steps = 0
@@ -169,12 +170,10 @@ class IntersectionEnv(gym.Env):
 
     # --- helpers -------------------------------------------------------------------------------------
     def _check_triggers(self) -> None:
+        """Set off every waiting vehicle whose trigger point the host has passed (triggers sorted)."""
         s = self.bridge.host.s
-        while self._triggers and any(s >= t for t, _ in self._triggers):
-            for t, vid in list(self._triggers):
-                if s >= t:
-                    self.bridge.set_moving(vid, True)
-                    self._triggers.remove((t, vid))
+        while self._triggers and s >= self._triggers[0][0]:
+            self.bridge.set_moving(self._triggers.pop(0)[1], True)
 
     def _observe(self) -> np.ndarray:
         h = self.bridge.host
