@@ -113,3 +113,19 @@ def test_cli_bad_input_gets_one_clear_line(tmp_path, tiny):
     ckpt.write_bytes(ckpt.read_bytes()[:100])
     r = _cli("test", "--run", str(run))
     assert r.returncode == 2 and "corrupt checkpoint" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_mps_list_and_show_read_a_saved_library(tmp_path):
+    from hmp.hrl import HierarchicalAgent
+    from hmp.options.toy import PointMassRoadEnv
+
+    env = PointMassRoadEnv()
+    agent = HierarchicalAgent.from_env(env, seed=0)
+    agent.save(tmp_path / "agent")
+    r = _cli("mps", "list", str(tmp_path / "agent"))
+    assert r.returncode == 0 and "0 MP(s)" in r.stdout
+    r = _cli("mps", "show", str(tmp_path / "agent"), "3")
+    assert r.returncode == 2 and "no MP with id 3" in r.stderr
+    (tmp_path / "empty").mkdir()
+    r = _cli("mps", "list", str(tmp_path / "empty"))
+    assert r.returncode == 2 and "no MP library here" in r.stderr
