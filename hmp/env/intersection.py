@@ -222,8 +222,4 @@ class IntersectionEnv(gym.Env):
         return self._episode
 
 
-def make_env(**kwargs) -> IntersectionEnv:
-    return IntersectionEnv(**kwargs)
-
-
 __all__ = ["DEFAULT_SCENARIO", "EnvConfig", "IntersectionEnv"]

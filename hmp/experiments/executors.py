@@ -8,6 +8,7 @@ worker). A failed run is reported with its error and does not sink the sweep; re
 from __future__ import annotations
 
 import multiprocessing as mp
+import time
 import traceback
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -81,8 +82,6 @@ def run_pool(specs: list[RunSpec], profile: Profile, jobs: int, resume: bool = F
                 while not queue.empty():
                     on_progress(queue.get())
             if pending:
-                import time
-
                 time.sleep(0.2)
     if queue is not None:
         while not queue.empty():

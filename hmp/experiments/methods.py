@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from typing import Callable
-
 from .profile import METHODS
 
 
@@ -24,5 +22,3 @@ def make_agent(method: str, env, seed: int):
         return HierarchicalAgent.from_env(env, seed=seed)
     raise ValueError(f"unknown method {method!r}; known: {list(METHODS)}")
 
-
-FACTORIES: dict[str, Callable] = {m: make_agent for m in METHODS}

@@ -212,9 +212,6 @@ class SumoBridge:
     def vehicles(self) -> list[Vehicle]:
         return [self.host, *self.others]
 
-    def offroad_at(self, veh: Vehicle) -> bool:
-        return not self.area.footprint_on_road(*veh.box())
-
     def teleport(self, veh: Vehicle, x_m: float, y_m: float, yaw_rad: float) -> None:
         """Put a vehicle's rear axle somewhere (tests: push the host off the road, force a crash)."""
         veh.x, veh.y, veh.yaw = x_m, y_m, yaw_rad
