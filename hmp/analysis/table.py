@@ -27,13 +27,16 @@ class NoRunsError(FileNotFoundError):
     pass
 
 
-def find_runs(root: str | Path) -> list[Path]:
+def find_runs(root: str | Path, finished_only: bool = False) -> list[Path]:
+    """Run directories (config.json + metrics.csv) under ``root``; with ``finished_only`` those with DONE."""
     root = Path(root)
     if not root.is_dir():
         raise NoRunsError(f"{root}: no such directory")
-    runs = sorted(p.parent for p in root.rglob("config.json") if (p.parent / "metrics.csv").is_file())
+    runs = sorted(p.parent for p in root.rglob("config.json") if (p.parent / "metrics.csv").is_file()
+                  and (not finished_only or (p.parent / "DONE").is_file()))
     if not runs:
-        raise NoRunsError(f"{root}: no run directories (config.json + metrics.csv) under it")
+        raise NoRunsError(f"{root}: no {'finished ' if finished_only else ''}run directories (config.json + "
+                          f"metrics.csv{' + DONE' if finished_only else ''}) under it")
     return runs
 
 
@@ -103,7 +106,8 @@ def to_markdown(t: pd.DataFrame, provenance: str = "") -> str:
         return s + (f" (paper {_pct(r['paper'])})" if with_paper and not np.isnan(r["paper"]) else "")
 
     seeds = {m: int(t[t["method"] == m]["seeds"].iloc[0]) for m in methods}
-    head = "| | " + " | ".join(f"{METHOD_LABELS.get(m, m)} ({seeds[m]} seeds)" for m in methods) + " |"
+    head = "| | " + " | ".join(f"{METHOD_LABELS.get(m, m)} ({seeds[m]} seed{'s' if seeds[m] != 1 else ''})"
+                               for m in methods) + " |"
     sep = "|---" * (len(methods) + 1) + "|"
     lines = ["## Table II: success rates in evaluation (cumulative; mean [95% bootstrap CI] over seeds)", "",
              head, sep]

@@ -182,13 +182,13 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
 
 
     out.mkdir(parents=True, exist_ok=True)
-    runs = find_runs(runs_root)
+    runs = find_runs(runs_root, finished_only=True)  # Table II and figures from finished runs only
     metrics = load_metrics(runs)
     t = table2(metrics)
     t.to_csv(out / "table2.csv", index=False)
     versions = sorted({json.loads((r / "config.json").read_text())["code_version"] for r in runs})
     made_by = f"`hmp reproduce --profile {profile}`" if elapsed_s is not None else f"`hmp table {runs_root}`"
-    prov = (f"Produced by {made_by} from {len(runs)} runs under `{runs_root}`, code version(s) {', '.join(versions)}, "
+    prov = (f"Produced by {made_by} from {len(runs)} finished runs under `{runs_root}`, code version(s) {', '.join(versions)}, "
             f"on {time.strftime('%Y-%m-%d')}; machine: {machine_line()}"
             + (f"; sweep wall time {elapsed_s / 60:.1f} min with {jobs} {executor} job(s)." if elapsed_s is not None else "."))
     (out / "table2.md").write_text(to_markdown(t, prov))
@@ -225,7 +225,7 @@ def figures(runs: Path = typer.Argument(..., help="Directory holding run directo
     from hmp.analysis.table import find_runs, load_metrics
 
     try:
-        rs = find_runs(runs)
+        rs = find_runs(runs, finished_only=True)
         out.mkdir(parents=True, exist_ok=True)
         _write_figures(load_metrics(rs), rs, out)
     except typer.Exit:
