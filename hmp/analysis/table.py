@@ -41,9 +41,15 @@ def find_runs(root: str | Path, finished_only: bool = False) -> list[Path]:
 
 
 def load_metrics(runs: list[Path]) -> pd.DataFrame:
-    frames = []
+    """All runs' metrics in one table with ``method`` and ``seed`` columns; two runs of the same
+    (method, seed) are an error (they would be averaged as if they were one)."""
+    frames, seen = [], {}
     for r in runs:
         cfg = json.loads((r / "config.json").read_text())
+        key = (cfg["method"], int(cfg["seed"]))
+        if key in seen:
+            raise ValueError(f"two runs of {key[0]} seed {key[1]}: {seen[key]} and {r}; point at one sweep")
+        seen[key] = r
         df = pd.read_csv(r / "metrics.csv")
         df["method"], df["seed"] = cfg["method"], int(cfg["seed"])
         frames.append(df)
