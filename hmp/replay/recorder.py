@@ -27,7 +27,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from .episode import POSE_FIELDS, EpisodeRecord, file_sha256
+from .episode import POSE_FIELDS, EpisodeRecord, _json_roundtrip, file_sha256
 
 _SHA_CACHE: dict[tuple[str, int, int], str] = {}
 
@@ -100,7 +100,7 @@ class EpisodeRecorder:
                       "method": str(method or ""),
                       "step_length_s": float(getattr(getattr(getattr(u, "config", None), "bridge", None),
                                                      "step_length_s", 0.1)),
-                      "episode_spec": _plain(getattr(u, "episode_spec", {}) or {}), "extra": _plain(extra)}
+                      "episode_spec": _json_roundtrip(getattr(u, "episode_spec", {}) or {}), "extra": _json_roundtrip(extra)}
         geom = getattr(getattr(getattr(u, "config", None), "bridge", None), "geometry", None)
         if geom is not None:
             self._meta.update(vehicle_length_m=float(geom.length_m), vehicle_width_m=float(geom.width_m))
@@ -176,19 +176,6 @@ def _mp_column(ids: list[Any]) -> np.ndarray:
     return np.array(["" if i is None else str(i) for i in ids], dtype=str)
 
 
-def _plain(o: Any) -> Any:
-    """JSON-friendly copy (numpy scalars to Python, paths to str)."""
-    if isinstance(o, dict):
-        return {str(k): _plain(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_plain(v) for v in o]
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, os.PathLike):
-        return os.fspath(o)
-    return o
 
 
 class RecordEpisode(gym.Wrapper):
