@@ -46,7 +46,6 @@ def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0) -> dict:
     """Steps/s of one env step + one DDPG update (Table I nets, batch 64, one update per env step), beside
     (a) the bare DDPG update on the same networks and (b) Stable-Baselines3's DDPG with the same network
     sizes, batch size and update ratio on the same env, all in this process on one thread."""
-    import numpy as np
     import torch
 
     torch.set_num_threads(1)

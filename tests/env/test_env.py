@@ -7,8 +7,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-import hmp.env  # registers hmp/Intersection-v0
-from hmp.env import ENV_ID, EnvConfig
+from hmp.env import ENV_ID, EnvConfig  # importing hmp.env registers hmp/Intersection-v0
 
 SUBTASKS = ("lane_change", "left_turn", "u_turn")
 
@@ -99,7 +98,7 @@ def test_nan_action_rejected_and_out_of_range_clipped(make_env):
     for bad in ([float("nan")], [float("inf")], [0.1, 0.2]):
         with pytest.raises(ValueError, match="finite number"):
             env.step(bad)
-    o_big, *_ = (env.reset(seed=1), None)
+    env.reset(seed=1)
     big = [env.step([5.0])[0] for _ in range(10)]
     env.reset(seed=1)
     one = [env.step([1.0])[0] for _ in range(10)]
