@@ -32,7 +32,7 @@ from torch import nn
 
 from hmp.rl.buffer import Batch, ReplayBuffer, TensorBatch, as_tensors
 from hmp.rl.networks import DDPG_FINAL_INIT, Actor, Critic
-from hmp.rl.scaling import BoxScaler
+from hmp.rl.scaling import BoxScaler, make_scaler
 
 __all__ = ["DDPGConfig", "DDPG", "soft_update", "hard_update", "seeded_init", "make_adam"]
 
@@ -139,15 +139,11 @@ class DDPG:
         obs_high: np.ndarray | None = None,
         seed: int = 0,
     ) -> None:
-        if (obs_low is None) != (obs_high is None):
-            raise ValueError("give both obs_low and obs_high, or neither")
         self.obs_dim = int(obs_dim)
         self.act_dim = int(act_dim)
         self.config = config
         self.seed = int(seed)
-        self.scaler = None if obs_low is None else BoxScaler(obs_low, obs_high)
-        if self.scaler is not None and self.scaler.dim != self.obs_dim:
-            raise ValueError(f"obs bounds have dim {self.scaler.dim}, obs_dim is {self.obs_dim}")
+        self.scaler = make_scaler(self.obs_dim, obs_low, obs_high)
         with seeded_init(self.seed):
             self.actor = Actor(self.obs_dim, self.act_dim, config.actor_hidden, final_init=config.final_init)
             self.critic = Critic(self.obs_dim, self.act_dim, config.critic_hidden, final_init=config.final_init)

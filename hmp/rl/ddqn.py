@@ -31,7 +31,7 @@ from torch import nn
 from hmp.rl.buffer import Batch, ReplayBuffer, TensorBatch, as_tensors
 from hmp.rl.ddpg import make_adam, seeded_init, soft_update
 from hmp.rl.networks import QNetwork
-from hmp.rl.scaling import BoxScaler
+from hmp.rl.scaling import BoxScaler, make_scaler
 
 __all__ = ["DDQNConfig", "DDQN"]
 
@@ -75,16 +75,12 @@ class DDQN:
         obs_high: np.ndarray | None = None,
         seed: int = 0,
     ) -> None:
-        if (obs_low is None) != (obs_high is None):
-            raise ValueError("give both obs_low and obs_high, or neither")
         if config.loss not in ("mse", "huber"):
             raise ValueError(f"DDQNConfig.loss must be 'mse' or 'huber', got {config.loss!r}")
         self.obs_dim = int(obs_dim)
         self.config = config
         self.seed = int(seed)
-        self.scaler = None if obs_low is None else BoxScaler(obs_low, obs_high)
-        if self.scaler is not None and self.scaler.dim != self.obs_dim:
-            raise ValueError(f"obs bounds have dim {self.scaler.dim}, obs_dim is {self.obs_dim}")
+        self.scaler = make_scaler(self.obs_dim, obs_low, obs_high)
         self._build(int(n_actions))
         self.rng = np.random.default_rng(self.seed)
         self.n_updates = 0

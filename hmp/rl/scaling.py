@@ -83,3 +83,16 @@ class BoxScaler:
 
     def __repr__(self) -> str:
         return f"BoxScaler(dim={self.dim}, clip={self.clip})"
+
+
+def make_scaler(obs_dim: int, obs_low, obs_high) -> "BoxScaler | None":
+    """The learners' input scaler: ``None`` when both bounds are ``None``; both or neither must be given,
+    and their size must be ``obs_dim``."""
+    if (obs_low is None) != (obs_high is None):
+        raise ValueError("give both obs_low and obs_high, or neither")
+    if obs_low is None:
+        return None
+    scaler = BoxScaler(obs_low, obs_high)
+    if scaler.dim != obs_dim:
+        raise ValueError(f"obs bounds have dim {scaler.dim}, obs_dim is {obs_dim}")
+    return scaler
