@@ -165,16 +165,12 @@ class DDPG:
         return ReplayBuffer(self.config.buffer_size, self.obs_dim, self.act_dim, seed=seed)
 
     # ------------------------------------------------------------------ acting
-    @torch.no_grad()
+    @torch.inference_mode()
     def act_batch(self, obs: np.ndarray) -> np.ndarray:
-        """Greedy actions ``(B, obs_dim) -> (B, act_dim)`` float32 in [-1, 1] (actor in eval mode)."""
-        x = torch.as_tensor(np.asarray(obs, dtype=np.float32).reshape(-1, self.obs_dim))
-        was_training = self.actor.training
-        self.actor.eval()
-        try:
-            return self.actor(self._scale(x)).numpy()
-        finally:
-            self.actor.train(was_training)
+        """Greedy actions ``(B, obs_dim) -> (B, act_dim)`` float32 in [-1, 1] (BatchNorm running stats,
+        as in eval mode; the actor's train/eval mode is left as it is)."""
+        x = torch.from_numpy(np.ascontiguousarray(obs, dtype=np.float32).reshape(-1, self.obs_dim))
+        return self.actor.forward_running_stats(self._scale(x)).numpy()
 
     def act(self, obs: np.ndarray, epsilon: float = 0.0, rng: np.random.Generator | None = None) -> np.ndarray:
         """Epsilon-greedy action ``(act_dim,)`` float32 in [-1, 1] (paper II.E(2)).

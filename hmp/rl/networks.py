@@ -11,8 +11,9 @@ Shapes: ``obs`` is ``(B, obs_dim)`` float32 (already scaled, see :mod:`hmp.rl.sc
 
 BatchNorm and train/eval mode: the actor's BatchNorm layers normalise with the batch statistics in
 train mode (used for gradient steps, batch >= 2) and with the running statistics in eval mode (used to
-act, any batch size including 1). :class:`hmp.rl.ddpg.DDPG` switches the mode itself; code that calls
-an :class:`Actor` directly on a single observation must call ``actor.eval()`` first.
+act, any batch size including 1). :class:`hmp.rl.ddpg.DDPG` acts through
+:meth:`Actor.forward_running_stats`, which is eval mode without switching modes; code that calls an
+:class:`Actor` directly on a single observation must call ``actor.eval()`` first.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 __all__ = ["Actor", "Critic", "QNetwork", "mlp"]
@@ -80,6 +82,22 @@ class Actor(nn.Module):
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         """``(B, obs_dim) -> (B, act_dim)`` in [-1, 1]."""
         return torch.tanh(self.net(obs))
+
+    def forward_running_stats(self, obs: torch.Tensor) -> torch.Tensor:
+        """:meth:`forward` as in eval mode (BatchNorm with its running statistics), whatever the mode.
+
+        The same kernels as ``self.eval(); self(obs)`` (bit-identical, tested), without switching the
+        mode of every submodule and back: acting on one observation per env step takes half the time.
+        Call it under ``torch.no_grad()`` / ``torch.inference_mode()``; it updates no statistics.
+        """
+        x = obs
+        for layer in self.net:
+            if isinstance(layer, nn.BatchNorm1d):
+                x = F.batch_norm(x, layer.running_mean, layer.running_var, layer.weight, layer.bias,
+                                 training=False, momentum=0.0, eps=layer.eps)
+            else:
+                x = layer(x)
+        return torch.tanh(x)
 
 
 class Critic(nn.Module):

@@ -48,6 +48,23 @@ def test_actor_batch_one_in_act_uses_running_stats():
         agent.actor.train()(torch.zeros(1, 3))
 
 
+def test_forward_running_stats_is_bit_identical_to_eval_mode():
+    torch.manual_seed(0)
+    actor = Actor(8, 1, (400, 300))
+    for _ in range(5):  # move the running statistics away from (0, 1)
+        actor.train()(torch.randn(64, 8) * 3 + 1)
+    stats = [t.clone() for t in (actor.net[2].running_mean, actor.net[5].running_var)]
+    x = torch.randn(17, 8) * 3
+    with torch.no_grad():
+        fast = actor.forward_running_stats(x)  # actor is in train mode here
+        assert actor.training
+        reference = actor.eval()(x)
+    assert torch.equal(fast, reference)
+    assert torch.equal(actor.net[2].running_mean, stats[0]) and torch.equal(actor.net[5].running_var, stats[1])
+    with torch.no_grad():  # a batch of one (acting), against eval mode on the same batch of one
+        assert torch.equal(actor.forward_running_stats(x[:1]), actor.eval()(x[:1]))
+
+
 def test_act_epsilon_one_is_uniform_random_and_zero_is_greedy():
     agent = DDPG(2, 1, seed=0)
     obs = np.zeros(2, dtype=np.float32)
