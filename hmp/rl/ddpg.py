@@ -34,7 +34,7 @@ from hmp.rl.buffer import Batch, ReplayBuffer, TensorBatch, as_tensors
 from hmp.rl.networks import DDPG_FINAL_INIT, Actor, Critic
 from hmp.rl.scaling import BoxScaler, make_scaler
 
-__all__ = ["DDPGConfig", "DDPG", "soft_update", "hard_update", "seeded_init", "make_adam"]
+__all__ = ["DDPGConfig", "DDPG", "SoftUpdate", "soft_update", "hard_update", "seeded_init", "make_adam"]
 
 
 @dataclass(frozen=True)
@@ -55,27 +55,40 @@ class DDPGConfig:
     final_init: float | None = DDPG_FINAL_INIT  # not in the paper; U(-3e-3, 3e-3) output layers (Lillicrap)
 
 
-@torch.no_grad()
-def soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:
-    """Polyak update, eq. 5: ``target <- tau * source + (1 - tau) * target`` in place.
+class SoftUpdate:
+    """Polyak update, eq. 5, of a fixed ``(target, source)`` pair: ``target <- tau * source + (1 - tau)
+    * target`` in place, as ``target * (1 - tau) + tau * source`` in the parameters' dtype.
 
-    Applies to every parameter and to every floating-point buffer (BatchNorm running mean/var); integer
-    buffers (``num_batches_tracked``) are copied. Computed as ``target * (1 - tau) + tau * source``
-    in the parameters' dtype. ``target`` and ``source`` must have the same architecture.
+    Covers every parameter and every floating-point buffer (BatchNorm running mean/var); integer
+    buffers (``num_batches_tracked``) are copied. The tensor lists are collected once, at construction
+    (walking the module tree on every update cost ~5% of a learning step); build a new one when a module
+    replaces a parameter (as :meth:`hmp.rl.networks.QNetwork.grow` does).
     """
-    t_params = list(target.parameters())
-    s_params = list(source.parameters())
-    if len(t_params) != len(s_params):
-        raise ValueError("soft_update: target and source have different parameter lists")
-    t_float = [b for b in target.buffers() if b.is_floating_point()]
-    s_float = [b for b in source.buffers() if b.is_floating_point()]
-    t_all, s_all = t_params + t_float, s_params + s_float
-    if t_all:
-        torch._foreach_mul_(t_all, 1.0 - tau)
-        torch._foreach_add_(t_all, s_all, alpha=tau)
-    for tb, sb in zip(target.buffers(), source.buffers(), strict=True):
-        if not tb.is_floating_point():
+
+    def __init__(self, target: nn.Module, source: nn.Module) -> None:
+        t_params, s_params = list(target.parameters()), list(source.parameters())
+        if len(t_params) != len(s_params):
+            raise ValueError("soft_update: target and source have different parameter lists")
+        t_buf, s_buf = list(target.buffers()), list(source.buffers())
+        if len(t_buf) != len(s_buf):
+            raise ValueError("soft_update: target and source have different buffers")
+        self.t_all = t_params + [b for b in t_buf if b.is_floating_point()]
+        self.s_all = s_params + [b for b in s_buf if b.is_floating_point()]
+        self.t_int = [b for b in t_buf if not b.is_floating_point()]
+        self.s_int = [b for b in s_buf if not b.is_floating_point()]
+
+    @torch.no_grad()
+    def __call__(self, tau: float) -> None:
+        if self.t_all:
+            torch._foreach_mul_(self.t_all, 1.0 - tau)
+            torch._foreach_add_(self.t_all, self.s_all, alpha=tau)
+        for tb, sb in zip(self.t_int, self.s_int):
             tb.copy_(sb)
+
+
+def soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:
+    """One Polyak update (eq. 5) of ``target`` towards ``source``: :class:`SoftUpdate` for one call."""
+    SoftUpdate(target, source)(tau)
 
 
 @torch.no_grad()
@@ -155,6 +168,9 @@ class DDPG:
         self.critic_optimizer = make_adam(self.critic.parameters(), config.critic_lr, config.critic_weight_decay)
         self.rng = np.random.default_rng(self.seed)
         self.n_updates = 0
+        self._critic_params = list(self.critic.parameters())  # frozen during the actor step
+        self._soft_critic = SoftUpdate(self.critic_target, self.critic)
+        self._soft_actor = SoftUpdate(self.actor_target, self.actor)
 
     # ------------------------------------------------------------------ helpers
     def _scale(self, obs: torch.Tensor) -> torch.Tensor:
@@ -219,7 +235,7 @@ class DDPG:
 
         # Actor: ascend Q(s, pi(s)) (eq. 4); the critic is frozen for this pass (no weight grads).
         self.actor.train()
-        critic_params = list(self.critic.parameters())
+        critic_params = self._critic_params
         for p in critic_params:
             p.requires_grad_(False)
         try:
@@ -233,8 +249,8 @@ class DDPG:
             nn.utils.clip_grad_norm_(self.actor.parameters(), cfg.max_grad_norm)
         self.actor_optimizer.step()
 
-        soft_update(self.critic_target, self.critic, cfg.tau)
-        soft_update(self.actor_target, self.actor, cfg.tau)
+        self._soft_critic(cfg.tau)
+        self._soft_actor(cfg.tau)
         self.n_updates += 1
         return {
             "critic_loss": critic_loss.item(),
