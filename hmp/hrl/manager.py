@@ -27,14 +27,18 @@ When a new MP is started (:meth:`MPManager.end_episode`, at episode ends; one MP
 
 Why this separates the intersection's subtasks: stage-0 MPs were fit on states whose "other vehicle" is
 the virtual one 100 m ahead (relative features clipped to 50 m straight ahead, zero relative speed;
-:mod:`hmp.options.features`). A real vehicle within ~30-40 m, or any vehicle with a different heading
-or speed, is several RBF length scales away from every stage-0 sample, so those states are uncovered,
-episode after episode, while the subtask is on.
+:mod:`hmp.options.features`). A real vehicle within ~20 m is several RBF length scales away from every
+stage-0 sample, so those states are uncovered, episode after episode, while the subtask is on. One
+farther than 35 m is faded into "nothing near" and changes nothing: the approach to an interaction is
+still the stage-0 chain's business.
 
 A new MP enters the library (and the DDQN) only when its classifier is fit, i.e. after ``N`` positives
 from ``min_hits`` episodes (or ``min_fit_samples`` by ``max_gathering_episodes``); a gathering MP that
 gets neither is discarded. ``max_mps`` caps the library. The novelty window is cleared when an MP is
-added or started, so each decision sees fresh evidence.
+added or started, so each decision sees fresh evidence, and after an MP is added the test rests for
+``novelty_cooldown_episodes`` episodes: the decision layer first learns to use the new MP (its
+epsilon is raised for it) before the manager judges what is still uncovered. Without the rest the
+runs of 2026-12-13 added a novelty MP every 5-20 episodes of stage 1 until the cap.
 """
 
 from __future__ import annotations
@@ -60,6 +64,7 @@ class ManagerConfig:
     novelty_min_steps: int = 15  # uncovered states for an episode to count as novel (1.5 s)
     novelty_min_episodes: int = 3  # novel episodes in the window that start a new MP
     novelty_window: int = 10  # episodes
+    novelty_cooldown_episodes: int = 30  # after an MP is added, episodes before the novelty test runs again
     ddqn: DDQNConfig = field(default_factory=DDQNConfig)  # decision layer (Table I)
     fallback: DDPGConfig = field(default_factory=DDPGConfig)  # global option / explorer (Table I nets)
 
@@ -70,6 +75,8 @@ class ManagerConfig:
             raise ValueError("ManagerConfig: need 1 <= novelty_min_episodes <= novelty_window")
         if self.novelty_min_steps < 1:
             raise ValueError("ManagerConfig.novelty_min_steps must be >= 1")
+        if self.novelty_cooldown_episodes < 0:
+            raise ValueError("ManagerConfig.novelty_cooldown_episodes must be >= 0")
 
 
 class MPManager:
@@ -107,6 +114,7 @@ class MPManager:
         self.n_started = 0  # MPs begun (gathering)
         self.n_added = 0  # MPs added to the library
         self.n_discarded = 0
+        self.cooldown_left = 0  # episodes until the novelty test runs again (novelty_cooldown_episodes)
         self.events: list[dict] = []  # every start / add / discard / phase change, with epoch and step
 
     # ------------------------------------------------------------------ the covered / new decision
@@ -158,6 +166,7 @@ class MPManager:
         assert self.ddqn.n_actions == self.n_mps
         self.n_added += 1
         self.window.clear()
+        self.cooldown_left = self.config.novelty_cooldown_episodes
         self._event("added", option, epoch, step, index=index)
         return index
 
@@ -184,6 +193,8 @@ class MPManager:
             self.window.clear()
             self.events.append({"event": "chain_complete", "epoch": int(epoch), "step": int(step),
                                 "n_mps": self.n_mps, "stage": self.stage})
+        elif self.chain.complete and self.chain.gathering is None and self.cooldown_left > 0:
+            self.cooldown_left -= 1
         elif self.chain.complete and self.chain.gathering is None:
             novel = uncovered >= cfg.novelty_min_steps
             self.window.append(novel)
@@ -245,6 +256,7 @@ class MPManager:
             "n_added": self.n_added,
             "n_discarded": self.n_discarded,
             "window": [bool(x) for x in self.window],
+            "cooldown_left": self.cooldown_left,
             "stage": self.stage,
             "events": self.events,
             "chain_complete": self.chain.complete,
@@ -258,6 +270,7 @@ class MPManager:
         self.n_added = int(d["n_added"])
         self.n_discarded = int(d["n_discarded"])
         self.window = deque((bool(x) for x in d["window"]), maxlen=self.config.novelty_window)
+        self.cooldown_left = int(d.get("cooldown_left", 0))
         self.stage = str(d.get("stage", ""))
         self.events = list(d.get("events", []))
         self.chain.complete = bool(d["chain_complete"])

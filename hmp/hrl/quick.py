@@ -4,7 +4,7 @@
 Differences from the defaults (which are the paper's Table I and the intersection's chain settings):
 32-32 networks, actor lr 1e-3, 200 warm-up transitions, K = 50 steps, N = 60 positives from 2
 episodes, 40 initialisation steps, position features at 5 m per unit (the road is 30 m), novelty
-after 2 of 5 episodes with >= 10 uncovered states.
+after 2 of 5 episodes with >= 10 uncovered states, and no rest after an MP is added.
 """
 
 from __future__ import annotations
@@ -29,7 +29,8 @@ def toy_config(**chain_overrides) -> HierarchicalConfig:
     return HierarchicalConfig(
         chain=ChainConfig(**chain),
         manager=ManagerConfig(fallback=small, ddqn=DDQNConfig(hidden=(32, 32), learning_starts=32, buffer_size=5_000),
-                              novelty_min_steps=10, novelty_min_episodes=2, novelty_window=5, max_mps=10),
+                              novelty_min_steps=10, novelty_min_episodes=2, novelty_window=5, max_mps=10,
+                              novelty_cooldown_episodes=0),
         fallback_epsilon=EpsilonConfig("linear", 0.3, 0.05, 3_000),
         upper_epsilon=EpsilonConfig("linear", 0.5, 0.05, 200),
         max_mp_updates_per_step=1,

@@ -31,10 +31,18 @@ Defaults (:class:`FeatureConfig`): host position (where along the route) plus th
 relative position and velocity (what is near). The host's own speed is *not* a default feature: the
 speed profile changes as the policies learn (slow while the chain is built, ~5 m/s later), and with
 ``host_v`` the later, faster states of the very same situation drift out of the initiation sets and
-look novel. It remains available (``host_v``) for experiments. A stage-0 state (empty road) always
-shows the virtual far vehicle, so any real vehicle within ~``rel_pos_clip_m`` moves the relative
-features several length scales away from every stage-0 sample: that is what the MP manager's novelty
-test relies on (:mod:`hmp.hrl.manager`).
+look novel. It remains available (``host_v``) for experiments.
+
+**Fade.** A real vehicle farther than ``rel_fade_end_m`` (35 m) reads exactly as the virtual one
+("nothing near"); between ``rel_fade_start_m`` (20 m) and that, each relative feature blends linearly
+from its real value into the "nothing near" value. Without the fade every state of a subtask episode is
+novel from the first step, while the other vehicle is still 100 m away, and the novel region (route
+position x every relative position the vehicle passes through) is so large that the MP manager filled
+its 20-MP cap in the first stage with a subtask (full-protocol runs of 2026-12-13,
+``experiments/results/README.md``). With it, only states with a vehicle near enough to interact are
+novel. A stage-0 state (empty road) always shows the virtual far vehicle, so a real vehicle within
+~20 m moves the relative features several length scales away from every stage-0 sample: that is what
+the MP manager's novelty test relies on (:mod:`hmp.hrl.manager`).
 """
 
 from __future__ import annotations
@@ -79,6 +87,10 @@ class FeatureConfig:
     rel_pos_scale_m: float = 10.0  # other vehicle's relative position: 10 m per unit
     rel_pos_clip_m: float = 50.0  # relative vector shrunk to this length (virtual vehicle -> 5 units)
     yaw_weight: float = 1.0  # multiplier of the cos/sin heading features
+    # Fade (module docstring): a vehicle farther than rel_fade_end_m reads exactly as "nothing near";
+    # between the two distances its relative features blend linearly into that. inf, inf: no fade.
+    rel_fade_start_m: float = 20.0
+    rel_fade_end_m: float = 35.0
 
     def __post_init__(self) -> None:
         unknown = [n for n in self.names if n not in FEATURES]
@@ -91,6 +103,10 @@ class FeatureConfig:
         for f in ("pos_scale_m", "speed_scale_mps", "rel_pos_scale_m", "rel_pos_clip_m"):
             if not getattr(self, f) > 0:
                 raise ValueError(f"FeatureConfig.{f} must be > 0")
+        if not 0 < self.rel_fade_start_m <= self.rel_fade_end_m:
+            raise ValueError("FeatureConfig: need 0 < rel_fade_start_m <= rel_fade_end_m")
+        if math.isfinite(self.rel_fade_end_m) and self.rel_fade_end_m > self.rel_pos_clip_m:
+            raise ValueError("FeatureConfig: rel_fade_end_m must not exceed rel_pos_clip_m")
 
 
 class FeatureMap:
@@ -110,6 +126,17 @@ class FeatureMap:
         self._inv_rel = 1.0 / config.rel_pos_scale_m
         self._clip = float(config.rel_pos_clip_m)
         self._yw = float(config.yaw_weight)
+        self._fade0 = float(config.rel_fade_start_m)
+        self._fade1 = float(config.rel_fade_end_m)
+        # "nothing near" (the virtual vehicle) in every relative feature: the value a faded vehicle reads
+        self._far = {"other_lon": self._clip * self._inv_rel, "other_lat": 0.0, "other_dist": self._clip * self._inv_rel,
+                     "other_vlon": 0.0, "other_vlat": 0.0, "other_cos_dyaw": self._yw, "other_sin_dyaw": 0.0}
+
+    def _weight(self, dist: float) -> float:
+        """Fade weight of the real vehicle: 1 up to rel_fade_start_m, linear to 0 at rel_fade_end_m."""
+        if dist <= self._fade0:
+            return 1.0
+        return 0.0 if dist >= self._fade1 else (self._fade1 - dist) / (self._fade1 - self._fade0)
 
     # ------------------------------------------------------------------ vectorised
     def __call__(self, states: np.ndarray) -> np.ndarray:
@@ -140,7 +167,11 @@ class FeatureMap:
             "other_cos_dyaw": lambda: cd * self._yw,
             "other_sin_dyaw": lambda: sd * self._yw,
         }
-        out = np.stack([cols[n]() for n in self.names], axis=1)
+        with np.errstate(invalid="ignore"):  # inf - inf where there is no fade: masked by the where
+            w = np.where(dist <= self._fade0, 1.0, np.where(dist >= self._fade1, 0.0,
+                         (self._fade1 - dist) / (self._fade1 - self._fade0)))
+        far = self._far
+        out = np.stack([cols[n]() if n not in far else w * cols[n]() + (1.0 - w) * far[n] for n in self.names], axis=1)
         return out[0] if single else out
 
     # ------------------------------------------------------------------ one state
@@ -154,6 +185,7 @@ class FeatureMap:
         dist = math.hypot(lon, lat)
         shrink = self._clip / dist if dist > self._clip else 1.0
         dyaw = to - th
+        w = self._weight(dist)
         vals = []
         for n in self.names:
             if n == "host_x":
@@ -180,6 +212,8 @@ class FeatureMap:
                 vals.append(math.cos(dyaw) * self._yw)
             else:  # other_sin_dyaw
                 vals.append(math.sin(dyaw) * self._yw)
+            if w != 1.0 and n in self._far:
+                vals[-1] = w * vals[-1] + (1.0 - w) * self._far[n]
         return np.array(vals, dtype=np.float64)
 
     # ------------------------------------------------------------------ inspection / persistence
@@ -194,8 +228,12 @@ class FeatureMap:
 
     @classmethod
     def from_dict(cls, d: dict) -> FeatureMap:
+        """Inverse of :meth:`to_dict`. A dict from before the fade existed (no ``rel_fade_*`` keys)
+        gets no fade, so an old saved library keeps its meaning."""
         d = dict(d)
         d["names"] = tuple(d["names"])
+        d.setdefault("rel_fade_start_m", math.inf)
+        d.setdefault("rel_fade_end_m", math.inf)
         return cls(FeatureConfig(**d))
 
     def __repr__(self) -> str:

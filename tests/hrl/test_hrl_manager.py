@@ -1,3 +1,4 @@
+import dataclasses
 import math
 
 import numpy as np
@@ -63,6 +64,25 @@ def test_novelty_is_debounced_and_needs_no_label():
     assert out["started"] and mgr.chain.gathering.created.kind == "novelty"
     assert mgr.chain.gathering.termination is TerminationKind.COVERED
     assert mgr.n_mps == 1  # not in the library before its classifier is fit
+
+
+def test_novelty_test_rests_after_an_mp_is_added():
+    cfg = toy_config()
+    manager_cfg = dataclasses.replace(cfg.manager, novelty_cooldown_episodes=4)
+    mgr = MPManager(manager_cfg, cfg.chain, seed=0)
+    mgr.add_mp(fitted_option(mgr, -5, 35))
+    mgr.chain.complete = True
+    assert mgr.cooldown_left == 4
+    for ep in range(4):  # novel episodes during the rest are not counted
+        out = mgr.end_episode(road_traj(vehicle=True), ep, 0)
+        assert not out["novel"] and not out["started"] and out["uncovered_steps"] >= 10
+    assert mgr.cooldown_left == 0 and len(mgr.window) == 0
+    assert mgr.end_episode(road_traj(vehicle=True), 4, 0)["novel"]
+    assert mgr.end_episode(road_traj(vehicle=True), 5, 0)["started"]  # 2 novel episodes after the rest
+    state = mgr.state()
+    mgr2 = MPManager(manager_cfg, cfg.chain, seed=0)
+    mgr2.load_state({**state, "chain_ids": []})
+    assert mgr2.cooldown_left == mgr.cooldown_left
 
 
 def test_max_mps_caps_the_library():

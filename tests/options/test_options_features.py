@@ -5,6 +5,8 @@ import pytest
 
 from hmp.options import FeatureConfig, FeatureMap
 
+NO_FADE = {"rel_fade_start_m": math.inf, "rel_fade_end_m": math.inf}
+
 
 def state(host=(0.0, 0.0, 0.0, 5.0), other=None):
     x, y, yaw, v = host
@@ -21,14 +23,14 @@ def test_virtual_vehicle_reads_far_ahead_and_still():
 
 
 def test_relative_position_in_host_frame():
-    fm = FeatureMap(FeatureConfig(names=("other_lon", "other_lat", "other_vlon", "other_vlat")))
+    fm = FeatureMap(FeatureConfig(names=("other_lon", "other_lat", "other_vlon", "other_vlat"), **NO_FADE))
     # host heading north (+y); other 20 m ahead, 3.5 m to its left (-x), oncoming at 6 m/s
     s = state((100.0, 50.0, math.pi / 2, 5.0), (96.5, 70.0, -math.pi / 2, 6.0))
     np.testing.assert_allclose(fm.one(s), [2.0, 0.35, (-6.0 - 5.0) / 5.0, 0.0], atol=1e-5)
 
 
 def test_clip_is_radial():
-    fm = FeatureMap(FeatureConfig(names=("other_lon", "other_lat"), rel_pos_clip_m=50.0))
+    fm = FeatureMap(FeatureConfig(names=("other_lon", "other_lat"), rel_pos_clip_m=50.0, **NO_FADE))
     f = fm.one(state((0, 0, 0, 0), (60.0, 80.0, 0, 0)))  # 100 m away at 53 deg
     np.testing.assert_allclose(f, [3.0, 4.0], atol=1e-6)
 
@@ -54,3 +56,31 @@ def test_round_trip():
     fm = FeatureMap(FeatureConfig(pos_scale_m=7.0))
     fm2 = FeatureMap.from_dict(fm.to_dict())
     assert fm2.config == fm.config
+
+
+def test_fade_far_vehicle_reads_as_nothing_near_and_blends_linearly():
+    names = ("other_lon", "other_lat", "other_dist", "other_vlon", "other_vlat", "other_cos_dyaw", "other_sin_dyaw")
+    fm = FeatureMap(FeatureConfig(names=names, rel_fade_start_m=20.0, rel_fade_end_m=35.0))
+    nothing = fm.one(state((0.0, 0.0, 0.0, 5.0)))
+    np.testing.assert_allclose(nothing, [5.0, 0.0, 5.0, 0.0, 0.0, 1.0, 0.0], atol=1e-6)
+    # oncoming vehicle 40 m to the left: beyond the fade, identical to the virtual vehicle
+    np.testing.assert_allclose(fm.one(state((0, 0, 0, 5.0), (0.0, 40.0, math.pi, 6.0))), nothing, atol=1e-6)
+    # 10 m ahead, oncoming at 6 m/s: not faded at all
+    near = fm.one(state((0, 0, 0, 5.0), (10.0, 0.0, math.pi, 6.0)))
+    np.testing.assert_allclose(near, [1.0, 0.0, 1.0, -11.0 / 5.0, 0.0, -1.0, 0.0], atol=1e-5)
+    # 27.5 m ahead (half-way through the fade), oncoming: the mean of real and "nothing near"
+    half = fm.one(state((0, 0, 0, 5.0), (27.5, 0.0, math.pi, 6.0)))
+    real = [2.75, 0.0, 2.75, -11.0 / 5.0, 0.0, -1.0, 0.0]
+    np.testing.assert_allclose(half, 0.5 * np.array(real) + 0.5 * nothing, atol=1e-5)
+    S = np.stack([state((0, 0, 0, 5.0), (d, 1.0, math.pi, 6.0)) for d in (5.0, 22.0, 30.0, 34.9, 35.0, 60.0)])
+    np.testing.assert_allclose(fm(S), np.stack([fm.one(x) for x in S]), atol=1e-9)
+
+
+def test_dict_without_fade_keys_means_no_fade():
+    d = FeatureMap(FeatureConfig()).to_dict()
+    del d["rel_fade_start_m"], d["rel_fade_end_m"]
+    old = FeatureMap.from_dict(d)
+    assert math.isinf(old.config.rel_fade_end_m)
+    s = state((0, 0, 0, 5.0), (0.0, 40.0, math.pi, 6.0))
+    assert not np.allclose(old.one(s), FeatureMap(FeatureConfig()).one(s))
+    np.testing.assert_allclose(old(s[None])[0], old.one(s))
