@@ -42,10 +42,16 @@ def env_throughput(steps: int = 50_000, seed: int = 0, presence: float = 1.0) ->
     return {"steps": steps, "episodes": episodes, "seconds": dt, "steps_per_s": steps / dt}
 
 
-def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0) -> dict:
+def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: int = 5) -> dict:
     """Steps/s of one env step + one DDPG update (Table I nets, batch 64, one update per env step), beside
     (a) the bare DDPG update on the same networks and (b) Stable-Baselines3's DDPG with the same network
-    sizes, batch size and update ratio on the same env, all in this process on one thread."""
+    sizes, batch size and update ratio on the same env, all in this process on one thread.
+
+    The three are timed in ``rounds`` interleaved blocks of ``steps // rounds`` (a, hmp, b, a, hmp, b,
+    ...), so a slow spell of the machine hits all three; the figures are the medians over rounds, and
+    the ratios are medians of the per-round ratios. ``per_round`` keeps every round's milliseconds.
+    """
+    import numpy as np
     import torch
 
     torch.set_num_threads(1)
@@ -54,42 +60,64 @@ def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0) -> dict:
     from hmp.baselines import FlatDDPG, FlatDDPGConfig
     from hmp.env import IntersectionEnv
     from hmp.rl import DDPGConfig
-    from hmp.rl.bench import time_ddpg_update
+    from hmp.rl.bench import ddpg_update_step
 
-    out: dict = {}
-    out["bare_update_ms"] = time_ddpg_update(n=steps // 2)
+    block = max(1, steps // rounds)
+    bare = ddpg_update_step(seed=seed)
     env = IntersectionEnv(presence=1.0)
     cfg = FlatDDPGConfig(ddpg=replace(DDPGConfig(), learning_starts=warmup // 2), train_every_steps=1, gradient_steps=1)
     agent = FlatDDPG(env.observation_space.low, env.observation_space.high, cfg, seed=seed)
 
-    def run(n):
-        obs, _ = env.reset(seed=seed)
-        for _ in range(n):
+    def hmp_steps(n: int) -> None:
+        obs = env.reset()[0]  # libsumo runs one simulation per process: both learners share this env,
+        for _ in range(n):    # and each block starts from a reset of its own
             a = agent.act(obs, explore=True)
             nxt, r, term, trunc, info = env.step(a)
             agent.observe(obs, a, r, nxt, term, trunc, info)
             obs = nxt if not (term or trunc) else env.reset()[0]
 
-    run(warmup)
-    t0 = time.perf_counter()
-    run(steps)
-    out["hmp_step_ms"] = (time.perf_counter() - t0) * 1e3 / steps
+    def bare_steps(n: int) -> None:
+        for _ in range(n):
+            bare()
+
+    timed = {"bare": bare_steps, "hmp": hmp_steps}
+    env.reset(seed=seed)
     try:
         from stable_baselines3 import DDPG as SB3DDPG
 
-        model = SB3DDPG("MlpPolicy", env, learning_starts=warmup // 2, batch_size=64, train_freq=1, gradient_steps=1,
-                        buffer_size=100_000, policy_kwargs={"net_arch": [400, 300]}, seed=seed, device="cpu", verbose=0)
-        model.learn(total_timesteps=warmup)
-        t0 = time.perf_counter()
-        model.learn(total_timesteps=steps, reset_num_timesteps=False)
-        out["sb3_step_ms"] = (time.perf_counter() - t0) * 1e3 / steps
+        model = SB3DDPG("MlpPolicy", env, learning_starts=warmup // 2, batch_size=64, train_freq=1,
+                        gradient_steps=1, buffer_size=100_000, policy_kwargs={"net_arch": [400, 300]}, seed=seed,
+                        device="cpu", verbose=0)
+
+        def sb3_steps(n: int) -> None:
+            model._last_obs = model.env.reset()  # the shared env was stepped by hmp in between
+            model.learn(total_timesteps=n, reset_num_timesteps=False)
+
+        timed["sb3"] = sb3_steps
     except ImportError:
-        out["sb3_step_ms"] = float("nan")
+        pass
+    # warm-up: fill the replay memories past learning_starts and let every path run a while
+    bare_steps(warmup // 4)
+    hmp_steps(warmup)
+    if "sb3" in timed:
+        model.learn(total_timesteps=warmup)
+    per_round: dict[str, list[float]] = {k: [] for k in timed}
+    for _ in range(rounds):
+        for name, run in timed.items():
+            t0 = time.perf_counter()
+            run(block)
+            per_round[name].append((time.perf_counter() - t0) * 1e3 / block)
     env.close()
+    ms = {k: np.asarray(v) for k, v in per_round.items()}
+    out: dict = {"rounds": rounds, "block": block, "per_round": per_round}
+    out["bare_update_ms"] = float(np.median(ms["bare"]))
+    out["hmp_step_ms"] = float(np.median(ms["hmp"]))
+    out["sb3_step_ms"] = float(np.median(ms["sb3"])) if "sb3" in ms else float("nan")
     out["bare_updates_per_s"] = 1e3 / out["bare_update_ms"]
     out["hmp_steps_per_s"] = 1e3 / out["hmp_step_ms"]
     out["sb3_steps_per_s"] = 1e3 / out["sb3_step_ms"]
-
+    out["hmp_vs_bare"] = float(np.median(ms["bare"] / ms["hmp"]))  # share of the bare update's rate
+    out["hmp_vs_sb3"] = float(np.median(ms["sb3"] / ms["hmp"])) if "sb3" in ms else float("nan")
     return out
 
 

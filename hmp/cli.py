@@ -82,18 +82,23 @@ def bench_env(steps: int = typer.Option(50_000, min=100, help="Env steps to time
 
 
 @bench_app.command("learn")
-def bench_learn(steps: int = typer.Option(2000, min=100, help="Timed learning steps (after a warm-up)."),
+def bench_learn(steps: int = typer.Option(2000, min=100, help="Timed learning steps per contender (after a warm-up)."),
+                rounds: int = typer.Option(5, min=1, help="Interleaved timing rounds (medians are reported)."),
                 seed: int = typer.Option(0)):
     """One env step + one DDPG update, beside the bare update and Stable-Baselines3's DDPG (same nets)."""
     from hmp.bench import learning_step, machine_line
 
-    r = learning_step(steps, seed=seed)
+    r = learning_step(steps, seed=seed, rounds=rounds)
     typer.echo(f"hmp env step + DDPG update : {r['hmp_steps_per_s']:7.1f} steps/s ({r['hmp_step_ms']:.2f} ms)")
     typer.echo(f"(a) bare DDPG update       : {r['bare_updates_per_s']:7.1f} updates/s ({r['bare_update_ms']:.2f} ms)"
-               f"  -> hmp is {100 * r['hmp_steps_per_s'] / r['bare_updates_per_s']:.0f}% of it")
+               f"  -> hmp is {100 * r['hmp_vs_bare']:.0f}% of it")
     typer.echo(f"(b) Stable-Baselines3 DDPG : {r['sb3_steps_per_s']:7.1f} steps/s ({r['sb3_step_ms']:.2f} ms)"
-               f"  -> hmp is {r['hmp_steps_per_s'] / r['sb3_steps_per_s']:.2f}x")
-    typer.echo("networks: actor/critic 400-300, batch 64, one update per env step, one thread, all subtasks present")
+               f"  -> hmp is {r['hmp_vs_sb3']:.2f}x")
+    for name, label in (("bare", "(a)"), ("hmp", "hmp"), ("sb3", "(b)")):
+        if name in r["per_round"]:
+            typer.echo(f"  {label} ms per round: " + " ".join(f"{x:.2f}" for x in r["per_round"][name]))
+    typer.echo(f"medians of {r['rounds']} interleaved rounds of {r['block']} steps; networks: actor/critic 400-300, "
+               "batch 64, one update per env step, one thread, all subtasks present")
     typer.echo(f"machine: {machine_line()}")
 
 

@@ -14,7 +14,7 @@ from hmp.rl.buffer import ReplayBuffer
 from hmp.rl.ddpg import DDPG, DDPGConfig
 from hmp.rl.ddqn import DDQN, DDQNConfig
 
-__all__ = ["time_ddpg_update", "time_ddqn_update"]
+__all__ = ["ddpg_update_step", "time_ddpg_update", "time_ddqn_update"]
 
 
 def _fill(buf: ReplayBuffer, rng: np.random.Generator, n_actions: int | None = None) -> None:
@@ -29,18 +29,28 @@ def _fill(buf: ReplayBuffer, rng: np.random.Generator, n_actions: int | None = N
     )
 
 
-def time_ddpg_update(n: int = 200, obs_dim: int = 8, config: DDPGConfig = DDPGConfig(), warmup: int = 10) -> float:
-    """Milliseconds per DDPG training step (sample a batch of ``config.batch_size`` from a 10k buffer +
-    :meth:`DDPG.update`), averaged over ``n`` steps after ``warmup``; defaults = Table I nets (400-300)."""
-    rng = np.random.default_rng(0)
-    agent = DDPG(obs_dim, 1, config, seed=0)
-    buf = ReplayBuffer(10_000, obs_dim, 1, seed=0)
+def ddpg_update_step(obs_dim: int = 8, config: DDPGConfig = DDPGConfig(), seed: int = 0):
+    """A callable doing one DDPG training step (sample a batch of ``config.batch_size`` from a filled 10k
+    buffer + :meth:`DDPG.update`); defaults = Table I nets (400-300)."""
+    rng = np.random.default_rng(seed)
+    agent = DDPG(obs_dim, 1, config, seed=seed)
+    buf = ReplayBuffer(10_000, obs_dim, 1, seed=seed)
     _fill(buf, rng)
-    for _ in range(warmup):
+
+    def step() -> None:
         agent.update(buf.sample(config.batch_size))
+
+    return step
+
+
+def time_ddpg_update(n: int = 200, obs_dim: int = 8, config: DDPGConfig = DDPGConfig(), warmup: int = 10) -> float:
+    """Milliseconds per :func:`ddpg_update_step`, averaged over ``n`` steps after ``warmup``."""
+    step = ddpg_update_step(obs_dim, config)
+    for _ in range(warmup):
+        step()
     t0 = time.perf_counter()
     for _ in range(n):
-        agent.update(buf.sample(config.batch_size))
+        step()
     return (time.perf_counter() - t0) * 1e3 / n
 
 

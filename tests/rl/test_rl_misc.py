@@ -61,3 +61,15 @@ def test_bench_helpers_return_positive_ms():
 def test_public_api():
     for name in rl.__all__:
         assert hasattr(rl, name), name
+
+
+def test_learning_step_benchmark_interleaves_rounds_and_reports_medians():
+    from hmp.bench import learning_step
+
+    r = learning_step(steps=60, warmup=200, rounds=3)
+    assert r["rounds"] == 3 and r["block"] == 20
+    assert {k: len(v) for k, v in r["per_round"].items()} == {"bare": 3, "hmp": 3, "sb3": 3}
+    assert r["hmp_step_ms"] == float(np.median(r["per_round"]["hmp"]))
+    ratios = np.asarray(r["per_round"]["bare"]) / np.asarray(r["per_round"]["hmp"])
+    assert r["hmp_vs_bare"] == float(np.median(ratios))
+    assert 0 < r["hmp_vs_bare"] and 0 < r["hmp_vs_sb3"]
