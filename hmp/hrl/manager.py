@@ -28,17 +28,16 @@ When a new MP is started (:meth:`MPManager.end_episode`, at episode ends; one MP
 Why this separates the intersection's subtasks: stage-0 MPs were fit on states whose "other vehicle" is
 the virtual one 100 m ahead (relative features clipped to 50 m straight ahead, zero relative speed;
 :mod:`hmp.options.features`). A real vehicle within ~20 m is several RBF length scales away from every
-stage-0 sample, so those states are uncovered, episode after episode, while the subtask is on. One
-farther than 35 m is faded into "nothing near" and changes nothing: the approach to an interaction is
-still the stage-0 chain's business.
+stage-0 sample, so those states are uncovered, episode after episode, while the subtask is on (so is
+one up to ~40 m away, unless the features' optional fade maps it to "nothing near").
 
 A new MP enters the library (and the DDQN) only when its classifier is fit, i.e. after ``N`` positives
 from ``min_hits`` episodes (or ``min_fit_samples`` by ``max_gathering_episodes``); a gathering MP that
 gets neither is discarded. ``max_mps`` caps the library. The novelty window is cleared when an MP is
-added or started, so each decision sees fresh evidence, and after an MP is added the test rests for
-``novelty_cooldown_episodes`` episodes: the decision layer first learns to use the new MP (its
-epsilon is raised for it) before the manager judges what is still uncovered. Without the rest the
-runs of 2026-12-13 added a novelty MP every 5-20 episodes of stage 1 until the cap.
+added or started, so each decision sees fresh evidence. ``novelty_cooldown_episodes`` (default 0, an
+experiment) rests the test for that many episodes after each new MP, so that the decision layer learns
+to use it before the manager judges what is still uncovered: the runs of 2026-12-13 added a novelty MP
+every 5-20 episodes of stage 1 until the cap.
 """
 
 from __future__ import annotations
@@ -64,7 +63,7 @@ class ManagerConfig:
     novelty_min_steps: int = 15  # uncovered states for an episode to count as novel (1.5 s)
     novelty_min_episodes: int = 3  # novel episodes in the window that start a new MP
     novelty_window: int = 10  # episodes
-    novelty_cooldown_episodes: int = 30  # after an MP is added, episodes before the novelty test runs again
+    novelty_cooldown_episodes: int = 0  # after an MP is added, episodes before the novelty test runs again
     ddqn: DDQNConfig = field(default_factory=DDQNConfig)  # decision layer (Table I)
     fallback: DDPGConfig = field(default_factory=DDPGConfig)  # global option / explorer (Table I nets)
 

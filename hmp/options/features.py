@@ -33,14 +33,14 @@ speed profile changes as the policies learn (slow while the chain is built, ~5 m
 ``host_v`` the later, faster states of the very same situation drift out of the initiation sets and
 look novel. It remains available (``host_v``) for experiments.
 
-**Fade.** A real vehicle farther than ``rel_fade_end_m`` (35 m) reads exactly as the virtual one
-("nothing near"); between ``rel_fade_start_m`` (20 m) and that, each relative feature blends linearly
-from its real value into the "nothing near" value. Without the fade every state of a subtask episode is
-novel from the first step, while the other vehicle is still 100 m away, and the novel region (route
-position x every relative position the vehicle passes through) is so large that the MP manager filled
-its 20-MP cap in the first stage with a subtask (full-protocol runs of 2026-12-13,
-``experiments/results/README.md``). With it, only states with a vehicle near enough to interact are
-novel. A stage-0 state (empty road) always shows the virtual far vehicle, so a real vehicle within
+**Fade** (off by default; an experiment, not a validated improvement). With ``rel_fade_start_m`` and
+``rel_fade_end_m`` set (e.g. 20 and 35 m), a real vehicle farther than the end distance reads exactly as
+the virtual one ("nothing near"), and between the two each relative feature blends linearly from its
+real value into the "nothing near" value. It shrinks the novel region, so that the MP manager creates
+fewer MPs; but then the stage-0 MPs keep driving until the other vehicle is close, which in the one
+pilot run so far ended more lane-change episodes in a collision (issue notes of 2026-12-14).
+
+A stage-0 state (empty road) always shows the virtual far vehicle, so a real vehicle within
 ~20 m moves the relative features several length scales away from every stage-0 sample: that is what
 the MP manager's novelty test relies on (:mod:`hmp.hrl.manager`).
 """
@@ -87,10 +87,10 @@ class FeatureConfig:
     rel_pos_scale_m: float = 10.0  # other vehicle's relative position: 10 m per unit
     rel_pos_clip_m: float = 50.0  # relative vector shrunk to this length (virtual vehicle -> 5 units)
     yaw_weight: float = 1.0  # multiplier of the cos/sin heading features
-    # Fade (module docstring): a vehicle farther than rel_fade_end_m reads exactly as "nothing near";
-    # between the two distances its relative features blend linearly into that. inf, inf: no fade.
-    rel_fade_start_m: float = 20.0
-    rel_fade_end_m: float = 35.0
+    # Fade (module docstring), off by default: a vehicle farther than rel_fade_end_m reads exactly as
+    # "nothing near"; between the two distances its relative features blend linearly into that.
+    rel_fade_start_m: float = math.inf
+    rel_fade_end_m: float = math.inf
 
     def __post_init__(self) -> None:
         unknown = [n for n in self.names if n not in FEATURES]
@@ -136,7 +136,7 @@ class FeatureMap:
         """Fade weight of the real vehicle: 1 up to rel_fade_start_m, linear to 0 at rel_fade_end_m."""
         if dist <= self._fade0:
             return 1.0
-        return 0.0 if dist >= self._fade1 else (self._fade1 - dist) / (self._fade1 - self._fade0)
+        return 0.0 if dist >= self._fade1 else (self._fade1 - dist) / max(self._fade1 - self._fade0, 1e-12)
 
     # ------------------------------------------------------------------ vectorised
     def __call__(self, states: np.ndarray) -> np.ndarray:
@@ -167,11 +167,13 @@ class FeatureMap:
             "other_cos_dyaw": lambda: cd * self._yw,
             "other_sin_dyaw": lambda: sd * self._yw,
         }
-        with np.errstate(invalid="ignore"):  # inf - inf where there is no fade: masked by the where
+        if math.isfinite(self._fade0):
             w = np.where(dist <= self._fade0, 1.0, np.where(dist >= self._fade1, 0.0,
-                         (self._fade1 - dist) / (self._fade1 - self._fade0)))
-        far = self._far
-        out = np.stack([cols[n]() if n not in far else w * cols[n]() + (1.0 - w) * far[n] for n in self.names], axis=1)
+                         (self._fade1 - dist) / max(self._fade1 - self._fade0, 1e-12)))
+            fade = lambda n, v: w * v + (1.0 - w) * self._far[n] if n in self._far else v  # noqa: E731
+        else:
+            fade = lambda n, v: v  # noqa: E731
+        out = np.stack([fade(n, cols[n]()) for n in self.names], axis=1)
         return out[0] if single else out
 
     # ------------------------------------------------------------------ one state
@@ -233,7 +235,7 @@ class FeatureMap:
         d = dict(d)
         d["names"] = tuple(d["names"])
         d.setdefault("rel_fade_start_m", math.inf)
-        d.setdefault("rel_fade_end_m", math.inf)
+        d.setdefault("rel_fade_end_m", math.inf)  # (today's default too; explicit for old files)
         return cls(FeatureConfig(**d))
 
     def __repr__(self) -> str:

@@ -76,11 +76,19 @@ def test_fade_far_vehicle_reads_as_nothing_near_and_blends_linearly():
     np.testing.assert_allclose(fm(S), np.stack([fm.one(x) for x in S]), atol=1e-9)
 
 
-def test_dict_without_fade_keys_means_no_fade():
-    d = FeatureMap(FeatureConfig()).to_dict()
+def test_fade_is_off_by_default_and_for_dicts_without_its_keys():
+    assert math.isinf(FeatureConfig().rel_fade_end_m)
+    faded = FeatureMap(FeatureConfig(rel_fade_start_m=20.0, rel_fade_end_m=35.0))
+    d = faded.to_dict()
+    assert FeatureMap.from_dict(d).config == faded.config
     del d["rel_fade_start_m"], d["rel_fade_end_m"]
     old = FeatureMap.from_dict(d)
     assert math.isinf(old.config.rel_fade_end_m)
     s = state((0, 0, 0, 5.0), (0.0, 40.0, math.pi, 6.0))
-    assert not np.allclose(old.one(s), FeatureMap(FeatureConfig()).one(s))
+    assert not np.allclose(old.one(s), faded.one(s))
+    np.testing.assert_array_equal(old.one(s), FeatureMap(FeatureConfig()).one(s))
     np.testing.assert_allclose(old(s[None])[0], old.one(s))
+    with pytest.raises(ValueError):
+        FeatureConfig(rel_fade_start_m=30.0, rel_fade_end_m=20.0)
+    with pytest.raises(ValueError):
+        FeatureConfig(rel_fade_start_m=30.0, rel_fade_end_m=60.0)  # beyond the 50 m clip
