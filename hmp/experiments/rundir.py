@@ -1,6 +1,7 @@
 """A run directory (DESIGN §6): resolved config, code version, per-epoch metrics, checkpoints, episodes.
 
-    <run>/config.json          method, seed, profile (resolved), scenario, code version, started
+    <run>/config.json          method, seed, profile (resolved), scenario, code version, started, the
+                               agent's settings (agent_config) and whether a custom agent_factory made it
     <run>/metrics.csv          one row per epoch, appended and fsynced after every epoch
     <run>/timing.csv           wall seconds per epoch (apart, so metrics.csv is identical for the same seed)
     <run>/checkpoints/LATEST   name of the newest complete checkpoint directory (replaced atomically)

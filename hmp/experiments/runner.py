@@ -67,12 +67,14 @@ def prepare_run_dir(run_dir: Path, resume: bool, force: bool) -> None:
 
 def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, resume: bool = False,
             force: bool = False, scenario: str | None = None, stop_after: int | None = None,
-            until_epoch: int | None = None, on_epoch: Callable[[Progress], None] | None = None) -> Path:
+            until_epoch: int | None = None, on_epoch: Callable[[Progress], None] | None = None,
+            agent_factory: Callable | None = None) -> Path:
     """Run (or resume) one method/seed; returns the run directory.
 
     ``until_epoch`` stops before that global epoch (``hmp train`` stops at the test stage, ``hmp test``
     at the evaluation); ``stop_after`` ends the call after that many epochs (tests use it to simulate a
-    kill)."""
+    kill). ``agent_factory(env, seed)`` replaces the method's default agent (experiments with other
+    settings, e.g. ``experiments/pilots/``); a resumed run reloads the agent from its checkpoint."""
     import torch
 
     torch.set_num_threads(1)  # DESIGN §8: small networks are many times slower on two threads
@@ -82,7 +84,7 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
     prepare_run_dir(run_dir, resume, force)
     env = IntersectionEnv(scenario=scenario, presence=0.0, config=EnvConfig(max_steps=profile.max_steps))
     try:
-        agent = make_agent(method, env, seed)
+        agent = make_agent(method, env, seed) if agent_factory is None else agent_factory(env, seed)
         ckpts = Checkpoints(run_dir)
         start = 0
         if resume:
@@ -94,7 +96,8 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
             truncate_metrics(run_dir / "metrics.csv", start)
         else:
             config = {"method": method, "seed": seed, "profile": profile.to_dict(), "scenario": str(env.scenario.file),
-                      "code_version": code_version(), "started": time.strftime("%Y-%m-%dT%H:%M:%S")}
+                      "code_version": code_version(), "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
+                      "agent_config": _agent_config(agent), "agent_factory": agent_factory is not None}
             atomic_write_text(run_dir / "config.json", json.dumps(config, indent=2))
         (run_dir / "episodes").mkdir(exist_ok=True)
         writer = MetricsWriter(run_dir / "metrics.csv", metric_columns(env.subtask_names))
@@ -138,6 +141,16 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
         return run_dir
     finally:
         env.close()
+
+
+def _agent_config(agent) -> dict | None:
+    """The agent's settings as plain data (every hmp agent keeps a frozen dataclass in ``config``)."""
+    import dataclasses
+
+    from hmp.options._config import config_to_dict
+
+    cfg = getattr(agent, "config", None)
+    return config_to_dict(cfg) if dataclasses.is_dataclass(cfg) else None
 
 
 def _load_agent(cls, directory: Path):

@@ -434,9 +434,6 @@ class HierarchicalAgent(Agent):
         meta = json.loads((d / "agent.json").read_text())
         if meta.get("format") != FORMAT:
             raise ValueError(f"{d / 'agent.json'}: format {meta.get('format')!r}, expected {FORMAT!r}")
-        features = meta["config"].get("chain", {}).get("features", {})
-        for key in ("rel_fade_start_m", "rel_fade_end_m"):  # saved before the fade existed: none
-            features.setdefault(key, float("inf"))
         config = config_from_dict(HierarchicalConfig, meta["config"], "config")
         low = None if meta["obs_low"] is None else np.asarray(meta["obs_low"], dtype=np.float32)
         high = None if meta["obs_high"] is None else np.asarray(meta["obs_high"], dtype=np.float32)

@@ -89,8 +89,8 @@ class FeatureConfig:
     yaw_weight: float = 1.0  # multiplier of the cos/sin heading features
     # Fade (module docstring), off by default: a vehicle farther than rel_fade_end_m reads exactly as
     # "nothing near"; between the two distances its relative features blend linearly into that.
-    rel_fade_start_m: float = math.inf
-    rel_fade_end_m: float = math.inf
+    rel_fade_start_m: float | None = None  # both None: no fade
+    rel_fade_end_m: float | None = None
 
     def __post_init__(self) -> None:
         unknown = [n for n in self.names if n not in FEATURES]
@@ -103,10 +103,11 @@ class FeatureConfig:
         for f in ("pos_scale_m", "speed_scale_mps", "rel_pos_scale_m", "rel_pos_clip_m"):
             if not getattr(self, f) > 0:
                 raise ValueError(f"FeatureConfig.{f} must be > 0")
-        if not 0 < self.rel_fade_start_m <= self.rel_fade_end_m:
-            raise ValueError("FeatureConfig: need 0 < rel_fade_start_m <= rel_fade_end_m")
-        if math.isfinite(self.rel_fade_end_m) and self.rel_fade_end_m > self.rel_pos_clip_m:
-            raise ValueError("FeatureConfig: rel_fade_end_m must not exceed rel_pos_clip_m")
+        fade = (self.rel_fade_start_m, self.rel_fade_end_m)
+        if (fade[0] is None) != (fade[1] is None):
+            raise ValueError("FeatureConfig: set both rel_fade_start_m and rel_fade_end_m, or neither")
+        if fade[0] is not None and not 0 < fade[0] <= fade[1] <= self.rel_pos_clip_m:
+            raise ValueError("FeatureConfig: need 0 < rel_fade_start_m <= rel_fade_end_m <= rel_pos_clip_m")
 
 
 class FeatureMap:
@@ -126,8 +127,9 @@ class FeatureMap:
         self._inv_rel = 1.0 / config.rel_pos_scale_m
         self._clip = float(config.rel_pos_clip_m)
         self._yw = float(config.yaw_weight)
-        self._fade0 = float(config.rel_fade_start_m)
-        self._fade1 = float(config.rel_fade_end_m)
+        no_fade = config.rel_fade_start_m is None
+        self._fade0 = math.inf if no_fade else float(config.rel_fade_start_m)
+        self._fade1 = math.inf if no_fade else float(config.rel_fade_end_m)
         # "nothing near" (the virtual vehicle) in every relative feature: the value a faded vehicle reads
         self._far = {"other_lon": self._clip * self._inv_rel, "other_lat": 0.0, "other_dist": self._clip * self._inv_rel,
                      "other_vlon": 0.0, "other_vlat": 0.0, "other_cos_dyaw": self._yw, "other_sin_dyaw": 0.0}
@@ -230,12 +232,9 @@ class FeatureMap:
 
     @classmethod
     def from_dict(cls, d: dict) -> FeatureMap:
-        """Inverse of :meth:`to_dict`. A dict from before the fade existed (no ``rel_fade_*`` keys)
-        gets no fade, so an old saved library keeps its meaning."""
+        """Inverse of :meth:`to_dict` (a dict from before the fade existed has no fade either)."""
         d = dict(d)
         d["names"] = tuple(d["names"])
-        d.setdefault("rel_fade_start_m", math.inf)
-        d.setdefault("rel_fade_end_m", math.inf)  # (today's default too; explicit for old files)
         return cls(FeatureConfig(**d))
 
     def __repr__(self) -> str:

@@ -71,6 +71,25 @@ def test_run_directory_contents(tmp_path, tiny):
         assert col in df.columns
     assert (run / "checkpoints" / "LATEST").read_text().startswith("ckpt-")
     assert list(df["stage"].unique()) == [s.name for s in tiny.stages]
+    assert cfg["agent_factory"] is False and cfg["agent_config"]["cell_m"] == 5.0
+
+
+def test_agent_factory_replaces_the_default_agent_and_is_recorded(tmp_path, tiny):
+    import dataclasses
+
+    from hmp.hrl import HierarchicalAgent, HierarchicalConfig
+
+    cfg = dataclasses.replace(HierarchicalConfig(), update_every_steps=8)
+    made = []
+
+    def factory(env, seed):
+        made.append(HierarchicalAgent.from_env(env, cfg, seed))
+        return made[-1]
+
+    run = run_one("mps", 0, tiny, tmp_path / "r", stop_after=2, agent_factory=factory)
+    assert len(made) == 1 and made[0].step > 0
+    recorded = json.loads((run / "config.json").read_text())
+    assert recorded["agent_factory"] is True and recorded["agent_config"]["update_every_steps"] == 8
 
 
 def test_partial_last_row_is_dropped(tmp_path):

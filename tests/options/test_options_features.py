@@ -5,7 +5,7 @@ import pytest
 
 from hmp.options import FeatureConfig, FeatureMap
 
-NO_FADE = {"rel_fade_start_m": math.inf, "rel_fade_end_m": math.inf}
+NO_FADE = {"rel_fade_start_m": None, "rel_fade_end_m": None}
 
 
 def state(host=(0.0, 0.0, 0.0, 5.0), other=None):
@@ -77,13 +77,13 @@ def test_fade_far_vehicle_reads_as_nothing_near_and_blends_linearly():
 
 
 def test_fade_is_off_by_default_and_for_dicts_without_its_keys():
-    assert math.isinf(FeatureConfig().rel_fade_end_m)
+    assert FeatureConfig().rel_fade_end_m is None
     faded = FeatureMap(FeatureConfig(rel_fade_start_m=20.0, rel_fade_end_m=35.0))
     d = faded.to_dict()
     assert FeatureMap.from_dict(d).config == faded.config
     del d["rel_fade_start_m"], d["rel_fade_end_m"]
     old = FeatureMap.from_dict(d)
-    assert math.isinf(old.config.rel_fade_end_m)
+    assert old.config.rel_fade_end_m is None
     s = state((0, 0, 0, 5.0), (0.0, 40.0, math.pi, 6.0))
     assert not np.allclose(old.one(s), faded.one(s))
     np.testing.assert_array_equal(old.one(s), FeatureMap(FeatureConfig()).one(s))
@@ -92,3 +92,5 @@ def test_fade_is_off_by_default_and_for_dicts_without_its_keys():
         FeatureConfig(rel_fade_start_m=30.0, rel_fade_end_m=20.0)
     with pytest.raises(ValueError):
         FeatureConfig(rel_fade_start_m=30.0, rel_fade_end_m=60.0)  # beyond the 50 m clip
+    with pytest.raises(ValueError, match="both"):
+        FeatureConfig(rel_fade_start_m=30.0)

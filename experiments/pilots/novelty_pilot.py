@@ -1,0 +1,71 @@
+"""Pilot: do fewer novelty MPs make the hierarchical agent better on the lane-change subtask?
+
+Runs the MP agent through ``lane_change_pilot.yaml`` (250 epochs of empty road, 250 with the lane-change
+vehicle, 60 greedy evaluation epochs with it) in one of these variants, and prints the MP count, the
+evaluation goal and collision rates and the stage-1 goal rate of its last 100 epochs:
+
+* ``default``    - hmp's defaults (what the full sweep runs);
+* ``fade-rest``  - relative features faded into "nothing near" between 20 and 35 m
+  (``FeatureConfig.rel_fade_*``) and a 30-episode rest of the novelty test after each new MP
+  (``ManagerConfig.novelty_cooldown_episodes``);
+* ``fade-rest-8``- as ``fade-rest``, learning every 8 env steps instead of 4 (about flat DDPG's
+  update budget).
+
+Usage (from the repository root, with the venv)::
+
+    python experiments/pilots/novelty_pilot.py default /tmp/pilot-default [--seed 0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+from hmp.experiments.profile import load_profile
+from hmp.experiments.runner import run_one
+from hmp.hrl import HierarchicalAgent, HierarchicalConfig
+
+HERE = Path(__file__).resolve().parent
+
+
+def variant_config(name: str) -> HierarchicalConfig:
+    cfg = HierarchicalConfig()
+    if name == "default":
+        return cfg
+    features = dataclasses.replace(cfg.chain.features, rel_fade_start_m=20.0, rel_fade_end_m=35.0)
+    cfg = dataclasses.replace(cfg, chain=dataclasses.replace(cfg.chain, features=features),
+                              manager=dataclasses.replace(cfg.manager, novelty_cooldown_episodes=30))
+    if name == "fade-rest":
+        return cfg
+    if name == "fade-rest-8":
+        return dataclasses.replace(cfg, update_every_steps=8)
+    raise SystemExit(f"unknown variant {name!r}; known: default, fade-rest, fade-rest-8")
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("variant")
+    ap.add_argument("out", type=Path)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--profile", default=str(HERE / "lane_change_pilot.yaml"))
+    args = ap.parse_args(argv)
+    cfg = variant_config(args.variant)
+    run_one("mps", args.seed, load_profile(args.profile), args.out, force=True,
+            agent_factory=lambda env, seed: HierarchicalAgent.from_env(env, cfg, seed))
+    d = pd.read_csv(args.out / "metrics.csv")
+    wall = pd.read_csv(args.out / "timing.csv").wall_s.sum()
+    ev, s1 = d[d.stage == "eval"], d[d.stage == "stage1_lane_change"]
+    print(f"variant {args.variant}, seed {args.seed}: {int(d.n_mps.max())} MPs; evaluation ({len(ev)} epochs): "
+          f"goal {ev.goal.mean():.0%}, collision {ev.collision.mean():.0%}, mean speed "
+          f"{ev.mean_speed_mps.mean():.2f} m/s; stage 1 goal over its last 100 epochs "
+          f"{s1.goal.tail(100).mean():.0%}; {wall / 60:.1f} min of epochs")
+    changes = d[d.n_mps.diff() != 0]
+    print("MPs added at epochs:", ", ".join(f"{e} ({s})" for e, s in zip(changes.epoch, changes.stage) if e))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
