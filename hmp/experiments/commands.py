@@ -176,10 +176,9 @@ def reproduce(profile: str = typer.Option("full", help="full (the paper's schedu
 
 def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | None = None, jobs: int | None = None,
                    executor: str | None = None) -> None:
+    from hmp.analysis.durations import durations_markdown, run_durations
     from hmp.analysis.table import find_runs, load_metrics, table2, to_markdown
     from hmp.bench import machine_line
-
-
 
     out.mkdir(parents=True, exist_ok=True)
     runs = find_runs(runs_root, finished_only=True)  # Table II and figures from finished runs only
@@ -192,8 +191,12 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
             f"on {time.strftime('%Y-%m-%d')}; machine: {machine_line()}"
             + (f"; sweep wall time {elapsed_s / 60:.1f} min with {jobs} {executor} job(s)." if elapsed_s is not None else "."))
     (out / "table2.md").write_text(to_markdown(t, prov))
+    d = run_durations(runs)
+    if not d.empty:
+        d.to_csv(out / "durations.csv", index=False)
+        (out / "durations.md").write_text(durations_markdown(d, provenance=prov))
     _write_figures(metrics, runs, out)
-    console.print(f"wrote {out / 'table2.md'}, {out / 'table2.csv'} and figures")
+    console.print(f"wrote {out / 'table2.md'}, {out / 'table2.csv'}, durations and figures")
     typer.echo((out / "table2.md").read_text())
 
 

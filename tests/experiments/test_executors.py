@@ -51,6 +51,9 @@ def test_cli_reproduce_end_to_end_writes_table_and_figures(tmp_path):
     assert {"lane_change", "left_turn", "u_turn", "goal", "collision", "timeout"} <= set(t["row"])
     for fig in ("fig4_offline.png", "fig5_test.png"):
         assert (out / fig).stat().st_size > 10_000
+    d = pd.read_csv(out / "durations.csv")
+    assert sorted(d["method"]) == ["ddpg", "ddpg", "qlearning", "qlearning"] and (d["wall_min"] > 0).all()
+    assert "run-minutes per seed" in (out / "durations.md").read_text()
     # a second run into the same place is refused without --resume/--force
     r2 = subprocess.run([sys.executable, "-m", "hmp.cli", "reproduce", "--profile", "tiny", "--out", str(out),
                          "--methods", "qlearning"], capture_output=True, text=True)

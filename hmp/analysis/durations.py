@@ -1,0 +1,57 @@
+"""How long the protocol takes, from saved run directories: each run's ``timing.csv`` (wall seconds per
+epoch, kept apart from the deterministic ``metrics.csv``) and its env steps.
+
+The sweep estimate is simple arithmetic: the mean wall time of one run of each method, summed over the
+methods (run-minutes per seed), times the seeds, over the parallel jobs. It assumes the jobs stay busy
+(a lower bound when the runs do not pack evenly) and that the runs were timed as the sweep runs them
+(``--jobs 2`` on a 2-core machine: two runs sharing the cores).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+
+__all__ = ["run_durations", "sweep_estimate", "durations_markdown"]
+
+
+def run_durations(runs: list[Path]) -> pd.DataFrame:
+    """One row per run: method, seed, epochs, wall_min, env_steps, ms_per_step."""
+    rows = []
+    for r in runs:
+        cfg = json.loads((r / "config.json").read_text())
+        timing = r / "timing.csv"
+        if not timing.is_file():
+            continue
+        wall_s = float(pd.read_csv(timing)["wall_s"].sum())
+        steps = int(pd.read_csv(r / "metrics.csv")["steps"].sum())
+        rows.append({"method": cfg["method"], "seed": int(cfg["seed"]), "epochs": len(pd.read_csv(timing)),
+                     "wall_min": wall_s / 60.0, "env_steps": steps,
+                     "ms_per_step": 1e3 * wall_s / steps if steps else float("nan")})
+    return pd.DataFrame(rows, columns=["method", "seed", "epochs", "wall_min", "env_steps", "ms_per_step"])
+
+
+def sweep_estimate(d: pd.DataFrame, seeds: int = 5, jobs: int = 2) -> dict:
+    """``{"per_method_min", "per_seed_min", "run_min", "sweep_min"}`` for ``seeds`` seeds on ``jobs`` jobs."""
+    per_method = d.groupby("method")["wall_min"].mean().to_dict()
+    per_seed = float(sum(per_method.values()))
+    return {"per_method_min": per_method, "per_seed_min": per_seed, "run_min": per_seed * seeds,
+            "sweep_min": per_seed * seeds / jobs, "seeds": seeds, "jobs": jobs}
+
+
+def durations_markdown(d: pd.DataFrame, seeds: int = 5, jobs: int = 2, provenance: str = "") -> str:
+    est = sweep_estimate(d, seeds, jobs)
+    lines = ["## Duration of the runs (from each run's timing.csv)", "",
+             "| run | epochs | wall time | env steps | ms per step |", "|---|---|---|---|---|"]
+    for r in d.sort_values(["method", "seed"]).itertuples():
+        lines.append(f"| {r.method} seed {r.seed} | {r.epochs} | {r.wall_min:.1f} min | {r.env_steps:,} | "
+                     f"{r.ms_per_step:.2f} |")
+    terms = " + ".join(f"{v:.1f} ({k})" for k, v in sorted(est["per_method_min"].items()))
+    lines += ["", f"Mean run-minutes per seed: {terms} = {est['per_seed_min']:.1f}. {seeds} seeds: "
+              f"{est['run_min']:.0f} run-minutes; on {jobs} parallel jobs about {est['sweep_min']:.0f} minutes "
+              f"= {est['sweep_min'] / 60:.2f} hours (if the jobs stay busy)."]
+    if provenance:
+        lines += ["", provenance]
+    return "\n".join(lines) + "\n"

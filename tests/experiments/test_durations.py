@@ -1,0 +1,31 @@
+"""The duration arithmetic of hmp.analysis.durations against hand-made run directories."""
+
+import json
+
+import pandas as pd
+import pytest
+
+from hmp.analysis.durations import durations_markdown, run_durations, sweep_estimate
+
+
+def fake_run(root, method, seed, wall_s, steps):
+    d = root / method / f"seed{seed}"
+    d.mkdir(parents=True)
+    (d / "config.json").write_text(json.dumps({"method": method, "seed": seed}))
+    pd.DataFrame({"epoch": range(len(wall_s)), "wall_s": wall_s}).to_csv(d / "timing.csv", index=False)
+    pd.DataFrame({"epoch": range(len(steps)), "steps": steps}).to_csv(d / "metrics.csv", index=False)
+    return d
+
+
+def test_run_durations_and_sweep_estimate(tmp_path):
+    runs = [fake_run(tmp_path, "mps", 0, [600.0, 600.0], [300, 300]),      # 20 min, 2 ms per step
+            fake_run(tmp_path, "mps", 1, [900.0, 900.0], [300, 300]),      # 30 min
+            fake_run(tmp_path, "ddpg", 0, [300.0, 300.0, 600.0], [100, 100, 100])]  # 20 min
+    d = run_durations(runs)
+    row = d[(d.method == "mps") & (d.seed == 0)].iloc[0]
+    assert row.wall_min == 20.0 and row.env_steps == 600 and row.ms_per_step == pytest.approx(2000.0)
+    est = sweep_estimate(d, seeds=5, jobs=2)
+    assert est["per_method_min"] == {"ddpg": 20.0, "mps": 25.0}
+    assert est["per_seed_min"] == 45.0 and est["run_min"] == 225.0 and est["sweep_min"] == 112.5
+    md = durations_markdown(d)
+    assert "20.0 (ddpg) + 25.0 (mps) = 45.0" in md and "112 minutes" in md and "1.88 hours" in md
