@@ -176,6 +176,7 @@ def reproduce(profile: str = typer.Option("full", help="full (the paper's schedu
 
 def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | None = None, jobs: int | None = None,
                    executor: str | None = None) -> None:
+    from hmp.analysis.drivers import driver_shares, drivers_markdown
     from hmp.analysis.durations import durations_markdown, run_durations
     from hmp.analysis.table import find_runs, load_metrics, table2, to_markdown
     from hmp.bench import machine_line
@@ -195,8 +196,12 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
     if not d.empty:
         d.to_csv(out / "durations.csv", index=False)
         (out / "durations.md").write_text(durations_markdown(d, provenance=prov))
+    drivers = driver_shares(runs)
+    if not drivers.empty:
+        drivers.to_csv(out / "drivers.csv", index=False)
+        (out / "drivers.md").write_text(drivers_markdown(drivers, prov))
     _write_figures(metrics, runs, out)
-    console.print(f"wrote {out / 'table2.md'}, {out / 'table2.csv'}, durations and figures")
+    console.print(f"wrote {out / 'table2.md'}, {out / 'table2.csv'}, durations, drivers and figures")
     typer.echo((out / "table2.md").read_text())
 
 
