@@ -9,7 +9,9 @@ evaluation goal and collision rates and the stage-1 goal rate of its last 100 ep
   (``FeatureConfig.rel_fade_*``) and a 30-episode rest of the novelty test after each new MP
   (``ManagerConfig.novelty_cooldown_episodes``);
 * ``fade-rest-8``- as ``fade-rest``, learning every 8 env steps instead of 4 (about flat DDPG's
-  update budget).
+  update budget);
+* ``fallback-always`` - hmp's defaults, but the fallback (which drives wherever no MP is available)
+  learns from every step, not only from uncovered ones (``fallback_update_mode="always"``).
 
 Usage (from the repository root, with the venv)::
 
@@ -36,6 +38,8 @@ def variant_config(name: str) -> HierarchicalConfig:
     cfg = HierarchicalConfig()
     if name == "default":
         return cfg
+    if name == "fallback-always":
+        return dataclasses.replace(cfg, fallback_update_mode="always")
     features = dataclasses.replace(cfg.chain.features, rel_fade_start_m=20.0, rel_fade_end_m=35.0)
     cfg = dataclasses.replace(cfg, chain=dataclasses.replace(cfg.chain, features=features),
                               manager=dataclasses.replace(cfg.manager, novelty_cooldown_episodes=30))
@@ -43,7 +47,7 @@ def variant_config(name: str) -> HierarchicalConfig:
         return cfg
     if name == "fade-rest-8":
         return dataclasses.replace(cfg, update_every_steps=8)
-    raise SystemExit(f"unknown variant {name!r}; known: default, fade-rest, fade-rest-8")
+    raise SystemExit(f"unknown variant {name!r}; known: default, fade-rest, fade-rest-8, fallback-always")
 
 
 def main(argv: list[str] | None = None) -> None:
