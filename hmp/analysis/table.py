@@ -63,8 +63,11 @@ def per_seed_rates(metrics: pd.DataFrame, eval_stage: str = "eval") -> pd.DataFr
         raise NoRunsError(f"no '{eval_stage}' epochs in the metrics: have the runs finished?")
     rows = []
     for (method, seed), g in ev.groupby(["method", "seed"]):
+        reached = g[g["goal"] == 1]
         row = {"method": method, "seed": seed, "epochs": len(g), "goal": g["goal"].mean(),
-               "collision": g["collision"].mean(), "timeout": g["timeout"].mean()}
+               "collision": g["collision"].mean(), "timeout": g["timeout"].mean(),
+               "mean_speed_mps": g["mean_speed_mps"].mean(),
+               "goal_steps": reached["steps"].mean() if len(reached) else np.nan}
         for n in SUBTASKS:
             row[n] = g[f"{n}_passed"].mean()
             pres = g[g[f"{n}_present"] == 1]
@@ -89,7 +92,8 @@ def table2(metrics: pd.DataFrame) -> pd.DataFrame:
     """Tidy long table: method, row, mean, ci_low, ci_high, seeds, paper."""
     rates = per_seed_rates(metrics)
     out = []
-    cols = [*SUBTASKS, "goal", *[f"{n}_given_present" for n in SUBTASKS], "collision", "timeout"]
+    cols = [*SUBTASKS, "goal", *[f"{n}_given_present" for n in SUBTASKS], "collision", "timeout",
+            "mean_speed_mps", "goal_steps"]
     for method, g in rates.groupby("method"):
         for c in cols:
             m, lo, hi = mean_ci(g[c].to_numpy())
@@ -106,9 +110,9 @@ def to_markdown(t: pd.DataFrame, provenance: str = "") -> str:
     methods = [m for m in ("mps", "ddpg", "qlearning") if m in set(t["method"])] + \
               sorted(set(t["method"]) - set(METHOD_LABELS))
 
-    def cell(method, row, with_paper=True):
+    def cell(method, row, with_paper=True, fmt=_pct):
         r = t[(t["method"] == method) & (t["row"] == row)].iloc[0]
-        s = f"{_pct(r['mean'])} [{_pct(r['ci_low'])}, {_pct(r['ci_high'])}]"
+        s = f"{fmt(r['mean'])} [{fmt(r['ci_low'])}, {fmt(r['ci_high'])}]"
         return s + (f" (paper {_pct(r['paper'])})" if with_paper and not np.isnan(r["paper"]) else "")
 
     seeds = {m: int(t[t["method"] == m]["seeds"].iloc[0]) for m in methods}
@@ -124,6 +128,12 @@ def to_markdown(t: pd.DataFrame, provenance: str = "") -> str:
         lines.append(f"| {ROW_LABELS[n]}, given present | " + " | ".join(cell(m, f"{n}_given_present", False) for m in methods) + " |")
     lines.append("| Collision rate | " + " | ".join(cell(m, "collision", False) for m in methods) + " |")
     lines.append("| Time-out rate | " + " | ".join(cell(m, "timeout", False) for m in methods) + " |")
+    if "mean_speed_mps" in set(t["row"]):
+        num = lambda x, d: "–" if np.isnan(x) else f"{x:.{d}f}"  # noqa: E731
+        lines.append("| Mean speed (m/s) | " + " | ".join(cell(m, "mean_speed_mps", False, lambda x: num(x, 2))
+                                                       for m in methods) + " |")
+        lines.append("| Steps to the goal (0.1 s), goal episodes | " + " | ".join(
+            cell(m, "goal_steps", False, lambda x: num(x, 0)) for m in methods) + " |")
     if provenance:
         lines += ["", provenance]
     return "\n".join(lines) + "\n"
