@@ -25,9 +25,10 @@ def run_durations(runs: list[Path]) -> pd.DataFrame:
         timing = r / "timing.csv"
         if not timing.is_file():
             continue
-        wall_s = float(pd.read_csv(timing)["wall_s"].sum())
+        wall = pd.read_csv(timing)["wall_s"]
+        wall_s = float(wall.sum())
         steps = int(pd.read_csv(r / "metrics.csv")["steps"].sum())
-        rows.append({"method": cfg["method"], "seed": int(cfg["seed"]), "epochs": len(pd.read_csv(timing)),
+        rows.append({"method": cfg["method"], "seed": int(cfg["seed"]), "epochs": len(wall),
                      "wall_min": wall_s / 60.0, "env_steps": steps,
                      "ms_per_step": 1e3 * wall_s / steps if steps else float("nan")})
     return pd.DataFrame(rows, columns=["method", "seed", "epochs", "wall_min", "env_steps", "ms_per_step"])

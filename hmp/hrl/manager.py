@@ -192,12 +192,13 @@ class MPManager:
             self.window.clear()
             self.events.append({"event": "chain_complete", "epoch": int(epoch), "step": int(step),
                                 "n_mps": self.n_mps, "stage": self.stage})
-        elif self.chain.complete and self.chain.gathering is None and self.cooldown_left > 0:
-            self.cooldown_left -= 1
         elif self.chain.complete and self.chain.gathering is None:
-            novel = uncovered >= cfg.novelty_min_steps
-            self.window.append(novel)
-            out["novel"] = novel
+            if self.cooldown_left > 0:  # resting after a new MP (novelty_cooldown_episodes)
+                self.cooldown_left -= 1
+            else:
+                novel = uncovered >= cfg.novelty_min_steps
+                self.window.append(novel)
+                out["novel"] = novel
 
         if self.chain.gathering is None and self.n_mps < cfg.max_mps:
             started = None

@@ -127,18 +127,17 @@ class FeatureMap:
         self._inv_rel = 1.0 / config.rel_pos_scale_m
         self._clip = float(config.rel_pos_clip_m)
         self._yw = float(config.yaw_weight)
-        no_fade = config.rel_fade_start_m is None
-        self._fade0 = math.inf if no_fade else float(config.rel_fade_start_m)
-        self._fade1 = math.inf if no_fade else float(config.rel_fade_end_m)
+        self._fading = config.rel_fade_start_m is not None
+        self._fade0 = float(config.rel_fade_start_m) if self._fading else math.inf
+        self._fade1 = float(config.rel_fade_end_m) if self._fading else math.inf
         # "nothing near" (the virtual vehicle) in every relative feature: the value a faded vehicle reads
         self._far = {"other_lon": self._clip * self._inv_rel, "other_lat": 0.0, "other_dist": self._clip * self._inv_rel,
                      "other_vlon": 0.0, "other_vlat": 0.0, "other_cos_dyaw": self._yw, "other_sin_dyaw": 0.0}
 
-    def _weight(self, dist: float) -> float:
-        """Fade weight of the real vehicle: 1 up to rel_fade_start_m, linear to 0 at rel_fade_end_m."""
-        if dist <= self._fade0:
-            return 1.0
-        return 0.0 if dist >= self._fade1 else (self._fade1 - dist) / max(self._fade1 - self._fade0, 1e-12)
+    def _weight(self, dist):
+        """Fade weight of the real vehicle (scalar or array; only with a fade): 1 up to rel_fade_start_m,
+        linear to 0 at rel_fade_end_m."""
+        return np.clip((self._fade1 - dist) / max(self._fade1 - self._fade0, 1e-12), 0.0, 1.0)
 
     # ------------------------------------------------------------------ vectorised
     def __call__(self, states: np.ndarray) -> np.ndarray:
@@ -169,13 +168,12 @@ class FeatureMap:
             "other_cos_dyaw": lambda: cd * self._yw,
             "other_sin_dyaw": lambda: sd * self._yw,
         }
-        if math.isfinite(self._fade0):
-            w = np.where(dist <= self._fade0, 1.0, np.where(dist >= self._fade1, 0.0,
-                         (self._fade1 - dist) / max(self._fade1 - self._fade0, 1e-12)))
-            fade = lambda n, v: w * v + (1.0 - w) * self._far[n] if n in self._far else v  # noqa: E731
-        else:
-            fade = lambda n, v: v  # noqa: E731
-        out = np.stack([fade(n, cols[n]()) for n in self.names], axis=1)
+        out = np.stack([cols[n]() for n in self.names], axis=1)
+        if self._fading:
+            w = self._weight(dist)
+            for j, n in enumerate(self.names):
+                if n in self._far:
+                    out[:, j] = w * out[:, j] + (1.0 - w) * self._far[n]
         return out[0] if single else out
 
     # ------------------------------------------------------------------ one state
@@ -189,7 +187,7 @@ class FeatureMap:
         dist = math.hypot(lon, lat)
         shrink = self._clip / dist if dist > self._clip else 1.0
         dyaw = to - th
-        w = self._weight(dist)
+        w = float(self._weight(dist)) if self._fading and dist > self._fade0 else 1.0
         vals = []
         for n in self.names:
             if n == "host_x":
