@@ -4,13 +4,15 @@ Runs the MP agent through ``lane_change_pilot.yaml`` (250 epochs of empty road, 
 vehicle, 60 greedy evaluation epochs with it) in one of these variants, and prints the MP count, the
 evaluation goal and collision rates and the stage-1 goal rate of its last 100 epochs:
 
-* ``default``    - hmp's defaults (what the full sweep runs);
+* ``default``    - hmp's defaults of 2026-12-14 (the full sweep's settings then): learning every 4 env
+  steps; since then hmp learns every 8 (``HierarchicalConfig.update_every_steps``), so this variant
+  pins 4 to stay the run it was;
 * ``fade-rest``  - relative features faded into "nothing near" between 20 and 35 m
   (``FeatureConfig.rel_fade_*``) and a 30-episode rest of the novelty test after each new MP
   (``ManagerConfig.novelty_cooldown_episodes``);
 * ``fade-rest-8``- as ``fade-rest``, learning every 8 env steps instead of 4 (about flat DDPG's
   update budget);
-* ``fallback-always`` - hmp's defaults, but the fallback (which drives wherever no MP is available)
+* ``fallback-always`` - as ``default``, but the fallback (which drives wherever no MP is available)
   learns from every step, not only from uncovered ones (``fallback_update_mode="always"``).
 
 Usage (from the repository root, with the venv)::
@@ -35,7 +37,7 @@ HERE = Path(__file__).resolve().parent
 
 
 def variant_config(name: str) -> HierarchicalConfig:
-    cfg = HierarchicalConfig()
+    cfg = HierarchicalConfig(update_every_steps=4)  # the defaults these variants were run with
     if name == "default":
         return cfg
     if name == "fallback-always":

@@ -79,7 +79,10 @@ class HierarchicalConfig:
     ddqn_updates_per_step: int = 1
     share_transitions: bool = True
     interrupt_on_novel: bool = True
-    update_every_steps: int = 4  # learn every N env steps (all layers); bounds the cost of a full run
+    # Learn every N env steps (all layers). Not in the paper. 8, not flat DDPG's 4: the MP agent trains
+    # a fallback, MPs and a DDQN, and at 4 its full run took 48.6 min against DDPG's 33.5, so the sweep
+    # needed 3.5 h (experiments/results/README.md, "Run time").
+    update_every_steps: int = 8
 
 
     def __post_init__(self) -> None:
