@@ -3,12 +3,15 @@
 A profile lists the stages (name, epochs, whether the agent learns, subtask presence), seeds, methods,
 checkpoint interval and how many evaluation episodes to record. ``extends: full`` plus ``epoch_scale``
 derives a shorter profile from the paper's schedule; ``max_steps`` overrides the 1000-step episode cap.
+``agents`` changes a method's settings from hmp's defaults, e.g. ``agents: {mps: {update_every_steps:
+4}}`` (keys are the fields of ``HierarchicalConfig``, ``FlatDDPGConfig`` or ``TabularQConfig``; a nested
+mapping changes only the keys it names; a profile that extends another merges per method).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import yaml
@@ -38,6 +41,7 @@ class Profile:
     checkpoint_every: int
     record_eval_episodes: int
     max_steps: int = 1000
+    agents: dict[str, dict] = field(default_factory=dict)  # method -> settings overrides (module doc)
 
     @property
     def total_epochs(self) -> int:
@@ -67,11 +71,12 @@ class Profile:
         """The inverse of :meth:`to_dict` (a run directory's config.json holds the resolved profile)."""
         return cls(name=d["name"], stages=tuple(Stage(**s) for s in d["stages"]), seeds=int(d["seeds"]),
                    methods=tuple(d["methods"]), checkpoint_every=int(d["checkpoint_every"]),
-                   record_eval_episodes=int(d["record_eval_episodes"]), max_steps=int(d["max_steps"]))
+                   record_eval_episodes=int(d["record_eval_episodes"]), max_steps=int(d["max_steps"]),
+                   agents=dict(d.get("agents") or {}))
 
 
 _KEYS = {"extends", "seeds", "methods", "checkpoint_every", "record_eval_episodes", "stages", "epoch_scale",
-         "max_steps"}
+         "max_steps", "agents"}
 
 
 def available_profiles() -> list[str]:
@@ -94,6 +99,8 @@ def load_profile(name_or_path: str) -> Profile:
         base = load_profile(raw["extends"]).to_dict()
         base["stages"] = [dict(s) for s in base["stages"]]
         merged = {**base, **{k: v for k, v in raw.items() if k != "extends"}}
+        if isinstance(raw.get("agents"), dict):  # merged per method; anything else fails validation below
+            merged["agents"] = {**base["agents"], **raw["agents"]}
     else:
         merged = dict(raw)
     scale = float(merged.pop("epoch_scale", 1.0))
@@ -106,11 +113,30 @@ def load_profile(name_or_path: str) -> Profile:
         bad = set(methods) - set(METHODS)
         if bad:
             raise ProfileError(f"{path}: methods: unknown {sorted(bad)}; known: {list(METHODS)}")
+        agents = _agents(path, merged.get("agents"))
         return Profile(name=path.stem, stages=stages, seeds=int(merged["seeds"]), methods=methods,
                        checkpoint_every=int(merged["checkpoint_every"]),
                        record_eval_episodes=int(merged.get("record_eval_episodes", 0)),
-                       max_steps=int(merged.get("max_steps", 1000)))
+                       max_steps=int(merged.get("max_steps", 1000)), agents=agents)
     except (KeyError, TypeError, ValueError) as exc:
         if isinstance(exc, ProfileError):
             raise
         raise ProfileError(f"{path}: malformed profile ({type(exc).__name__}: {exc})") from None
+
+
+def _agents(path: Path, agents) -> dict[str, dict]:
+    """Validate a profile's ``agents`` mapping by building each method's settings from it."""
+    if not agents:
+        return {}
+    if not isinstance(agents, dict):
+        raise ProfileError(f"{path}: agents: expected a mapping of method -> settings, got {type(agents).__name__}")
+    from .methods import agent_config
+
+    for method, overrides in agents.items():
+        if method not in METHODS:
+            raise ProfileError(f"{path}: agents: unknown method {method!r}; known: {list(METHODS)}")
+        try:
+            agent_config(method, overrides)
+        except ValueError as exc:
+            raise ProfileError(f"{path}: agents: {exc}") from None
+    return {str(m): dict(o or {}) for m, o in agents.items()}

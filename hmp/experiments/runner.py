@@ -84,7 +84,8 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
     prepare_run_dir(run_dir, resume, force)
     env = IntersectionEnv(scenario=scenario, presence=0.0, config=EnvConfig(max_steps=profile.max_steps))
     try:
-        agent = make_agent(method, env, seed) if agent_factory is None else agent_factory(env, seed)
+        agent = (make_agent(method, env, seed, profile.agents.get(method)) if agent_factory is None
+                 else agent_factory(env, seed))
         ckpts = Checkpoints(run_dir)
         start = 0
         if resume:

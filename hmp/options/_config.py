@@ -6,7 +6,7 @@ import dataclasses
 import typing
 from typing import Any
 
-__all__ = ["config_to_dict", "config_from_dict"]
+__all__ = ["config_to_dict", "config_from_dict", "config_replace"]
 
 
 def config_to_dict(cfg: Any) -> dict:
@@ -56,3 +56,44 @@ def config_from_dict(cls: type, d: dict | None, where: str = "") -> Any:
                 value = tuple(value)
         kwargs[name] = value
     return cls(**kwargs)
+
+
+def config_replace(cfg: Any, d: dict | None, where: str = "") -> Any:
+    """``cfg`` with the values of ``d`` put in (``dataclasses.replace``, recursively).
+
+    Unlike :func:`config_from_dict`, which starts from each class's defaults, a nested mapping changes
+    only the keys it names and keeps the rest of ``cfg``'s value (a field whose default is a configured
+    instance, e.g. an epsilon schedule, keeps its other numbers). Lists become tuples where ``cfg``
+    holds a tuple. Raises ``ValueError`` naming the path of an unknown key, a non-mapping, or a value of
+    another type than a number, flag or string it replaces (an int may stand for a float).
+    """
+    if not d:
+        return cfg
+    if not isinstance(d, dict):
+        raise ValueError(f"{where or type(cfg).__name__}: expected a mapping, got {type(d).__name__}")
+    fields = {f.name for f in dataclasses.fields(cfg)}
+    unknown = sorted(set(d) - fields)
+    if unknown:
+        raise ValueError(f"{where or type(cfg).__name__}: unknown key(s) {unknown}; known: {sorted(fields)}")
+    changes = {}
+    for name, value in d.items():
+        path = f"{where}.{name}" if where else name
+        current = getattr(cfg, name)
+        if dataclasses.is_dataclass(current):
+            changes[name] = config_replace(current, value, path)
+        elif isinstance(value, list) and isinstance(current, tuple):
+            changes[name] = tuple(value)
+        else:
+            _check_scalar(current, value, path)
+            changes[name] = value
+    return dataclasses.replace(cfg, **changes)
+
+
+def _check_scalar(current: Any, value: Any, path: str) -> None:
+    kind = next((t for t in (bool, int, float, str) if isinstance(current, t)), None)
+    if kind is None:
+        return
+    ok = isinstance(value, kind) and not (kind is int and isinstance(value, bool))
+    ok = ok or (kind is float and isinstance(value, int) and not isinstance(value, bool))
+    if not ok:
+        raise ValueError(f"{path}: expected {kind.__name__}, got {value!r}")

@@ -1,0 +1,77 @@
+"""A profile's ``agents`` entry changes a method's settings: validated at load, merged through
+``extends``, recorded in config.json, and the same run as passing that config by hand."""
+
+import dataclasses
+import json
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+
+from hmp.experiments import load_profile, run_one
+from hmp.experiments.methods import agent_config
+from hmp.experiments.profile import ProfileError
+from hmp.options._config import config_replace
+
+
+def _write(tmp_path, text, name="p.yaml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)
+
+
+def test_config_replace_changes_only_the_named_keys():
+    from hmp.hrl import HierarchicalConfig
+
+    base = HierarchicalConfig()
+    cfg = config_replace(base, {"update_every_steps": 5, "upper_epsilon": {"end": 0.1},
+                                "manager": {"max_mps": 7}})
+    assert cfg.update_every_steps == 5 and cfg.manager.max_mps == 7
+    # the nested instance keeps its other values (not EpsilonConfig's class defaults)
+    assert cfg.upper_epsilon == dataclasses.replace(base.upper_epsilon, end=0.1)
+    assert cfg.manager.novelty_window == base.manager.novelty_window
+    assert cfg.chain == base.chain
+    with pytest.raises(ValueError, match=r"manager: unknown key\(s\) \['max_mp'\]"):
+        config_replace(base, {"manager": {"max_mp": 7}})
+
+
+def test_agents_entry_is_validated_and_merged_through_extends(tmp_path):
+    base = _write(tmp_path, "extends: tiny\nagents: {mps: {update_every_steps: 5}, ddpg: {train_every_steps: 2}}\n",
+                  "base.yaml")
+    child = _write(tmp_path, f"extends: {base}\nagents: {{mps: {{update_every_steps: 3}}}}\n")
+    p = load_profile(child)
+    assert p.agents == {"mps": {"update_every_steps": 3}, "ddpg": {"train_every_steps": 2}}
+    assert load_profile("tiny").agents == {}
+    for text, message in [("agents: {sarsa: {}}", "unknown method 'sarsa'"),
+                          ("agents: {mps: {update_every: 3}}", r"unknown key\(s\) \['update_every'\]"),
+                          ("agents: [mps]", "expected a mapping"),
+                          ("agents: {ddpg: {ddpg: 3}}", "ddpg.ddpg: expected a mapping, got int"),
+                          ("agents: {mps: {update_every_steps: fast}}", "expected int, got 'fast'"),
+                          ("agents: {qlearning: {alpha: true}}", "expected float, got True")]:
+        with pytest.raises(ProfileError, match=message):
+            load_profile(_write(tmp_path, f"extends: tiny\n{text}\n", "bad.yaml"))
+
+
+def test_a_profile_override_is_the_run_the_same_config_by_hand_gives(tmp_path):
+    from hmp.hrl import HierarchicalAgent
+
+    profile = load_profile(_write(tmp_path, "extends: tiny\nagents: {mps: {update_every_steps: 2}}\n"))
+    by_profile = run_one("mps", 0, profile, tmp_path / "profile", stop_after=3)
+    cfg = agent_config("mps", {"update_every_steps": 2})
+    by_hand = run_one("mps", 0, load_profile("tiny"), tmp_path / "hand", stop_after=3,
+                      agent_factory=lambda env, seed: HierarchicalAgent.from_env(env, cfg, seed))
+    recorded = json.loads((by_profile / "config.json").read_text())
+    assert recorded["agent_config"]["update_every_steps"] == 2
+    assert recorded["profile"]["agents"] == {"mps": {"update_every_steps": 2}}
+    a, b = pd.read_csv(by_profile / "metrics.csv"), pd.read_csv(by_hand / "metrics.csv")
+    assert len(a) == 3
+    pd.testing.assert_frame_equal(a, b)
+
+
+def test_cli_reports_a_bad_agents_entry_without_a_traceback(tmp_path):
+    bad = _write(tmp_path, "extends: tiny\nagents: {mps: {max_mps: 3}}\n")
+    r = subprocess.run([sys.executable, "-m", "hmp.cli", "train", "--profile", bad, "--out", str(tmp_path / "r")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode != 0 and "unknown key(s) ['max_mps']" in r.stderr and "Traceback" not in r.stderr
+    assert not (tmp_path / "r").exists()
