@@ -32,6 +32,8 @@ def test_driver_shares_count_fallback_steps_and_those_with_a_vehicle(tmp_path):
     assert list(d["episode"]) == ["a", "b"] and list(d["outcome"]) == ["goal", "collision"]
     assert list(d["fallback_steps"]) == [6, 2] and list(d["vehicle_steps"]) == [5, 4]
     assert list(d["fallback_vehicle_steps"]) == [5, 2]
+    assert list(d["last_driver"]) == ["fallback", "MP 2"]
     md = drivers_markdown(d)
-    assert "| a | goal | 10 | 60% | 5 | 100% |" in md
+    assert "| a | goal | 10 | 60% | 5 | 100% | fallback |" in md
+    assert "Collisions: 1 of 2 episodes; the fallback drove the colliding step in 0 of them." in md
     assert "the fallback drove 57% of 14 steps, and 78% of the 9 steps with a real vehicle nearest" in md
