@@ -80,8 +80,8 @@ class HierarchicalConfig:
     share_transitions: bool = True
     interrupt_on_novel: bool = True
     # Learn every N env steps (all layers). Not in the paper. 8, not flat DDPG's 4: the MP agent trains
-    # a fallback, MPs and a DDQN, and at 4 its full run took 48.6 min against DDPG's 33.5, so the sweep
-    # needed 3.5 h (experiments/results/README.md, "Run time").
+    # a fallback, MPs and a DDQN; at 4 its full run took 48 min against DDPG's 34 and the sweep 3.5 h,
+    # at 8 27 min and 2.6 h, with the evaluation goal 78% -> 75% over 5 seeds (experiments/results/).
     update_every_steps: int = 8
 
 
