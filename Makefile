@@ -7,6 +7,8 @@ STAMP := $(VENV)/.installed
 PROFILE ?= full
 SEEDS ?= $(if $(filter quick,$(PROFILE)),2,5)
 JOBS ?= $(shell nproc)
+RESUME ?= 1
+FORCE ?=
 APT_PACKAGES := xvfb xauth libx11-6 libxext6 libxrender1 libxcb1 libatomic1 libgl1 libglx-mesa0 libgl1-mesa-dri
 
 .PHONY: setup test demo net bench-env bench-learn reproduce-table2 clean-venv
@@ -50,5 +52,7 @@ clean-venv:
 	rm -rf $(VENV) .apt.stamp
 
 # The main job: Table II. PROFILE=quick gives a first look in minutes; full is the paper's schedule.
+# Runs that finished before (the committed ones in experiments/results/runs included) are kept and
+# unfinished ones continued (RESUME=1, the default); FORCE=1 reruns every run from scratch.
 reproduce-table2: $(STAMP)
-	$(HMP) reproduce --profile $(PROFILE) --seeds $(SEEDS) --jobs $(JOBS) $(if $(RESUME),--resume,)
+	$(HMP) reproduce --profile $(PROFILE) --seeds $(SEEDS) --jobs $(JOBS) $(if $(FORCE),--force,$(if $(RESUME),--resume,))

@@ -161,11 +161,14 @@ def reproduce(profile: str = typer.Option("full", help="full (the paper's schedu
         else:
             results = run_ray(specs, prof, address, jobs, resume, force, None, report)
         failed = [r for r in results if not r.ok]
+        kept = sum(r.skipped for r in results)
         elapsed = time.time() - t0
-        console.print(f"runs finished in {elapsed / 60:.1f} min; {len(failed)} failed")
+        if kept:
+            console.print(f"kept {kept} run(s) that had finished before (under {runs_root}); --force reruns them")
+        console.print(f"{len(results) - kept} run(s) finished in {elapsed / 60:.1f} min; {len(failed)} failed")
         if len(failed) == len(results):
             _fail("every run failed; see the messages above", 1)
-        _write_results(runs_root, root, prof.name, elapsed, jobs, executor)
+        _write_results(runs_root, root, prof.name, elapsed, jobs, executor, ran=len(results) - kept, kept=kept)
         if failed:
             _fail(f"{len(failed)} run(s) failed; rerun with --resume to retry them", 1)
     except typer.Exit:
@@ -175,7 +178,11 @@ def reproduce(profile: str = typer.Option("full", help="full (the paper's schedu
 
 
 def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | None = None, jobs: int | None = None,
-                   executor: str | None = None) -> None:
+                   executor: str | None = None, ran: int | None = None, kept: int = 0) -> None:
+    """Table II, durations, drivers and figures from the finished runs under ``runs_root``. With
+    ``elapsed_s`` (a sweep just ran) the provenance gives its wall time and, when ``kept`` of its runs
+    had finished before and were not rerun, for how many (``ran``) it stands; ``ran == 0``: the call
+    only rebuilt the tables."""
     from hmp.analysis.drivers import driver_shares, drivers_markdown
     from hmp.analysis.durations import durations_markdown, run_durations
     from hmp.analysis.table import find_runs, load_metrics, table2, to_markdown
@@ -190,7 +197,7 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
     made_by = f"`hmp reproduce --profile {profile}`" if elapsed_s is not None else f"`hmp table {runs_root}`"
     prov = (f"Produced by {made_by} from {len(runs)} finished runs under `{runs_root}`, code version(s) {', '.join(versions)}, "
             f"on {time.strftime('%Y-%m-%d')}; machine: {machine_line()}"
-            + (f"; sweep wall time {elapsed_s / 60:.1f} min with {jobs} {executor} job(s)." if elapsed_s is not None else "."))
+            + _sweep_note(elapsed_s, jobs, executor, ran, kept))
     (out / "table2.md").write_text(to_markdown(t, prov))
     d = run_durations(runs)
     if not d.empty:
@@ -204,6 +211,15 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
     console.print(f"wrote {out / 'table2.md'}, {out / 'table2.csv'}, durations, drivers and figures")
     typer.echo((out / "table2.md").read_text())
 
+
+
+def _sweep_note(elapsed_s: float | None, jobs: int | None, executor: str | None, ran: int | None, kept: int) -> str:
+    if elapsed_s is None:
+        return "."
+    if ran == 0:
+        return f"; this call ran no run ({kept} had finished before) and only rebuilt the tables."
+    of = f" for the {ran} run(s) it ran ({kept} had finished before)" if kept else ""
+    return f"; sweep wall time {elapsed_s / 60:.1f} min with {jobs} {executor} job(s){of}."
 
 
 def _write_figures(metrics, runs, out: Path) -> None:

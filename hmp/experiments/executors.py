@@ -30,6 +30,7 @@ class RunResult:
     spec: RunSpec
     ok: bool
     error: str = ""
+    skipped: bool = False  # finished before this sweep (with resume): kept, not run
 
 
 def run_dir_for(root: Path, method: str, seed: int) -> Path:
@@ -47,7 +48,7 @@ def _execute(spec: RunSpec, profile: Profile, resume: bool, force: bool, scenari
 
     done = Path(spec.run_dir) / "DONE"
     if resume and done.exists():
-        return RunResult(spec, True)
+        return RunResult(spec, True, skipped=True)
     cont = resume and Path(spec.run_dir, "config.json").exists()
     cb = None
     if progress_queue is not None:

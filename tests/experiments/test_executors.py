@@ -58,3 +58,11 @@ def test_cli_reproduce_end_to_end_writes_table_and_figures(tmp_path):
     r2 = subprocess.run([sys.executable, "-m", "hmp.cli", "reproduce", "--profile", "tiny", "--out", str(out),
                          "--methods", "qlearning"], capture_output=True, text=True)
     assert r2.returncode == 2 and "already exist" in r2.stderr
+    # with --resume the finished runs are kept, not rerun, and the tables say this call ran none
+    before = (out / "runs" / "ddpg" / "seed0" / "metrics.csv").read_text()
+    r3 = subprocess.run([sys.executable, "-m", "hmp.cli", "reproduce", "--profile", "tiny", "--out", str(out),
+                         "--methods", "ddpg,qlearning", "--resume"], capture_output=True, text=True, timeout=300)
+    assert r3.returncode == 0, r3.stderr[-2000:]
+    assert "kept 4 run(s) that had finished before" in " ".join((r3.stdout + r3.stderr).split())
+    assert "this call ran no run (4 had finished before) and only rebuilt the tables" in (out / "table2.md").read_text()
+    assert (out / "runs" / "ddpg" / "seed0" / "metrics.csv").read_text() == before
