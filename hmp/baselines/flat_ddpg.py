@@ -22,6 +22,10 @@ class FlatDDPGConfig:
     train_every_steps: int = 4  # not in the paper: one update round every 4 env steps (bounded cost)
     gradient_steps: int = 1  # updates per round: 0.25 updates per env step
 
+    def __post_init__(self) -> None:
+        if self.train_every_steps < 1:
+            raise ValueError("FlatDDPGConfig.train_every_steps must be >= 1")
+
 
 class FlatDDPG(Agent):
     """The agent interface (``hmp.hrl.interface.Agent``) around one :class:`hmp.rl.DDPG`."""

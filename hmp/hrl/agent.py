@@ -88,6 +88,8 @@ class HierarchicalConfig:
     def __post_init__(self) -> None:
         if self.fallback_update_mode not in ("always", "uncovered"):
             raise ValueError("HierarchicalConfig.fallback_update_mode must be 'always' or 'uncovered'")
+        if self.update_every_steps < 1:
+            raise ValueError("HierarchicalConfig.update_every_steps must be >= 1")
 
 
 class HierarchicalAgent(Agent):

@@ -48,7 +48,9 @@ def test_agents_entry_is_validated_and_merged_through_extends(tmp_path):
                           ("agents: [mps]", "expected a mapping"),
                           ("agents: {ddpg: {ddpg: 3}}", "ddpg.ddpg: expected a mapping, got int"),
                           ("agents: {mps: {update_every_steps: fast}}", "expected int, got 'fast'"),
-                          ("agents: {qlearning: {alpha: true}}", "expected float, got True")]:
+                          ("agents: {qlearning: {alpha: true}}", "expected float, got True"),
+                          ("agents: {mps: {update_every_steps: 0}}", "update_every_steps must be >= 1"),
+                          ("agents: {ddpg: {train_every_steps: 0}}", "train_every_steps must be >= 1")]:
         with pytest.raises(ProfileError, match=message):
             load_profile(_write(tmp_path, f"extends: tiny\n{text}\n", "bad.yaml"))
 
