@@ -133,9 +133,7 @@ def _agents(path: Path, agents) -> dict[str, dict]:
     from .methods import agent_config
 
     for method, overrides in agents.items():
-        if method not in METHODS:
-            raise ProfileError(f"{path}: agents: unknown method {method!r}; known: {list(METHODS)}")
-        try:
+        try:  # an unknown method fails here too (methods.default_config)
             agent_config(method, overrides)
         except ValueError as exc:
             raise ProfileError(f"{path}: agents: {exc}") from None

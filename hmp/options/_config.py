@@ -32,13 +32,9 @@ def config_from_dict(cls: type, d: dict | None, where: str = "") -> Any:
         return cls()
     if dataclasses.is_dataclass(d) and isinstance(d, cls):
         return d
-    if not isinstance(d, dict):
-        raise ValueError(f"{where or cls.__name__}: expected a mapping, got {type(d).__name__}")
+    _check_mapping(cls, d, where)
     hints = typing.get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls)}
-    unknown = sorted(set(d) - set(fields))
-    if unknown:
-        raise ValueError(f"{where or cls.__name__}: unknown key(s) {unknown}; known: {sorted(fields)}")
     kwargs = {}
     for name, value in d.items():
         typ = hints.get(name)
@@ -69,12 +65,7 @@ def config_replace(cfg: Any, d: dict | None, where: str = "") -> Any:
     """
     if not d:
         return cfg
-    if not isinstance(d, dict):
-        raise ValueError(f"{where or type(cfg).__name__}: expected a mapping, got {type(d).__name__}")
-    fields = {f.name for f in dataclasses.fields(cfg)}
-    unknown = sorted(set(d) - fields)
-    if unknown:
-        raise ValueError(f"{where or type(cfg).__name__}: unknown key(s) {unknown}; known: {sorted(fields)}")
+    _check_mapping(type(cfg), d, where)
     changes = {}
     for name, value in d.items():
         path = f"{where}.{name}" if where else name
@@ -87,6 +78,16 @@ def config_replace(cfg: Any, d: dict | None, where: str = "") -> Any:
             _check_scalar(current, value, path)
             changes[name] = value
     return dataclasses.replace(cfg, **changes)
+
+
+def _check_mapping(cls: type, d: Any, where: str) -> None:
+    """``d`` must be a mapping whose keys are fields of dataclass ``cls``; else a ``ValueError`` at ``where``."""
+    if not isinstance(d, dict):
+        raise ValueError(f"{where or cls.__name__}: expected a mapping, got {type(d).__name__}")
+    known = sorted(f.name for f in dataclasses.fields(cls))
+    unknown = sorted(set(d) - set(known))
+    if unknown:
+        raise ValueError(f"{where or cls.__name__}: unknown key(s) {unknown}; known: {known}")
 
 
 def _check_scalar(current: Any, value: Any, path: str) -> None:
