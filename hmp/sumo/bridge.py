@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass, field
 
 import libsumo
+import numpy as np
 
 from .collision import DrivableArea, obb_overlap
 from .kinematics import (LongitudinalLimits, PIDGains, PurePursuitParams, SpeedPID, VehicleGeometry,
@@ -99,7 +100,11 @@ class SumoBridge:
         self.session = SumoSession(sumocfg, params.step_length_s, extra_sumo_args)
         self.host: Vehicle | None = None
         self.others: list[Vehicle] = []
-        self._profiles: dict[tuple[int, float], list[float]] = {}
+        # Curve speed limit of each path at an unbounded set speed, keyed by the path object itself (kept
+        # alive here, so its id is never reused while cached). The profile for a set speed v is exactly
+        # min(v, that limit) (see _profile), so every episode gets the profile of its own drawn speed and
+        # the cache holds one array per path, whatever the speeds drawn.
+        self._curve_limits: dict[int, tuple[Path, np.ndarray]] = {}
 
     # --- lifecycle -----------------------------------------------------------------------------------
     def reset(self, seed: int, host: VehicleSpec, others: list[VehicleSpec]) -> None:
@@ -120,12 +125,21 @@ class SumoBridge:
     def close(self) -> None:
         self.session.close()
 
+    MAX_CACHED_PATHS = 64  # a scenario has a handful; a caller making new paths every reset cannot grow it
+
     def _profile(self, path: Path, v_set: float) -> list[float]:
-        key = (id(path), round(v_set, 3))
-        if key not in self._profiles:
-            prof = curve_speed_profile(path.curvature_1pm, path.ds_m, v_set, self.params.other_max_lat_accel_mps2)
-            self._profiles[key] = prof.tolist()
-        return self._profiles[key]
+        """The speed profile of ``path`` at set speed ``v_set``, computed for exactly this speed.
+
+        The backward braking pass commutes with capping by a constant (sqrt(min(v, p)^2 + c) =
+        min(sqrt(v^2 + c), sqrt(p^2 + c)) >= min(v, ...)), so min(v_set, limit) equals the profile computed
+        at ``v_set`` directly; only the speed-independent limit is cached, per path."""
+        entry = self._curve_limits.get(id(path))
+        if entry is None or entry[0] is not path:
+            if len(self._curve_limits) >= self.MAX_CACHED_PATHS:
+                self._curve_limits.clear()
+            limit = curve_speed_profile(path.curvature_1pm, path.ds_m, math.inf, self.params.other_max_lat_accel_mps2)
+            entry = self._curve_limits[id(path)] = (path, limit)
+        return np.minimum(entry[1], v_set).tolist()
 
     def _add(self, veh: Vehicle) -> None:
         spec, geom = veh.spec, self.params.geometry
