@@ -22,6 +22,15 @@ def scenario_5mps(scenario):
     return dataclasses.replace(scenario, host=dataclasses.replace(scenario.host, start_speed_mps=5.0))
 
 
+@pytest.fixture(scope="session")
+def scenario_5mps_v0():
+    """Scenario v0 (position triggers) with the host already at 5 m/s."""
+    from hmp.env import SCENARIOS, load_scenario
+
+    sc = load_scenario(SCENARIOS["hmp/Intersection-v0"])
+    return dataclasses.replace(sc, host=dataclasses.replace(sc.host, start_speed_mps=5.0))
+
+
 @pytest.fixture
 def make_env():
     """Factory that closes whatever env it made (one libsumo simulation per process)."""

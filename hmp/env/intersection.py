@@ -1,4 +1,4 @@
-"""``hmp/Intersection-v0``: the paper's intersection task as a Gymnasium environment (DESIGN §2-4).
+"""``hmp/Intersection-v1`` (and v0): the paper's intersection task as a Gymnasium environment (DESIGN §2-4).
 
 Observation (eq. 1): ``Box(8,)`` float32, ``[x, y, yaw, v]`` of the host's body centre followed by the same
 for the nearest other vehicle (centre distance), in SUMO world coordinates (m, rad in [-pi, pi), m/s).
@@ -14,7 +14,9 @@ after ``max_steps`` steps (1000, paper Figs. 4-5).
 
 Subtasks: each has a presence probability (``presence``, per episode) and its vehicle moves with the
 scenario's ``move_probability`` (else it stays stopped at its start point, off the host's lane). A moving
-vehicle sets off when the host passes its trigger point (or at once). ``info`` reports per subtask
+vehicle waits until its trigger fires (``hmp.env.triggers``): in v1 when the host's time to arrival at the
+conflict point (or its time gap to a cut-in) falls to a per-episode threshold, in v0 when the host passes a
+fixed point of its route; a vehicle without a trigger moves at once. ``info`` reports per subtask
 ``subtask_<name>_present``, ``_moved`` and ``_passed``, plus each reward term and the outcome flags.
 """
 
@@ -31,10 +33,24 @@ import numpy as np
 from hmp.sumo import BridgeParams, RoadNetwork, SumoBridge, VehicleSpec
 
 from .layout import Layout, build_layout
+from .privileged import privileged_state
 from .reward import RewardConfig, reward_terms
-from .scenario import Scenario, ScenarioError, load_scenario
+from .scenario import ArrivalTrigger, GapTrigger, Scenario, ScenarioError, load_scenario
+from .triggers import EpisodeTrigger, episode_trigger, route_offsets, travel_time_s
 
-DEFAULT_SCENARIO = Path(__file__).resolve().parents[2] / "experiments" / "scenarios" / "intersection.yaml"
+SCENARIO_DIR = Path(__file__).resolve().parents[2] / "experiments" / "scenarios"
+# Gymnasium ids and their scenario files: v0 (position triggers, the first sweep's) and v1 (arrival-timed)
+SCENARIOS = {"hmp/Intersection-v0": SCENARIO_DIR / "intersection.yaml",
+             "hmp/Intersection-v1": SCENARIO_DIR / "intersection-v1.yaml"}
+DEFAULT_ENV_ID = "hmp/Intersection-v1"
+DEFAULT_SCENARIO = SCENARIOS[DEFAULT_ENV_ID]
+
+
+def scenario_of(env_id: str) -> Path:
+    """The scenario file of a registered hmp env id."""
+    if env_id not in SCENARIOS:
+        raise ScenarioError(f"unknown env id {env_id!r}; hmp registers {list(SCENARIOS)}")
+    return SCENARIOS[env_id]
 
 HOST_COLOR = (220, 30, 30, 255)
 SUBTASK_COLORS = [(30, 100, 255, 255), (0, 180, 220, 255), (130, 60, 230, 255), (40, 160, 90, 255)]
@@ -46,6 +62,15 @@ class EnvConfig:
     sensing_range_m: float = 100.0  # beyond this the other half of the state is the virtual vehicle
     reward: RewardConfig = field(default_factory=RewardConfig)
     bridge: BridgeParams = field(default_factory=BridgeParams)
+
+
+def _trigger_range(trigger):
+    """The per-episode range a trigger draws from (None: it draws nothing)."""
+    if isinstance(trigger, ArrivalTrigger):
+        return trigger.offset_s
+    if isinstance(trigger, GapTrigger):
+        return trigger.gap_s
+    return None
 
 
 class IntersectionEnv(gym.Env):
@@ -107,7 +132,7 @@ class IntersectionEnv(gym.Env):
         host = VehicleSpec(self.bridge.HOST_ID, "host", L.host_path, L.host_route_edge, L.start_m,
                            self.scenario.host.start_speed_mps, color=HOST_COLOR)
         others, ep = [], {"sumo_seed": sumo_seed, "subtasks": {}}
-        self._triggers: list[tuple[float, str]] = []
+        waiting = []  # (subtask layout, vehicle id, this episode's trigger draw)
         for i, st in enumerate(L.subtasks):
             name = st.spec.name
             # draw every random number whether or not it is used, so stages share the random stream layout
@@ -115,19 +140,26 @@ class IntersectionEnv(gym.Env):
             moves = bool(rng.random() < self.move_probability[name])
             start_m = st.spec.vehicle.start_m.sample(rng)
             speed = st.spec.vehicle.speed_mps.sample(rng)
+            trig = st.spec.vehicle.trigger
+            draw_range = _trigger_range(trig)
+            draw = None if draw_range is None else draw_range.sample(rng)
             moves = present and moves
             ep["subtasks"][name] = {"present": present, "moved": moves, "start_m": start_m,
-                                    "speed_mps": speed if moves else 0.0}
+                                    "speed_mps": speed if moves else 0.0, "set_off_step": None}
             if not present:
                 continue
             vid = f"{name}"
-            at_once = moves and st.trigger_m is None
+            at_once = moves and trig is None
             others.append(VehicleSpec(vid, name, st.path, st.route_edge, start_m, speed if at_once else 0.0,
                                       speed, at_once, SUBTASK_COLORS[i % len(SUBTASK_COLORS)]))
-            if moves and st.trigger_m is not None:
-                self._triggers.append((st.trigger_m, vid))
-        self._triggers.sort()
+            if at_once:
+                ep["subtasks"][name]["set_off_step"] = 0
+            elif moves:
+                waiting.append((st, vid, draw))
         self.bridge.reset(sumo_seed, host, others)
+        self._triggers = [self._episode_trigger(st, vid, draw) for st, vid, draw in waiting]
+        for t in self._triggers:
+            ep["subtasks"][t.vid]["trigger"] = {"kind": t.kind, "point_m": t.point_m, "threshold_s": t.threshold_s}
         self._episode = ep
         self._steps = 0
         self._passed = {st.spec.name: False for st in L.subtasks}
@@ -169,11 +201,33 @@ class IntersectionEnv(gym.Env):
         self.bridge.close()
 
     # --- helpers -------------------------------------------------------------------------------------
+    def _episode_trigger(self, st, vid: str, draw: float | None) -> EpisodeTrigger:
+        """A waiting vehicle's trigger with this episode's numbers: its travel time to the conflict point
+        (time_to_arrival) or where its rear lies along the host's route (time_gap)."""
+        veh = next(o for o in self.bridge.others if o.spec.vid == vid)
+        p = self.config.bridge
+        vehicle_time = rear_route_m = None
+        if isinstance(st.spec.vehicle.trigger, ArrivalTrigger):
+            target_m = st.conflict[1] - p.geometry.rear_to_front_m  # its front at the conflict point
+            vehicle_time = travel_time_s(veh.profile, st.path.ds_m, veh.s, target_m, veh.target, p.pid, p.limits,
+                                         p.step_length_s)
+        elif isinstance(st.spec.vehicle.trigger, GapTrigger):
+            cx, cy, _, _ = veh.state()
+            centre_m = float(route_offsets(self.layout.host_path, np.array([[cx, cy]]))[0][0])
+            rear_route_m = centre_m - p.geometry.length_m / 2.0
+        return episode_trigger(st.spec.vehicle.trigger, vid, draw, st.trigger_m,
+                               None if st.conflict is None else st.conflict[0], vehicle_time, rear_route_m)
+
     def _check_triggers(self) -> None:
-        """Set off every waiting vehicle whose trigger point the host has passed (triggers sorted)."""
-        s = self.bridge.host.s
-        while self._triggers and s >= self._triggers[0][0]:
-            self.bridge.set_moving(self._triggers.pop(0)[1], True)
+        """Set off every waiting vehicle whose trigger fires now (hmp.env.triggers)."""
+        if not self._triggers:
+            return
+        h = self.bridge.host
+        front_m = h.s + self.config.bridge.geometry.rear_to_front_m
+        for t in [t for t in self._triggers if t.fires(h.s, front_m, h.v)]:
+            self.bridge.set_moving(t.vid, True)
+            self._episode["subtasks"][t.vid]["set_off_step"] = self._steps
+            self._triggers.remove(t)
 
     def _observe(self) -> np.ndarray:
         h = self.bridge.host
@@ -216,10 +270,15 @@ class IntersectionEnv(gym.Env):
                         "front_x_m": fx, "front_y_m": fy, "angle_deg": ang})
         return out
 
+    def privileged_state(self):
+        """The other vehicles' true paths, speeds and trigger state (``hmp.env.privileged``): for the
+        reference drivers only; no learner reads it."""
+        return privileged_state(self)
+
     @property
     def episode_spec(self) -> dict[str, Any]:
         """What was drawn at the last reset (SUMO seed; per subtask present/moved/start/speed)."""
         return self._episode
 
 
-__all__ = ["DEFAULT_SCENARIO", "EnvConfig", "IntersectionEnv"]
+__all__ = ["DEFAULT_ENV_ID", "DEFAULT_SCENARIO", "EnvConfig", "IntersectionEnv", "SCENARIOS", "scenario_of"]

@@ -8,7 +8,8 @@ import numpy as np
 
 from hmp.sumo import NetworkError, Path, RoadNetwork, hermite_join
 
-from .scenario import LanePos, Leg, Scenario, ScenarioError, Subtask, scenario_lane_fields
+from .scenario import ArrivalTrigger, LanePos, Leg, PositionTrigger, Scenario, ScenarioError, Subtask, scenario_lane_fields
+from .triggers import conflict_point
 
 PATH_SPACING_M = 0.25
 
@@ -19,7 +20,8 @@ class SubtaskLayout:
     path: Path
     route_edge: str
     zone_end_m: float  # along the host route
-    trigger_m: float | None  # along the host route
+    trigger_m: float | None  # a position trigger's point along the host route (rear axle)
+    conflict: tuple[float, float] | None  # where the path first meets the host route: (route m, path m)
 
 
 @dataclass(frozen=True)
@@ -90,8 +92,14 @@ def build_layout(sc: Scenario, net: RoadNetwork) -> Layout:
         if s.vehicle.start_m.hi > path.length_m:
             raise ScenarioError(f"{sc.file}: {f}.vehicle.start_m: {s.vehicle.start_m.hi} is beyond the path's "
                                 f"length ({path.length_m:.1f} m)")
-        trig = None if s.vehicle.trigger is None else _pos_on_chain(segs, s.vehicle.trigger, f"{f}.vehicle.trigger", sc)
+        trig = (_pos_on_chain(segs, s.vehicle.trigger.at, f"{f}.vehicle.trigger", sc)
+                if isinstance(s.vehicle.trigger, PositionTrigger) else None)
+        conflict = conflict_point(host_path, path)
+        if conflict is None and isinstance(s.vehicle.trigger, ArrivalTrigger):
+            raise ScenarioError(f"{sc.file}: {f}.vehicle.trigger: kind time_to_arrival needs a conflict point, but the "
+                                "vehicle's path never meets the host's route")
         subs.append(SubtaskLayout(spec=s, path=path, route_edge=s.vehicle.legs[0].lanes[0].rsplit("_", 1)[0],
-                                  zone_end_m=_pos_on_chain(segs, s.zone_end, f"{f}.zone_end", sc), trigger_m=trig))
+                                  zone_end_m=_pos_on_chain(segs, s.zone_end, f"{f}.zone_end", sc), trigger_m=trig,
+                                  conflict=conflict))
     return Layout(host_path=host_path, host_route_edge=sc.host.lanes[0].rsplit("_", 1)[0], start_m=start_m,
                   goal_m=goal_m, subtasks=tuple(subs))

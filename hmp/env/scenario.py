@@ -7,6 +7,18 @@ the field (``intersection.yaml: subtasks.left_turn.vehicle.speed_mps: ...``).
 Positions are ``{lane: LANE_ID, pos_m: P}``: P metres from the lane's start; a negative P counts back from
 the lane's end (SUMO's convention), and ``pos_m: end`` is the lane's end. A range is ``[lo, hi]`` (drawn
 uniformly per episode) or a single number.
+
+A moving vehicle's ``trigger`` says when it sets off (absent: at once). Three kinds (docs/scenario.md):
+
+- ``{kind: position, lane, pos_m}`` (or the v0 shorthand ``{lane, pos_m}``): when the host's rear axle
+  passes that point of its route;
+- ``{kind: time_to_arrival, offset_s: R, min_distance_m: D, speed_floor_mps: F}``: when the host's time
+  to arrival at the *conflict point* (where the vehicle's path first crosses the host's route), at its
+  current speed floored at F, falls to the vehicle's own travel time to that point plus an offset drawn
+  from R; at the latest when the host's front is D metres from the conflict point;
+- ``{kind: time_gap, gap_s: R, min_distance_m: D, speed_floor_mps: F}``: when the host's time gap to the
+  waiting vehicle (along the host's route, front bumper to rear bumper, over max(speed, F)) falls below
+  a threshold drawn from R; at the latest when that gap is D metres.
 """
 
 from __future__ import annotations
@@ -47,11 +59,46 @@ class Leg:
 
 
 @dataclass(frozen=True)
+class PositionTrigger:
+    """Sets off when the host's rear axle passes ``at`` on its route (scenario v0)."""
+
+    at: LanePos
+    kind = "position"
+
+
+@dataclass(frozen=True)
+class ArrivalTrigger:
+    """Sets off when the host's time to arrival at the conflict point, d / max(v, floor), falls to the
+    vehicle's own travel time to it plus ``offset_s`` (drawn per episode; > 0: the host would arrive
+    that much after the vehicle), or when d <= ``min_distance_m`` (d: host front to conflict point)."""
+
+    offset_s: Range
+    min_distance_m: float
+    speed_floor_mps: float
+    kind = "time_to_arrival"
+
+
+@dataclass(frozen=True)
+class GapTrigger:
+    """Sets off when the host's time gap to the waiting vehicle, g / max(v, floor), falls below ``gap_s``
+    (drawn per episode), or when g <= ``min_distance_m`` (g: host front to vehicle rear along the route)."""
+
+    gap_s: Range
+    min_distance_m: float
+    speed_floor_mps: float
+    kind = "time_gap"
+
+
+Trigger = PositionTrigger | ArrivalTrigger | GapTrigger
+TRIGGER_KINDS = ("position", "time_to_arrival", "time_gap")
+
+
+@dataclass(frozen=True)
 class OtherVehicle:
     legs: tuple[Leg, ...]  # consecutive legs are joined by a smooth curve (lane change, U-turn)
     start_m: Range  # rear-axle arclength along the path at reset
     speed_mps: Range  # PID set point once moving
-    trigger: LanePos | None = None  # starts moving when the host passes this point (None: at once)
+    trigger: Trigger | None = None  # when a moving vehicle sets off (None: at once)
 
 
 @dataclass(frozen=True)
@@ -131,6 +178,26 @@ class _Reader:
             raise self.fail(field, f"expected a non-empty list of lane ids, got {obj!r}")
         return tuple(obj)
 
+    def trigger(self, obj: Any, field: str) -> Trigger:
+        if not isinstance(obj, dict):
+            raise self.fail(field, f"expected a mapping, got {type(obj).__name__}")
+        kind = obj.get("kind", "position")  # v0 shorthand: {lane, pos_m}
+        if kind == "position":
+            m = self.mapping(obj, field, {"lane", "pos_m"}, {"kind"})
+            return PositionTrigger(self.lane_pos({k: m[k] for k in ("lane", "pos_m")}, field))
+        common = {"min_distance_m", "speed_floor_mps"}
+        if kind == "time_to_arrival":
+            m = self.mapping(obj, field, {"kind", "offset_s", *common})
+            return ArrivalTrigger(self.range(m["offset_s"], f"{field}.offset_s"),
+                                  self.number(m["min_distance_m"], f"{field}.min_distance_m", 0.0),
+                                  self.number(m["speed_floor_mps"], f"{field}.speed_floor_mps", 0.01))
+        if kind == "time_gap":
+            m = self.mapping(obj, field, {"kind", "gap_s", *common})
+            return GapTrigger(self.range(m["gap_s"], f"{field}.gap_s", 0.0),
+                              self.number(m["min_distance_m"], f"{field}.min_distance_m", 0.0),
+                              self.number(m["speed_floor_mps"], f"{field}.speed_floor_mps", 0.01))
+        raise self.fail(f"{field}.kind", f"unknown trigger kind {kind!r}; known: {list(TRIGGER_KINDS)}")
+
     def lane_pos(self, obj: Any, field: str) -> LanePos:
         m = self.mapping(obj, field, {"lane", "pos_m"})
         if not isinstance(m["lane"], str):
@@ -189,7 +256,7 @@ def load_scenario(file: str | Path) -> Scenario:
                 legs=tuple(legs),
                 start_m=r.range(v["start_m"], f"{f}.vehicle.start_m", 0.0),
                 speed_mps=r.range(v["speed_mps"], f"{f}.vehicle.speed_mps", 0.0),
-                trigger=None if v.get("trigger") is None else r.lane_pos(v["trigger"], f"{f}.vehicle.trigger"),
+                trigger=None if v.get("trigger") is None else r.trigger(v["trigger"], f"{f}.vehicle.trigger"),
             ),
             presence_probability=r.number(s.get("presence_probability", 0.5), f"{f}.presence_probability", 0.0, 1.0),
             move_probability=r.number(s.get("move_probability", 0.5), f"{f}.move_probability", 0.0, 1.0),
@@ -207,6 +274,6 @@ def scenario_lane_fields(sc: Scenario) -> list[tuple[str, str]]:
         out.append((f"{f}.zone_end.lane", s.zone_end.lane))
         for i, leg in enumerate(s.vehicle.legs):
             out += [(f"{f}.vehicle.legs[{i}].lanes", lane) for lane in leg.lanes]
-        if s.vehicle.trigger is not None:
-            out.append((f"{f}.vehicle.trigger.lane", s.vehicle.trigger.lane))
+        if isinstance(s.vehicle.trigger, PositionTrigger):
+            out.append((f"{f}.vehicle.trigger.lane", s.vehicle.trigger.at.lane))
     return out

@@ -63,3 +63,45 @@ def test_malformed_yaml_and_missing_file(tmp_path):
 def test_unknown_subtask_in_presence():
     with pytest.raises(ScenarioError, match=r"presence: unknown subtask\(s\) \['merge'\]"):
         IntersectionEnv(presence={"merge": 1.0})
+
+
+def test_bad_trigger_kind_field_and_range(tmp_path):
+    def trig(r):
+        return r["subtasks"]["left_turn"]["vehicle"]["trigger"]
+
+    f = _write(tmp_path, lambda r: trig(r).update(kind="when_ready"))
+    with pytest.raises(ScenarioError, match=r"scenario\.yaml: subtasks\.left_turn\.vehicle\.trigger\.kind: unknown "
+                                            r"trigger kind 'when_ready'; known: \['position', 'time_to_arrival', 'time_gap'\]"):
+        load_scenario(f)
+    f = _write(tmp_path, lambda r: trig(r).pop("min_distance_m"))
+    with pytest.raises(ScenarioError, match=r"vehicle\.trigger: missing field\(s\) \['min_distance_m'\]"):
+        load_scenario(f)
+    f = _write(tmp_path, lambda r: trig(r).update(gap_s=[1, 2]))  # a time_gap field on a time_to_arrival trigger
+    with pytest.raises(ScenarioError, match=r"vehicle\.trigger: unknown key\(s\) \['gap_s'\]"):
+        load_scenario(f)
+    f = _write(tmp_path, lambda r: trig(r).update(offset_s=[1.0, -1.0]))
+    with pytest.raises(ScenarioError, match=r"vehicle\.trigger\.offset_s: range \[1.0, -1.0\] has lo > hi"):
+        load_scenario(f)
+    f = _write(tmp_path, lambda r: r["subtasks"]["lane_change"]["vehicle"]["trigger"].update(speed_floor_mps=0))
+    with pytest.raises(ScenarioError, match=r"lane_change\.vehicle\.trigger\.speed_floor_mps: 0 is outside"):
+        load_scenario(f)
+
+
+def test_time_to_arrival_needs_a_path_that_meets_the_route(tmp_path):
+    def away(r):  # the left-turn vehicle on a path that never meets the host's route: north arm, northbound
+        r["subtasks"]["left_turn"]["vehicle"]["legs"] = [{"lanes": ["C2N_1"], "from_m": 0, "to_m": 150}]
+
+    f = _write(tmp_path, away)
+    with pytest.raises(ScenarioError, match=r"subtasks\.left_turn\.vehicle\.trigger: kind time_to_arrival needs a "
+                                            r"conflict point"):
+        IntersectionEnv(scenario=f)
+
+
+def test_v0_position_trigger_shorthand_still_reads(tmp_path):
+    from hmp.env import SCENARIOS
+    from hmp.env.scenario import PositionTrigger
+
+    sc = load_scenario(SCENARIOS["hmp/Intersection-v0"])
+    trig = {s.name: s.vehicle.trigger for s in sc.subtasks}
+    assert trig["lane_change"] is None and isinstance(trig["left_turn"], PositionTrigger)
+    assert trig["left_turn"].at.lane == "S2C_1" and trig["left_turn"].at.pos_m == 150.0
