@@ -1,0 +1,16 @@
+"""hmp.reference: the reference drivers that calibrate Table II (README, "Scenario v1").
+
+- ``blind`` (:class:`BlindCruise`), the floor: ignores all traffic and holds a set speed;
+- ``privileged`` (:class:`PrivilegedYield`), the ceiling: reads the simulation's ground truth (paths,
+  speeds, trigger state), which no learner sees, and yields by gap acceptance at each conflict.
+
+They implement the agent interface (``hmp.hrl.interface.Agent``) and run through the same evaluation
+code as the learners; they never learn.
+"""
+
+from .base import ReferenceDriver, accel_to_action
+from .blind import BlindCruise, BlindCruiseConfig
+from .privileged import PrivilegedYield, PrivilegedYieldConfig
+
+__all__ = ["BlindCruise", "BlindCruiseConfig", "PrivilegedYield", "PrivilegedYieldConfig", "ReferenceDriver",
+           "accel_to_action"]
