@@ -1,6 +1,7 @@
 # A short look at the MP manager on one subtask: stage 0 (empty road), then the lane-change subtask
 # alone, then greedy evaluation with the lane-change vehicle always present. Used by
 # novelty_pilot.py (one seed, ~10-15 min per variant on one core).
+env: hmp/Intersection-v0   # the pilots of 2026-12-14 ran on scenario v0
 seeds: 1
 methods: [mps]
 checkpoint_every: 1000

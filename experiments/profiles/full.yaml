@@ -1,8 +1,10 @@
 # The paper's schedule (III.B): offline stages of 400 epochs (empty road, then each subtask alone),
 # 1000 test epochs with every subtask present with probability 0.5 (learning continues), then 200
-# evaluation epochs that act greedily and do not learn (Table II).
+# evaluation epochs that act greedily and do not learn (Table II). The reference drivers (blind cruise at
+# 5 m/s, the privileged yielding rule) drive the same evaluation epochs and nothing else.
+env: hmp/Intersection-v1      # scenario v1: conflicts timed to the host's arrival (v0.yaml: the first sweep's)
 seeds: 5
-methods: [mps, ddpg, qlearning]
+methods: [mps, ddpg, qlearning, blind, privileged]
 checkpoint_every: 50          # epochs; also at every stage end
 record_eval_episodes: 3       # the first N evaluation epochs are saved for replay and Fig. 6
 stages:

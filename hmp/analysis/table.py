@@ -14,8 +14,10 @@ from scipy.stats import bootstrap
 
 SUBTASKS = ("lane_change", "left_turn", "u_turn")
 ROW_LABELS = {"lane_change": "Other vehicles change lane", "left_turn": "Unprotected left turn",
-              "u_turn": "Other vehicles turn around", "goal": "Goal"}
-METHOD_LABELS = {"mps": "MPs", "ddpg": "DDPG", "qlearning": "Q Learning"}
+              "u_turn": "Other vehicles turn around", "goal": "Goal", "return": "Mean return (eqs. 9-13)"}
+METHOD_LABELS = {"mps": "MPs", "ddpg": "DDPG", "qlearning": "Q Learning",
+                 "blind": "Blind cruise (reference)", "privileged": "Privileged yielding (reference)"}
+METHOD_ORDER = ("mps", "ddpg", "qlearning", "blind", "privileged")  # the learners, then the reference drivers
 PAPER_TABLE2 = {  # He et al., ITSC 2022, Table II (3 runs, 200 evaluation epochs)
     "mps": {"lane_change": 0.71, "left_turn": 0.68, "u_turn": 0.40, "goal": 0.40},
     "ddpg": {"lane_change": 0.50, "left_turn": 0.49, "u_turn": 0.28, "goal": 0.28},
@@ -64,7 +66,7 @@ def per_seed_rates(metrics: pd.DataFrame, eval_stage: str = "eval") -> pd.DataFr
     rows = []
     for (method, seed), g in ev.groupby(["method", "seed"]):
         reached = g[g["goal"] == 1]
-        row = {"method": method, "seed": seed, "epochs": len(g), "goal": g["goal"].mean(),
+        row = {"method": method, "seed": seed, "epochs": len(g), "goal": g["goal"].mean(), "return": g["return"].mean(),
                "collision": g["collision"].mean(), "timeout": g["timeout"].mean(),
                "mean_speed_mps": g["mean_speed_mps"].mean(),
                "goal_steps": reached["steps"].mean() if len(reached) else np.nan}
@@ -92,7 +94,7 @@ def table2(metrics: pd.DataFrame) -> pd.DataFrame:
     """Tidy long table: method, row, mean, ci_low, ci_high, seeds, paper."""
     rates = per_seed_rates(metrics)
     out = []
-    cols = [*SUBTASKS, "goal", *[f"{n}_given_present" for n in SUBTASKS], "collision", "timeout",
+    cols = [*SUBTASKS, "goal", "return", *[f"{n}_given_present" for n in SUBTASKS], "collision", "timeout",
             "mean_speed_mps", "goal_steps"]
     for method, g in rates.groupby("method"):
         for c in cols:
@@ -107,8 +109,7 @@ def _pct(x: float) -> str:
 
 
 def to_markdown(t: pd.DataFrame, provenance: str = "") -> str:
-    methods = [m for m in ("mps", "ddpg", "qlearning") if m in set(t["method"])] + \
-              sorted(set(t["method"]) - set(METHOD_LABELS))
+    methods = [m for m in METHOD_ORDER if m in set(t["method"])] + sorted(set(t["method"]) - set(METHOD_ORDER))
 
     def cell(method, row, with_paper=True, fmt=_pct):
         r = t[(t["method"] == method) & (t["row"] == row)].iloc[0]
@@ -121,19 +122,29 @@ def to_markdown(t: pd.DataFrame, provenance: str = "") -> str:
     sep = "|---" * (len(methods) + 1) + "|"
     lines = ["## Table II: success rates in evaluation (cumulative; mean [95% bootstrap CI] over seeds)", "",
              head, sep]
+    num = lambda x, d: "–" if np.isnan(x) else f"{x:.{d}f}"  # noqa: E731
     for row in (*SUBTASKS, "goal"):
         lines.append(f"| {ROW_LABELS[row]} | " + " | ".join(cell(m, row) for m in methods) + " |")
+    if "return" in set(t["row"]):
+        lines.append(f"| {ROW_LABELS['return']} | " + " | ".join(cell(m, "return", False, lambda x: num(x, 1))
+                                                             for m in methods) + " |")
     lines += ["", "### Beneath it: success given the subtask is present, and failure modes", "", head, sep]
     for n in SUBTASKS:
         lines.append(f"| {ROW_LABELS[n]}, given present | " + " | ".join(cell(m, f"{n}_given_present", False) for m in methods) + " |")
     lines.append("| Collision rate | " + " | ".join(cell(m, "collision", False) for m in methods) + " |")
     lines.append("| Time-out rate | " + " | ".join(cell(m, "timeout", False) for m in methods) + " |")
     if "mean_speed_mps" in set(t["row"]):
-        num = lambda x, d: "–" if np.isnan(x) else f"{x:.{d}f}"  # noqa: E731
         lines.append("| Mean speed (m/s) | " + " | ".join(cell(m, "mean_speed_mps", False, lambda x: num(x, 2))
                                                        for m in methods) + " |")
         lines.append("| Steps to the goal (0.1 s), goal episodes | " + " | ".join(
             cell(m, "goal_steps", False, lambda x: num(x, 0)) for m in methods) + " |")
+    refs = [m for m in methods if m in ("blind", "privileged")]
+    if refs:
+        lines += ["", "The reference columns are not learners; they drive the same evaluation epochs (seeds) and bracket "
+                  "the table: *blind cruise* holds a set speed (5 m/s unless the profile says otherwise; config.json "
+                  "records it) and perceives nothing, the floor; *privileged yielding* reads every vehicle's true path, "
+                  "speed and trigger state from the simulation, which no learner sees, and yields by gap acceptance, "
+                  "the ceiling (`hmp.reference`)."]
     if provenance:
         lines += ["", provenance]
     return "\n".join(lines) + "\n"

@@ -16,7 +16,7 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from .profile import METHODS
+from .profile import LEARNERS, METHODS, REFERENCES
 
 console = Console(stderr=True)
 RESULTS_DIR = Path(__file__).resolve().parents[2] / "experiments" / "results"
@@ -73,9 +73,13 @@ def _run_phase(run: Path, phase: str, method: str | None, seed: int, profile: st
     from .runner import run_one
 
     try:
-        if phase == "train":
+        if phase == "train" or method is not None:  # a new run: `hmp train`, or `hmp eval` of a reference driver
             if method not in METHODS:
                 _fail(f"unknown method {method!r}; choose one of {list(METHODS)}")
+            if phase == "train" and method in REFERENCES:
+                _fail(f"{method} is a reference driver: it does not learn; run `hmp eval --method {method} --out DIR`")
+            if phase == "eval" and method in LEARNERS:
+                _fail(f"{method} learns: `hmp train --method {method}` first, then `hmp eval --run DIR`")
             prof = load_profile(profile)
             fresh = not resume
         else:
@@ -114,9 +118,24 @@ def test(run: Path = typer.Option(..., "--run", help="A run directory made by `h
     _run_phase(run, "test", None, 0, "", True, False, None)
 
 
-def evaluate(run: Path = typer.Option(..., "--run", help="A run directory that finished `hmp test`.")):
-    """Evaluation: greedy, no learning; the epochs Table II is computed from."""
-    _run_phase(run, "eval", None, 0, "", True, False, None)
+def evaluate(run: Optional[Path] = typer.Option(None, "--run", help="A run directory that finished `hmp test`."),
+             method: Optional[str] = typer.Option(None, help=f"A reference driver ({', '.join(REFERENCES)}) instead "
+                                                             "of --run: it needs no training."),
+             out: Optional[Path] = typer.Option(None, "--out", help="With --method: the run directory to create."),
+             seed: int = typer.Option(0, help="With --method: run seed (the evaluation epochs' seeds follow from it)."),
+             profile: str = typer.Option("full", help="With --method: profile name or YAML file."),
+             scenario: Optional[str] = typer.Option(None, help="With --method: scenario YAML (default: the profile's env)."),
+             force: bool = typer.Option(False, help="With --method: overwrite a non-empty OUT.")):
+    """Evaluation: greedy, no learning; the epochs Table II is computed from. A learner is evaluated from its
+    run (--run); a reference driver runs the same evaluation epochs from scratch (--method, --out)."""
+    if (run is None) == (method is None):
+        _fail("give either --run DIR (a learner's run) or --method NAME --out DIR (a reference driver)")
+    if method is not None:
+        if out is None:
+            _fail("--method needs --out DIR, the run directory to create")
+        _run_phase(out, "eval", method, seed, profile, False, force, scenario)
+    else:
+        _run_phase(run, "eval", None, 0, "", True, False, None)
 
 
 def reproduce(profile: str = typer.Option("full", help="full (the paper's schedule) or quick (minutes)."),

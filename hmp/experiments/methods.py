@@ -1,4 +1,5 @@
-"""The three methods behind one agent interface (``hmp.hrl.interface``): name -> factory."""
+"""The methods behind one agent interface (``hmp.hrl.interface``): name -> factory. The paper's three
+learners (mps, ddpg, qlearning) and the reference drivers (blind, privileged; ``hmp.reference``)."""
 
 from __future__ import annotations
 
@@ -19,6 +20,14 @@ def default_config(method: str):
         from hmp.hrl import HierarchicalConfig
 
         return HierarchicalConfig()
+    if method == "blind":
+        from hmp.reference import BlindCruiseConfig
+
+        return BlindCruiseConfig()
+    if method == "privileged":
+        from hmp.reference import PrivilegedYieldConfig
+
+        return PrivilegedYieldConfig()
     raise ValueError(f"unknown method {method!r}; known: {list(METHODS)}")
 
 
@@ -47,6 +56,14 @@ def make_agent(method: str, env, seed: int, overrides: dict | None = None):
         from hmp.baselines import TabularQ
 
         return TabularQ(config, seed=seed)
+    if method == "blind":
+        from hmp.reference import BlindCruise
+
+        return BlindCruise(config)
+    if method == "privileged":
+        from hmp.reference import PrivilegedYield
+
+        return PrivilegedYield(env, config)
     from hmp.hrl import HierarchicalAgent
 
     return HierarchicalAgent.from_env(env, config, seed=seed)

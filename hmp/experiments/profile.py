@@ -1,7 +1,8 @@
 """Protocol profiles (DESIGN §6): data files in ``experiments/profiles/``, not code.
 
-A profile lists the stages (name, epochs, whether the agent learns, subtask presence), seeds, methods,
-checkpoint interval and how many evaluation episodes to record. ``extends: full`` plus ``epoch_scale``
+A profile lists the env id (``env``, default ``hmp/Intersection-v1``), the stages (name, epochs, whether
+the agent learns, subtask presence), seeds, methods, checkpoint interval and how many evaluation episodes
+to record. ``extends: full`` plus ``epoch_scale``
 derives a shorter profile from the paper's schedule; ``max_steps`` overrides the 1000-step episode cap.
 ``agents`` changes a method's settings from hmp's defaults, e.g. ``agents: {mps: {update_every_steps:
 4}}`` (keys are the fields of ``HierarchicalConfig``, ``FlatDDPGConfig`` or ``TabularQConfig``; a nested
@@ -17,7 +18,11 @@ from pathlib import Path
 import yaml
 
 PROFILE_DIR = Path(__file__).resolve().parents[2] / "experiments" / "profiles"
-METHODS = ("mps", "ddpg", "qlearning")
+LEARNERS = ("mps", "ddpg", "qlearning")  # the paper's three methods
+REFERENCES = ("blind", "privileged")  # reference drivers (hmp.reference): evaluation epochs only, no learning
+METHODS = LEARNERS + REFERENCES
+DEFAULT_ENV = "hmp/Intersection-v1"
+V0_ENV = "hmp/Intersection-v0"  # what a profile or run saved before env ids were recorded ran on
 
 
 class ProfileError(ValueError):
@@ -42,6 +47,7 @@ class Profile:
     record_eval_episodes: int
     max_steps: int = 1000
     agents: dict[str, dict] = field(default_factory=dict)  # method -> settings overrides (module doc)
+    env: str = DEFAULT_ENV  # the Gymnasium id whose scenario the runs use
 
     @property
     def total_epochs(self) -> int:
@@ -72,11 +78,11 @@ class Profile:
         return cls(name=d["name"], stages=tuple(Stage(**s) for s in d["stages"]), seeds=int(d["seeds"]),
                    methods=tuple(d["methods"]), checkpoint_every=int(d["checkpoint_every"]),
                    record_eval_episodes=int(d["record_eval_episodes"]), max_steps=int(d["max_steps"]),
-                   agents=dict(d.get("agents") or {}))
+                   agents=dict(d.get("agents") or {}), env=str(d.get("env", V0_ENV)))
 
 
 _KEYS = {"extends", "seeds", "methods", "checkpoint_every", "record_eval_episodes", "stages", "epoch_scale",
-         "max_steps", "agents"}
+         "max_steps", "agents", "env"}
 
 
 def available_profiles() -> list[str]:
@@ -114,10 +120,15 @@ def load_profile(name_or_path: str) -> Profile:
         if bad:
             raise ProfileError(f"{path}: methods: unknown {sorted(bad)}; known: {list(METHODS)}")
         agents = _agents(path, merged.get("agents"))
+        env = str(merged.get("env", DEFAULT_ENV))
+        from hmp.env import SCENARIOS
+
+        if env not in SCENARIOS:
+            raise ProfileError(f"{path}: env: unknown id {env!r}; known: {list(SCENARIOS)}")
         return Profile(name=path.stem, stages=stages, seeds=int(merged["seeds"]), methods=methods,
                        checkpoint_every=int(merged["checkpoint_every"]),
                        record_eval_episodes=int(merged.get("record_eval_episodes", 0)),
-                       max_steps=int(merged.get("max_steps", 1000)), agents=agents)
+                       max_steps=int(merged.get("max_steps", 1000)), agents=agents, env=env)
     except (KeyError, TypeError, ValueError) as exc:
         if isinstance(exc, ProfileError):
             raise

@@ -74,7 +74,12 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
     ``until_epoch`` stops before that global epoch (``hmp train`` stops at the test stage, ``hmp test``
     at the evaluation); ``stop_after`` ends the call after that many epochs (tests use it to simulate a
     kill). ``agent_factory(env, seed)`` replaces the method's default agent (experiments with other
-    settings, e.g. ``experiments/pilots/``); a resumed run reloads the agent from its checkpoint."""
+    settings, e.g. ``experiments/pilots/``); a resumed run reloads the agent from its checkpoint.
+
+    A reference driver (``hmp.reference``: it never learns) runs the evaluation stage only, with the
+    same epochs and seeds as the learners' evaluation; resuming it needs no checkpoint.
+
+    The env is the profile's (``profile.env``, a Gymnasium id) unless ``scenario`` names a file."""
     import torch
 
     torch.set_num_threads(1)  # DESIGN §8: small networks are many times slower on two threads
@@ -82,21 +87,28 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
 
     run_dir = Path(run_dir)
     prepare_run_dir(run_dir, resume, force)
-    env = IntersectionEnv(scenario=scenario, presence=0.0, config=EnvConfig(max_steps=profile.max_steps))
+    from hmp.env import scenario_of
+
+    env = IntersectionEnv(scenario=scenario or scenario_of(profile.env), presence=0.0,
+                          config=EnvConfig(max_steps=profile.max_steps))
     try:
         agent = (make_agent(method, env, seed, profile.agents.get(method)) if agent_factory is None
                  else agent_factory(env, seed))
         ckpts = Checkpoints(run_dir)
-        start = 0
+        eval_start = profile.stage_start(profile.stages[-1].name)
+        reference = getattr(agent, "stateless", False)  # a fixed rule: evaluation epochs only
+        start = eval_start if reference else 0
         if resume:
             latest = ckpts.latest()
             if latest is not None:
                 state = json.loads((latest / "runner.json").read_text())
-                agent = _load_agent(type(agent), latest / "agent")
+                if not reference:
+                    agent = _load_agent(type(agent), latest / "agent")
                 start = int(state["next_epoch"])
             truncate_metrics(run_dir / "metrics.csv", start)
         else:
-            config = {"method": method, "seed": seed, "profile": profile.to_dict(), "scenario": str(env.scenario.file),
+            config = {"method": method, "seed": seed, "profile": profile.to_dict(), "env": profile.env,
+                      "scenario": str(env.scenario.file),
                       "code_version": code_version(), "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
                       "agent_config": _agent_config(agent), "agent_factory": agent_factory is not None}
             atomic_write_text(run_dir / "config.json", json.dumps(config, indent=2))
@@ -105,7 +117,6 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
         truncate_metrics(run_dir / "timing.csv", start)
         timing = MetricsWriter(run_dir / "timing.csv", ["epoch", "wall_s"])  # kept apart: metrics stay deterministic
         ema, goals, done_epochs = None, 0, 0
-        eval_start = profile.stage_start(profile.stages[-1].name)
         current_stage = None
         end = profile.total_epochs if until_epoch is None else min(until_epoch, profile.total_epochs)
         for epoch in range(start, end):

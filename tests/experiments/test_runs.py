@@ -118,7 +118,7 @@ def _cli(*args):
 
 def test_cli_bad_input_gets_one_clear_line(tmp_path, tiny):
     r = _cli("train", "--method", "sarsa", "--out", str(tmp_path / "x"))
-    assert r.returncode == 2 and r.stderr.strip() == "error: unknown method 'sarsa'; choose one of ['mps', 'ddpg', 'qlearning']"
+    assert r.returncode == 2 and r.stderr.strip() == "error: unknown method 'sarsa'; choose one of ['mps', 'ddpg', 'qlearning', 'blind', 'privileged']"
     r = _cli("train", "--profile", "huge", "--out", str(tmp_path / "x"))
     assert r.returncode == 2 and "unknown profile 'huge'" in r.stderr and "Traceback" not in r.stderr
     r = _cli("test", "--run", str(tmp_path / "missing"))
