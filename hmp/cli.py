@@ -130,6 +130,49 @@ def bench_stage0(epochs: int = typer.Option(80, min=1, help="Learning epochs on 
     typer.echo(f"machine: {machine_line()}")
 
 
+@bench_app.command("calibrate")
+def bench_calibrate(episodes: int = typer.Option(400, min=10, help="Episodes per driver (the same seeds for each)."),
+                    scenario: Optional[str] = typer.Option(None, help="Scenario YAML (default: hmp/Intersection-v1).")):
+    """Scenario calibration: blind cruise at 2-5 m/s and the privileged yielding rule on the test-stage
+    setting, against the targets the benchmark must meet (README, "Scenario v1")."""
+    from hmp.bench import calibration_checks, machine_line, scenario_calibration
+
+    try:
+        rows = scenario_calibration(episodes, scenario=scenario)
+    except _user_errors() as exc:
+        fail(str(exc))
+    names = [k[:-len("_conflict")] for k in rows[0] if k.endswith("_conflict")]
+    typer.echo(f"test-stage setting (each subtask present w.p. 0.5, moving w.p. 0.5), {episodes} episodes per driver; "
+               f"no moving vehicle in {100 * rows[0]['no_moving_vehicle']:.0f}% of them")
+    typer.echo(f"{'driver':<21} {'goal':>5} {'coll.':>6} {'t-out':>6} {'speed':>6} {'return':>7}  "
+               + "  ".join(f"{n + ' conflict':>20}" for n in names))
+    for r in rows:
+        typer.echo(f"{r['driver']:<21} {100 * r['goal']:4.0f}% {100 * r['collision']:5.0f}% {100 * r['timeout']:5.0f}% "
+                   f"{r['mean_speed_mps']:6.2f} {r['mean_return']:7.1f}  "
+                   + "  ".join(f"{100 * r[n + '_conflict']:9.0f}% of {r[n + '_met']:>4} met" for n in names))
+    typer.echo("conflict: collided with that subtask's vehicle, among the episodes in which it moved and the host met it")
+    ok = True
+    for label, passed in calibration_checks(rows):
+        ok &= passed
+        typer.echo(f"  [{'ok' if passed else 'FAIL'}] {label}")
+    typer.echo(f"machine: {machine_line()}")
+    if not ok:
+        raise typer.Exit(1)
+
+
+@bench_app.command("soak")
+def bench_soak(resets: int = typer.Option(10_000, min=10, help="Resets to time after the warm-up."),
+               warmup: int = typer.Option(500, min=0, help="Resets before the first reading.")):
+    """Memory growth over many resets (3 random steps each, every subtask present and moving)."""
+    from hmp.bench import machine_line, reset_soak
+
+    r = reset_soak(resets, warmup)
+    typer.echo(f"{resets} resets after {warmup} warm-up: RSS {r['rss_before_mb']:.1f} -> {r['rss_after_mb']:.1f} MB, "
+               f"growth {r['growth_mb']:.1f} MB ({r['seconds']:.0f} s, {1e3 * r['seconds'] / resets:.1f} ms per reset "
+               f"with its 3 steps)")
+    typer.echo(f"machine: {machine_line()}")
+
+
 def main() -> None:  # pragma: no cover - console entry point
     app()
 
