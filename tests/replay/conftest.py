@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from replay_helpers import STEPS  # 5 s: the lane_change vehicle moves from the start
+from replay_helpers import STEPS  # 5 s: the lane_change vehicle sets off within them
 
 
 @pytest.fixture(scope="session")

@@ -34,9 +34,9 @@ def test_record_holds_the_episode(recorded):
     assert r.info["collision"].dtype == bool and r.info["r_vel"].dtype == np.float64
     assert not r.info["terminated"].any() and not r.info["truncated"].any() and r.outcome() == "unfinished"
     np.testing.assert_allclose(r.rewards, r.info["r_vel"] + r.info["r_living"] + r.info["r_col"] + r.info["r_goal"])
-    # a subtask vehicle really moves, and the host drives
+    # a subtask vehicle really moves (v1: it sets off once the host's time gap to it is short), and the host drives
     lc = r.pose("lane_change", ("x_m", "y_m"))
-    assert np.hypot(*(lc[-1] - lc[0])) > 5.0
+    assert np.hypot(*(lc[-1] - lc[0])) > 3.0
     assert r.pose("host", "v_mps")[-1] > 4.0
     # the SUMO pose is the front bumper: 4.5 m vehicles, centre to front along the heading
     c, f = r.pose("host", ("x_m", "y_m")), r.front_xy("host")
