@@ -7,6 +7,8 @@ seeds: 5
 methods: [mps, ddpg, qlearning, blind, privileged]
 checkpoint_every: 50          # epochs; also at every stage end
 record_eval_episodes: 3       # the first N evaluation epochs are saved for replay and Fig. 6
+probe_episodes: 50            # greedy probes of each task (empty road, each subtask alone) after each learning stage
+record_probe_episodes: 1      # ... of which the first of each subtask probe after stage 3 and after the test is saved
 stages:
   - {name: stage0_empty, epochs: 400, learn: true, presence: {lane_change: 0.0, left_turn: 0.0, u_turn: 0.0}}
   - {name: stage1_lane_change, epochs: 400, learn: true, presence: {lane_change: 1.0, left_turn: 0.0, u_turn: 0.0}}

@@ -5,3 +5,4 @@ seeds: 2
 epoch_scale: 0.03             # 400 -> 12, 1000 -> 30, 200 -> 6 epochs
 checkpoint_every: 10
 record_eval_episodes: 1
+probe_episodes: 3             # probes per task at each learning stage's end (full: 50)

@@ -5,3 +5,5 @@ epoch_scale: 0.005            # 400 -> 2, 1000 -> 5, 200 -> 1 epoch(s)
 checkpoint_every: 3
 record_eval_episodes: 1
 max_steps: 200               # untrained agents time out: keep each epoch short
+probe_episodes: 0             # tests/experiments/test_probes.py switches them on
+record_probe_episodes: 0

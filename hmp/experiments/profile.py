@@ -1,8 +1,9 @@
 """Protocol profiles (DESIGN §6): data files in ``experiments/profiles/``, not code.
 
 A profile lists the env id (``env``, default ``hmp/Intersection-v1``), the stages (name, epochs, whether
-the agent learns, subtask presence), seeds, methods, checkpoint interval and how many evaluation episodes
-to record. ``extends: full`` plus ``epoch_scale``
+the agent learns, subtask presence), seeds, methods, checkpoint interval, how many evaluation episodes
+to record, and the stage-end probes (``probe_episodes`` per task, ``record_probe_episodes`` saved;
+``hmp.experiments.probes``). ``extends: full`` plus ``epoch_scale``
 derives a shorter profile from the paper's schedule; ``max_steps`` overrides the 1000-step episode cap.
 ``agents`` changes a method's settings from hmp's defaults, e.g. ``agents: {mps: {update_every_steps:
 4}}`` (keys are the fields of ``HierarchicalConfig``, ``FlatDDPGConfig`` or ``TabularQConfig``; a nested
@@ -48,6 +49,8 @@ class Profile:
     max_steps: int = 1000
     agents: dict[str, dict] = field(default_factory=dict)  # method -> settings overrides (module doc)
     env: str = DEFAULT_ENV  # the Gymnasium id whose scenario the runs use
+    probe_episodes: int = 0  # per probe task at the end of each learning stage (hmp.experiments.probes); 0: none
+    record_probe_episodes: int = 0  # of each subtask probe after the last two learning stages, saved for replay
 
     @property
     def total_epochs(self) -> int:
@@ -78,11 +81,12 @@ class Profile:
         return cls(name=d["name"], stages=tuple(Stage(**s) for s in d["stages"]), seeds=int(d["seeds"]),
                    methods=tuple(d["methods"]), checkpoint_every=int(d["checkpoint_every"]),
                    record_eval_episodes=int(d["record_eval_episodes"]), max_steps=int(d["max_steps"]),
-                   agents=dict(d.get("agents") or {}), env=str(d.get("env", V0_ENV)))
+                   agents=dict(d.get("agents") or {}), env=str(d.get("env", V0_ENV)),
+                   probe_episodes=int(d.get("probe_episodes", 0)), record_probe_episodes=int(d.get("record_probe_episodes", 0)))
 
 
 _KEYS = {"extends", "seeds", "methods", "checkpoint_every", "record_eval_episodes", "stages", "epoch_scale",
-         "max_steps", "agents", "env"}
+         "max_steps", "agents", "env", "probe_episodes", "record_probe_episodes"}
 
 
 def available_profiles() -> list[str]:
@@ -125,10 +129,13 @@ def load_profile(name_or_path: str) -> Profile:
 
         if env not in SCENARIOS:
             raise ProfileError(f"{path}: env: unknown id {env!r}; known: {list(SCENARIOS)}")
+        probes = {k: int(merged.get(k, 0)) for k in ("probe_episodes", "record_probe_episodes")}
+        if min(probes.values()) < 0:
+            raise ProfileError(f"{path}: probe_episodes and record_probe_episodes must be >= 0, got {probes}")
         return Profile(name=path.stem, stages=stages, seeds=int(merged["seeds"]), methods=methods,
                        checkpoint_every=int(merged["checkpoint_every"]),
                        record_eval_episodes=int(merged.get("record_eval_episodes", 0)),
-                       max_steps=int(merged.get("max_steps", 1000)), agents=agents, env=env)
+                       max_steps=int(merged.get("max_steps", 1000)), agents=agents, env=env, **probes)
     except (KeyError, TypeError, ValueError) as exc:
         if isinstance(exc, ProfileError):
             raise

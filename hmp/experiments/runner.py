@@ -19,6 +19,7 @@ from typing import Callable
 import numpy as np
 
 from .methods import make_agent
+from .probes import probe_columns, run_probes
 from .profile import Profile
 from .rundir import Checkpoints, MetricsWriter, RunDirError, atomic_write_text, code_version, truncate_metrics
 
@@ -105,7 +106,8 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
                 if not reference:
                     agent = _load_agent(type(agent), latest / "agent")
                 start = int(state["next_epoch"])
-            truncate_metrics(run_dir / "metrics.csv", start)
+            for f in ("metrics.csv", "probes.csv", "probe_timing.csv"):
+                truncate_metrics(run_dir / f, start)
         else:
             config = {"method": method, "seed": seed, "profile": profile.to_dict(), "env": profile.env,
                       "scenario": str(env.scenario.file),
@@ -116,6 +118,11 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
         writer = MetricsWriter(run_dir / "metrics.csv", metric_columns(env.subtask_names))
         truncate_metrics(run_dir / "timing.csv", start)
         timing = MetricsWriter(run_dir / "timing.csv", ["epoch", "wall_s"])  # kept apart: metrics stay deterministic
+        probing = profile.probe_episodes > 0 and not reference
+        if probing:
+            probes = MetricsWriter(run_dir / "probes.csv", probe_columns(env.subtask_names))
+            probe_timing = MetricsWriter(run_dir / "probe_timing.csv", ["after_epoch", "after_stage", "episodes", "wall_s"])
+            recorded_stages = {s.name for s in [s for s in profile.stages if s.learn][-2:]}
         ema, goals, done_epochs = None, 0, 0
         current_stage = None
         end = profile.total_epochs if until_epoch is None else min(until_epoch, profile.total_epochs)
@@ -138,16 +145,28 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
             goals += int(row["goal"])
             done_epochs += 1
             last_of_stage = stage_epoch == stage.epochs - 1
+            if probing and last_of_stage and stage.learn:
+                t_probe = time.perf_counter()
+                rows = run_probes(env, agent, _run_epoch, profile.probe_episodes, stage.name, epoch,
+                                  profile.record_probe_episodes if stage.name in recorded_stages else 0,
+                                  run_dir / "episodes", _recorder, method)
+                for r in rows:
+                    probes.append(r)
+                probe_timing.append({"after_epoch": epoch, "after_stage": stage.name, "episodes": len(rows),
+                                     "wall_s": round(time.perf_counter() - t_probe, 4)})
             if last_of_stage or (epoch + 1) % profile.checkpoint_every == 0:
                 ckpts.save(epoch + 1, agent.save_checkpoint, {"method": method, "seed": seed})
             if on_epoch:
                 on_epoch(Progress(method, seed, stage.name, epoch + 1, profile.total_epochs, ema, goals / done_epochs))
             if stop_after is not None and done_epochs >= stop_after:
-                writer.close()
-                timing.close()
-                return run_dir
+                break
         writer.close()
         timing.close()
+        if probing:
+            probes.close()
+            probe_timing.close()
+        if stop_after is not None and done_epochs >= stop_after:
+            return run_dir
         if end == profile.total_epochs:
             atomic_write_text(run_dir / "DONE", time.strftime("%Y-%m-%dT%H:%M:%S"))
         return run_dir

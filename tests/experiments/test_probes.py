@@ -1,0 +1,88 @@
+"""Stage-end probes leave the run untouched (DESIGN §6): a run with probes equals the same run without them
+in every learning metric and in the agent it ends with, bit for bit, for all three learners; the probes
+themselves are deterministic, stored per episode, resumable, and a few are recorded for replay."""
+
+import dataclasses
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from hmp.experiments import load_profile, run_one
+from hmp.experiments.probes import probe_tasks
+
+
+@pytest.fixture(scope="module")
+def profiles():
+    base = dataclasses.replace(load_profile("tiny"), checkpoint_every=1000)
+    return base, dataclasses.replace(base, probe_episodes=2, record_probe_episodes=1)
+
+
+def _agent_state(run):
+    ckpt = _ckpt(run)
+    return {f.relative_to(ckpt).as_posix(): f.read_bytes() for f in sorted((ckpt / "agent").rglob("*")) if f.is_file()}
+
+
+@pytest.mark.parametrize("method", ["mps", "ddpg", "qlearning"])
+def test_a_run_with_probes_equals_the_run_without_them(tmp_path, profiles, method):
+    plain, probed = profiles
+    a = run_one(method, 5, plain, tmp_path / "plain")
+    b = run_one(method, 5, probed, tmp_path / "probed")
+    assert (a / "metrics.csv").read_bytes() == (b / "metrics.csv").read_bytes()
+    sa, sb = _agent_state(a), _agent_state(b)
+    assert sa.keys() == sb.keys()
+    for k in sa:  # torch files hold the same tensors, json the same data (but a wall-clock time), others the same bytes
+        if k.endswith(".pt"):
+            load = lambda run: torch.load(_ckpt(run) / k, weights_only=False)  # noqa: E731
+            assert _same(load(a), load(b)), k
+        elif k.endswith(".json"):
+            assert _no_clock(json.loads(sa[k])) == _no_clock(json.loads(sb[k])), k
+        else:
+            assert sa[k] == sb[k], k
+    p = pd.read_csv(b / "probes.csv")
+    learning = [s.name for s in probed.stages if s.learn]
+    assert list(p["after_stage"].unique()) == learning
+    assert len(p) == len(learning) * len(probe_tasks(("lane_change", "left_turn", "u_turn"))) * 2
+    assert not (a / "probes.csv").exists()
+    recorded = sorted(f.name for f in (b / "episodes").glob(f"{method}_probe_*.npz"))
+    assert len(recorded) == 2 * 3 and all(("stage3_u_turn" in f or "_test_" in f) for f in recorded)
+
+
+def _no_clock(d):
+    if isinstance(d, dict):
+        return {k: _no_clock(v) for k, v in d.items() if k != "wall_time"}
+    return [_no_clock(v) for v in d] if isinstance(d, list) else d
+
+
+def _ckpt(run):
+    return run / "checkpoints" / (run / "checkpoints" / "LATEST").read_text()
+
+
+def _same(x, y) -> bool:
+    if isinstance(x, torch.Tensor):
+        return torch.equal(x, y)
+    if isinstance(x, dict):
+        return x.keys() == y.keys() and all(_same(x[k], y[k]) for k in x)
+    if isinstance(x, (list, tuple)):
+        return len(x) == len(y) and all(_same(i, j) for i, j in zip(x, y))
+    if isinstance(x, np.ndarray):
+        return np.array_equal(x, y)
+    return x == y
+
+
+def test_probes_are_the_same_episodes_in_every_run_and_survive_a_resume(tmp_path, profiles):
+    _, probed = profiles
+    whole = run_one("qlearning", 1, probed, tmp_path / "whole")
+    part = tmp_path / "part"
+    run_one("qlearning", 1, probed, part, stop_after=probed.stage_start("stage2_left_turn") + 1)
+    run_one("qlearning", 1, probed, part, resume=True)
+    a, b = pd.read_csv(whole / "probes.csv"), pd.read_csv(part / "probes.csv")
+    pd.testing.assert_frame_equal(a, b)
+    other = pd.read_csv(run_one("qlearning", 2, probed, tmp_path / "other") / "probes.csv")
+    assert a["seed"].tolist() == other["seed"].tolist()  # fixed probe seeds, whatever the run seed
+    moved = a[a["probe"] == "left_turn"]
+    assert len(moved) and set(a["probe"]) == {"empty", "lane_change", "left_turn", "u_turn"}
+    t = pd.read_csv(whole / "probe_timing.csv")
+    assert list(t["after_stage"]) == [s.name for s in probed.stages if s.learn] and (t["wall_s"] > 0).all()
