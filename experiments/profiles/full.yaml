@@ -6,7 +6,7 @@ env: hmp/Intersection-v1      # scenario v1: conflicts timed to the host's arriv
 seeds: 5
 methods: [mps, ddpg, qlearning, blind, privileged]
 checkpoint_every: 50          # epochs; also at every stage end
-record_eval_episodes: 3       # the first N evaluation epochs are saved for replay and Fig. 6
+record_eval_episodes: 5       # the first N evaluation epochs are saved for replay, Fig. 6 and drivers.md
 probe_episodes: 50            # greedy probes of each task (empty road, each subtask alone) after each learning stage
 record_probe_episodes: 1      # ... of which the first of each subtask probe after stage 3 and after the test is saved
 stages:

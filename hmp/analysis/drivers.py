@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from hmp.experiments.rundir import eval_episode_files
 from hmp.replay.episode import EpisodeRecord
 
 __all__ = ["driver_shares", "drivers_markdown"]
@@ -32,7 +33,7 @@ def driver_shares(runs: list[Path]) -> pd.DataFrame:
         cfg = json.loads((r / "config.json").read_text())
         if cfg["method"] != "mps":
             continue
-        for f in sorted((r / "episodes").glob("*.npz")):
+        for f in eval_episode_files(r):
             ep = EpisodeRecord.load(f)
             mp = np.asarray(ep.mp)
             fallback = mp == -1

@@ -16,6 +16,8 @@ import pandas as pd
 
 __all__ = ["run_durations", "sweep_estimate", "durations_markdown"]
 
+COLUMNS = ["method", "seed", "epochs", "wall_min", "env_steps", "ms_per_step", "probe_min", "probe_share"]
+
 
 def run_durations(runs: list[Path]) -> pd.DataFrame:
     """One row per run: method, seed, epochs, wall_min, env_steps, ms_per_step."""
@@ -26,12 +28,15 @@ def run_durations(runs: list[Path]) -> pd.DataFrame:
         if not timing.is_file():
             continue
         wall = pd.read_csv(timing)["wall_s"]
-        wall_s = float(wall.sum())
+        probe_file = r / "probe_timing.csv"
+        probe_s = float(pd.read_csv(probe_file)["wall_s"].sum()) if probe_file.is_file() else 0.0
+        wall_s = float(wall.sum()) + probe_s
         steps = int(pd.read_csv(r / "metrics.csv")["steps"].sum())
         rows.append({"method": cfg["method"], "seed": int(cfg["seed"]), "epochs": len(wall),
                      "wall_min": wall_s / 60.0, "env_steps": steps,
-                     "ms_per_step": 1e3 * wall_s / steps if steps else float("nan")})
-    return pd.DataFrame(rows, columns=["method", "seed", "epochs", "wall_min", "env_steps", "ms_per_step"])
+                     "ms_per_step": 1e3 * (wall_s - probe_s) / steps if steps else float("nan"),
+                     "probe_min": probe_s / 60.0, "probe_share": probe_s / wall_s if wall_s else float("nan")})
+    return pd.DataFrame(rows, columns=COLUMNS)
 
 
 def sweep_estimate(d: pd.DataFrame, seeds: int = 5, jobs: int = 2) -> dict:
@@ -44,11 +49,11 @@ def sweep_estimate(d: pd.DataFrame, seeds: int = 5, jobs: int = 2) -> dict:
 
 def durations_markdown(d: pd.DataFrame, seeds: int = 5, jobs: int = 2, provenance: str = "") -> str:
     est = sweep_estimate(d, seeds, jobs)
-    lines = ["## Duration of the runs (from each run's timing.csv)", "",
-             "| run | epochs | wall time | env steps | ms per step |", "|---|---|---|---|---|"]
+    lines = ["## Duration of the runs (from each run's timing.csv and probe_timing.csv)", "",
+             "| run | epochs | wall time | env steps | ms per step | probes | probe share |", "|---|---|---|---|---|---|---|"]
     for r in d.sort_values(["method", "seed"]).itertuples():
         lines.append(f"| {r.method} seed {r.seed} | {r.epochs} | {r.wall_min:.1f} min | {r.env_steps:,} | "
-                     f"{r.ms_per_step:.2f} |")
+                     f"{r.ms_per_step:.2f} | {r.probe_min:.1f} min | {100 * r.probe_share:.1f}% |")
     terms = " + ".join(f"{v:.1f} ({k})" for k, v in sorted(est["per_method_min"].items()))
     lines += ["", f"Mean run-minutes per seed: {terms} = {est['per_seed_min']:.1f}. {seeds} seeds: "
               f"{est['run_min']:.0f} run-minutes; on {jobs} parallel jobs about {est['sweep_min']:.0f} minutes "

@@ -98,3 +98,31 @@ def figure6(episode_files: list[Path], path: Path) -> Path:
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def figure_retention(ret: pd.DataFrame, path: Path) -> Path:
+    """Heatmap per method of the retention matrix: goal rate of each probe (columns) after each learning
+    stage (rows), mean over seeds."""
+    methods = [m for m in ("mps", "ddpg", "qlearning") if m in set(ret["method"])] + \
+              sorted(set(ret["method"]) - {"mps", "ddpg", "qlearning"})
+    probes = list(dict.fromkeys(ret["probe"]))
+    fig, axes = plt.subplots(1, len(methods), figsize=(3.6 * len(methods) + 0.8, 3.4), squeeze=False)
+    for ax, method in zip(axes[0], methods):
+        r = ret[ret["method"] == method]
+        stages = list(dict.fromkeys(r["after_stage"]))
+        grid = np.full((len(stages), len(probes)), np.nan)
+        for row in r.itertuples():
+            grid[stages.index(row.after_stage), probes.index(row.probe)] = row.goal
+        im = ax.imshow(100 * grid, vmin=0, vmax=100, cmap="RdYlGn", aspect="auto")
+        for i in range(len(stages)):
+            for j in range(len(probes)):
+                if not np.isnan(grid[i, j]):
+                    ax.text(j, i, f"{100 * grid[i, j]:.0f}", ha="center", va="center", fontsize=8)
+        ax.set_xticks(range(len(probes)), probes, rotation=30, fontsize=7)
+        ax.set_yticks(range(len(stages)), stages, fontsize=7)
+        ax.set_title(f"{METHOD_LABELS.get(method, method)} ({int(r['seeds'].max())} seeds)", fontsize=9)
+    fig.colorbar(im, ax=axes[0].tolist(), shrink=0.8, label="goal %")
+    fig.suptitle("Retention: probe goal rate after each learning stage (greedy, no learning)", fontsize=10)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    return path

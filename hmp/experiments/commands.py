@@ -226,10 +226,31 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
     if not drivers.empty:
         drivers.to_csv(out / "drivers.csv", index=False)
         (out / "drivers.md").write_text(drivers_markdown(drivers, prov))
+    _write_retention(runs, metrics, out, prov)
     _write_figures(metrics, runs, out)
-    console.print(f"wrote {out / 'table2.md'}, {out / 'table2.csv'}, durations, drivers and figures")
+    console.print(f"wrote {out / 'table2.md'}, {out / 'table2.csv'}, durations, drivers, retention, reuse and figures")
     typer.echo((out / "table2.md").read_text())
 
+
+
+def _write_retention(runs, metrics, out: Path, prov: str) -> None:
+    """retention.md/csv, forgetting.csv and fig_retention.png from the runs' probes; reuse.md/csv from the
+    test stage's metrics (hmp.analysis.retention)."""
+    from hmp.analysis.figures import figure_retention
+    from hmp.analysis.retention import forgetting, load_probes, retention, retention_markdown, reuse, reuse_markdown
+
+    probes = load_probes(runs)
+    if not probes.empty:
+        stages = json.loads((runs[0] / "config.json").read_text())["profile"]["stages"]
+        ret, forg = retention(probes), forgetting(probes, stages)
+        ret.to_csv(out / "retention.csv", index=False)
+        forg.to_csv(out / "forgetting.csv", index=False)
+        (out / "retention.md").write_text(retention_markdown(ret, forg, prov))
+        figure_retention(ret, out / "fig_retention.png")
+    r = reuse(metrics)
+    if not r.empty:
+        r.to_csv(out / "reuse.csv", index=False)
+        (out / "reuse.md").write_text(reuse_markdown(r, prov))
 
 
 def _sweep_note(elapsed_s: float | None, jobs: int | None, executor: str | None, ran: int | None, kept: int) -> str:
@@ -246,7 +267,9 @@ def _write_figures(metrics, runs, out: Path) -> None:
 
     figure4(metrics, out / "fig4_offline.png")
     figure5(metrics, out / "fig5_test.png")
-    episodes = [f for r in runs for f in sorted((r / "episodes").glob("*.npz"))[:1]]
+    from .rundir import eval_episode_files
+
+    episodes = [f for r in runs for f in eval_episode_files(r)[:1]]
     if episodes:
         figure6(episodes, out / "fig6_kinematics.png")
 

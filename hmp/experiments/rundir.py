@@ -6,7 +6,9 @@
     <run>/timing.csv           wall seconds per epoch (apart, so metrics.csv is identical for the same seed)
     <run>/checkpoints/LATEST   name of the newest complete checkpoint directory (replaced atomically)
     <run>/checkpoints/ckpt-<next epoch>/   agent state + runner.json
-    <run>/episodes/*.npz       recorded episodes (hmp.replay format) for replay and Fig. 6
+    <run>/probes.csv           one row per stage-end probe episode (hmp.experiments.probes), probe_timing.csv
+    <run>/episodes/*.npz       recorded episodes (hmp.replay format) for replay and Fig. 6: evaluation epochs
+                               as <method>_seed<S>_epoch<E>.npz, probes as <method>_probe_<stage>_<task>_<k>.npz
     <run>/DONE                 written when the last epoch is done
 
 A checkpoint directory is complete before LATEST names it, so a run killed at any moment resumes from
@@ -27,6 +29,11 @@ from pathlib import Path
 
 class RunDirError(RuntimeError):
     pass
+
+
+def eval_episode_files(run_dir: Path) -> list[Path]:
+    """The run's recorded evaluation episodes (not its probe episodes), in epoch order."""
+    return sorted(Path(run_dir, "episodes").glob("*_seed*_epoch*.npz"))
 
 
 def code_version() -> str:

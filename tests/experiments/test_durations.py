@@ -29,3 +29,13 @@ def test_run_durations_and_sweep_estimate(tmp_path):
     assert est["per_seed_min"] == 45.0 and est["run_min"] == 225.0 and est["sweep_min"] == 112.5
     md = durations_markdown(d)
     assert "20.0 (ddpg) + 25.0 (mps) = 45.0" in md and "112 minutes" in md and "1.88 hours" in md
+
+
+def test_probe_time_counts_in_the_run_and_its_share_is_shown(tmp_path):
+    run = fake_run(tmp_path, "ddpg", 0, [540.0], [300])  # 9 min of epochs, 300 steps
+    pd.DataFrame({"after_epoch": [0], "after_stage": ["stage0_empty"], "episodes": [200], "wall_s": [60.0]}).to_csv(
+        run / "probe_timing.csv", index=False)
+    row = run_durations([run]).iloc[0]
+    assert row.wall_min == 10.0 and row.probe_min == 1.0 and row.probe_share == pytest.approx(0.1)
+    assert row.ms_per_step == pytest.approx(1800.0)  # epochs only
+    assert "| ddpg seed 0 | 1 | 10.0 min | 300 | 1800.00 | 1.0 min | 10.0% |" in durations_markdown(run_durations([run]))

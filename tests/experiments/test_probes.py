@@ -86,3 +86,22 @@ def test_probes_are_the_same_episodes_in_every_run_and_survive_a_resume(tmp_path
     assert len(moved) and set(a["probe"]) == {"empty", "lane_change", "left_turn", "u_turn"}
     t = pd.read_csv(whole / "probe_timing.csv")
     assert list(t["after_stage"]) == [s.name for s in probed.stages if s.learn] and (t["wall_s"] > 0).all()
+
+
+def test_hmp_table_writes_retention_forgetting_and_reuse(tmp_path, profiles):
+    import subprocess
+    import sys
+
+    _, probed = profiles
+    for seed in (0, 1):
+        run_one("qlearning", seed, probed, tmp_path / "runs" / "qlearning" / f"seed{seed}")
+    r = subprocess.run([sys.executable, "-m", "hmp.cli", "table", str(tmp_path / "runs"), "--out", str(tmp_path / "out")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-2000:]
+    md = (tmp_path / "out" / "retention.md").read_text()
+    assert "### Q Learning (2 seeds)" in md and "| stage3_u_turn |" in md and "## Forgetting" in md
+    f = pd.read_csv(tmp_path / "out" / "forgetting.csv")
+    assert set(f["subtask"]) == {"lane_change", "left_turn", "u_turn", "mean"} and set(f["against"]) == {"offline_end", "test_end"}
+    assert "Goal, first 50 test epochs" in (tmp_path / "out" / "reuse.md").read_text()
+    assert (tmp_path / "out" / "fig_retention.png").stat().st_size > 10_000
+    assert "probe share" in (tmp_path / "out" / "durations.md").read_text()
