@@ -7,15 +7,12 @@ from typing import Optional
 
 import typer
 
+from hmp.cli_fail import fail
+
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Motion-primitive hierarchical RL at a SUMO intersection (He et al., ITSC 2022).")
 bench_app = typer.Typer(no_args_is_help=True, help="Benchmarks: print a figure and the machine it ran on.")
 app.add_typer(bench_app, name="bench")
-
-
-def fail(msg: str, code: int = 2) -> None:
-    typer.echo(f"error: {msg}", err=True)
-    raise typer.Exit(code)
 
 
 def _user_errors():

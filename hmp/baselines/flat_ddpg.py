@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from hmp.hrl.interface import Agent
-from hmp.options._config import config_from_dict, config_to_dict
+from hmp.config import config_from_dict, config_to_dict
 from hmp.rl import DDPG, DDPG_EPSILON, DDPGConfig, EpsilonConfig
 
 from .common import CheckpointError, atomic_torch_save, load_torch

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from hmp.hrl.interface import Agent
-from hmp.options._config import config_from_dict, config_to_dict
+from hmp.config import config_from_dict, config_to_dict
 from hmp.rl import EpsilonConfig
 
 from .common import CheckpointError

@@ -1,6 +1,7 @@
 """hmp.experiments: the stage protocol, run directories, metrics, checkpoints and executors (DESIGN §6)."""
 
-from .profile import METHODS, Profile, ProfileError, Stage, available_profiles, load_profile
+from .methods import METHODS
+from .profile import Profile, ProfileError, Stage, available_profiles, load_profile
 from .rundir import RunDirError
 from .runner import run_one
 

@@ -16,15 +16,12 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from .profile import METHODS
+from hmp.cli_fail import fail
+
+from .methods import METHODS
 
 console = Console(stderr=True)
 RESULTS_DIR = Path(__file__).resolve().parents[2] / "experiments" / "results"
-
-
-def _fail(msg: str, code: int = 2):
-    typer.echo(f"error: {msg}", err=True)
-    raise typer.Exit(code)
 
 
 def _errors():
@@ -75,13 +72,13 @@ def _run_phase(run: Path, phase: str, method: str | None, seed: int, profile: st
     try:
         if phase == "train":
             if method not in METHODS:
-                _fail(f"unknown method {method!r}; choose one of {list(METHODS)}")
+                fail(f"unknown method {method!r}; choose one of {list(METHODS)}")
             prof = load_profile(profile)
             fresh = not resume
         else:
             cfg_file = run / "config.json"
             if not cfg_file.is_file():
-                _fail(f"{run}: not a run directory (no config.json); start one with `hmp train`")
+                fail(f"{run}: not a run directory (no config.json); start one with `hmp train`")
             cfg = json.loads(cfg_file.read_text())
             prof, method, seed, scenario = Profile.from_dict(cfg["profile"]), cfg["method"], cfg["seed"], cfg["scenario"]
             fresh = False
@@ -94,7 +91,7 @@ def _run_phase(run: Path, phase: str, method: str | None, seed: int, profile: st
     except typer.Exit:
         raise
     except _errors() as exc:
-        _fail(str(exc))
+        fail(str(exc))
     typer.echo(f"{phase}: {method} seed {seed} -> {run}")
 
 
@@ -138,15 +135,15 @@ def reproduce(profile: str = typer.Option("full", help="full (the paper's schedu
         chosen = prof.methods if methods is None else tuple(m.strip() for m in methods.split(","))
         bad = set(chosen) - set(METHODS)
         if bad:
-            _fail(f"unknown method(s) {sorted(bad)}; choose from {list(METHODS)}")
+            fail(f"unknown method(s) {sorted(bad)}; choose from {list(METHODS)}")
         if executor not in ("pool", "ray"):
-            _fail(f"unknown executor {executor!r}; choose pool or ray")
+            fail(f"unknown executor {executor!r}; choose pool or ray")
         root = out or (RESULTS_DIR if prof.name == "full" else RESULTS_DIR / prof.name)
         runs_root = root / "runs"
         specs = plan(prof, runs_root, chosen, range(seeds or prof.seeds))
         existing = [s for s in specs if Path(s.run_dir).exists() and any(Path(s.run_dir).iterdir())]
         if existing and not (resume or force):
-            _fail(f"{runs_root}: {len(existing)} run(s) already exist; use --resume to continue or --force to overwrite")
+            fail(f"{runs_root}: {len(existing)} run(s) already exist; use --resume to continue or --force to overwrite")
         t0 = time.time()
         console.print(f"reproduce: {len(specs)} runs ({', '.join(chosen)} x {seeds or prof.seeds} seeds), profile "
                       f"{prof.name} ({prof.total_epochs} epochs each), {executor} with {jobs} job(s) -> {root}")
@@ -167,14 +164,14 @@ def reproduce(profile: str = typer.Option("full", help="full (the paper's schedu
             console.print(f"kept {kept} run(s) that had finished before (under {runs_root}); --force reruns them")
         console.print(f"{len(results) - kept} run(s) finished in {elapsed / 60:.1f} min; {len(failed)} failed")
         if len(failed) == len(results):
-            _fail("every run failed; see the messages above", 1)
+            fail("every run failed; see the messages above", 1)
         _write_results(runs_root, root, prof.name, elapsed, jobs, executor, ran=len(results) - kept, kept=kept)
         if failed:
-            _fail(f"{len(failed)} run(s) failed; rerun with --resume to retry them", 1)
+            fail(f"{len(failed)} run(s) failed; rerun with --resume to retry them", 1)
     except typer.Exit:
         raise
     except _errors() as exc:
-        _fail(str(exc))
+        fail(str(exc))
 
 
 def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | None = None, jobs: int | None = None,
@@ -240,7 +237,7 @@ def table(runs: Path = typer.Argument(..., help="Directory holding run directori
     except typer.Exit:
         raise
     except _errors() as exc:
-        _fail(str(exc))
+        fail(str(exc))
 
 
 def figures(runs: Path = typer.Argument(..., help="Directory holding run directories."),
@@ -255,7 +252,7 @@ def figures(runs: Path = typer.Argument(..., help="Directory holding run directo
     except typer.Exit:
         raise
     except _errors() as exc:
-        _fail(str(exc))
+        fail(str(exc))
     typer.echo(f"figures written to {out}")
 
 
@@ -273,8 +270,8 @@ def _library_dir(path: Path) -> Path:
         latest = Checkpoints(path).latest()
         if latest is not None and (latest / "agent" / "library" / "library.json").is_file():
             return latest / "agent" / "library"
-        _fail(f"{path}: this run has no MP library (method is not mps, or no checkpoint yet)")
-    _fail(f"{path}: no MP library here (expected library.json, an agent directory or a run directory)")
+        fail(f"{path}: this run has no MP library (method is not mps, or no checkpoint yet)")
+    fail(f"{path}: no MP library here (expected library.json, an agent directory or a run directory)")
 
 
 def _load_library(path: Path):
@@ -286,7 +283,7 @@ def _load_library(path: Path):
     except typer.Exit:
         raise
     except Exception as exc:
-        _fail(f"{d}: corrupt MP library ({type(exc).__name__}: {exc})")
+        fail(f"{d}: corrupt MP library ({type(exc).__name__}: {exc})")
 
 
 @mps_app.command("list")
@@ -304,6 +301,6 @@ def mps_show(path: Path = typer.Argument(..., help="Run directory, checkpoint, a
     lib, _ = _load_library(path)
     rows = {r["id"]: r for r in lib.describe()}
     if mp_id not in rows:
-        _fail(f"no MP with id {mp_id}; ids: {sorted(rows)}")
+        fail(f"no MP with id {mp_id}; ids: {sorted(rows)}")
     for k, v in rows[mp_id].items():
         typer.echo(f"{k:>18}: {v}")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .profile import METHODS
+METHODS = ("mps", "ddpg", "qlearning")
 
 
 def default_config(method: str):
@@ -24,9 +24,9 @@ def default_config(method: str):
 
 def agent_config(method: str, overrides: dict | None = None):
     """``method``'s defaults with a profile's ``agents: {method: {...}}`` overrides put in
-    (:func:`hmp.options._config.config_replace`: nested keys change only what they name). Raises
+    (:func:`hmp.config.config_replace`: nested keys change only what they name). Raises
     ``ValueError`` for an unknown method or key, or a value the config rejects."""
-    from hmp.options._config import config_replace
+    from hmp.config import config_replace
 
     try:
         return config_replace(default_config(method), overrides, method)

@@ -16,8 +16,9 @@ from pathlib import Path
 
 import yaml
 
+from .methods import METHODS, agent_config
+
 PROFILE_DIR = Path(__file__).resolve().parents[2] / "experiments" / "profiles"
-METHODS = ("mps", "ddpg", "qlearning")
 
 
 class ProfileError(ValueError):
@@ -130,8 +131,6 @@ def _agents(path: Path, agents) -> dict[str, dict]:
         return {}
     if not isinstance(agents, dict):
         raise ProfileError(f"{path}: agents: expected a mapping of method -> settings, got {type(agents).__name__}")
-    from .methods import agent_config
-
     for method, overrides in agents.items():
         try:  # an unknown method fails here too (methods.default_config)
             agent_config(method, overrides)

@@ -148,7 +148,7 @@ def _agent_config(agent) -> dict | None:
     """The agent's settings as plain data (every hmp agent keeps a frozen dataclass in ``config``)."""
     import dataclasses
 
-    from hmp.options._config import config_to_dict
+    from hmp.config import config_to_dict
 
     cfg = getattr(agent, "config", None)
     return config_to_dict(cfg) if dataclasses.is_dataclass(cfg) else None

@@ -51,7 +51,7 @@ import torch
 from hmp.hrl.interface import Agent
 from hmp.hrl.library import MPLibrary, load_option, save_option
 from hmp.hrl.manager import ManagerConfig, MPManager
-from hmp.options._config import config_from_dict, config_to_dict
+from hmp.config import config_from_dict, config_to_dict
 from hmp.options.chain import ChainConfig, TrajectoryRecorder
 from hmp.options.option import Phase
 from hmp.rl import DDQN, EpsilonConfig

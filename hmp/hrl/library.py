@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from hmp.options._config import config_from_dict, config_to_dict
+from hmp.config import config_from_dict, config_to_dict
 from hmp.options.classifier import ClassifierConfig, InitiationClassifier
 from hmp.options.features import FeatureMap
 from hmp.options.option import CreationInfo, Option, OptionStats, Phase, TerminationKind

@@ -28,7 +28,7 @@ def replay_command(
 
     Every vehicle is placed each frame exactly where it was recorded. The host is red, or coloured by the motion primitive in use for hierarchical methods (legend printed here); a label beside the host shows the MP, time and speed. With --screenshot DIR the frames are rendered headless (xvfb-run) as PNGs.
     """
-    from hmp.cli import fail
+    from hmp.cli_fail import fail
 
     from .episode import EpisodeFileError, EpisodeRecord
     from .player import ReplayError, replay

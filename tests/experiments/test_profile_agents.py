@@ -12,7 +12,7 @@ import pytest
 from hmp.experiments import load_profile, run_one
 from hmp.experiments.methods import agent_config
 from hmp.experiments.profile import ProfileError
-from hmp.options._config import config_replace
+from hmp.config import config_replace
 
 
 def _write(tmp_path, text, name="p.yaml"):

@@ -1,4 +1,9 @@
-"""Frozen-dataclass configs <-> plain dicts (JSON), with unknown keys as errors (DESIGN §8)."""
+"""Frozen-dataclass configs <-> plain dicts (JSON), with unknown keys as errors (DESIGN §8).
+
+Generic helpers for every layer's settings (the learners in ``hmp.rl``/``hmp.baselines``/``hmp.hrl``
+save and load theirs with them; ``hmp.experiments`` applies a profile's ``agents`` overrides with
+:func:`config_replace`). This module imports nothing from hmp, so any package may import it.
+"""
 
 from __future__ import annotations
 
