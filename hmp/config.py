@@ -11,7 +11,7 @@ import dataclasses
 import typing
 from typing import Any
 
-__all__ = ["config_to_dict", "config_from_dict", "config_replace"]
+__all__ = ["config_to_dict", "config_from_dict", "config_replace", "yaml_problem"]
 
 
 def config_to_dict(cfg: Any) -> dict:
@@ -103,3 +103,12 @@ def _check_scalar(current: Any, value: Any, path: str) -> None:
     ok = ok or (kind is float and isinstance(value, int) and not isinstance(value, bool))
     if not ok:
         raise ValueError(f"{path}: expected {kind.__name__}, got {value!r}")
+
+
+def yaml_problem(exc: Exception) -> str:
+    """One line for a YAML parse error (PyYAML's own message spans several lines with a code excerpt):
+    ``line L, column C: problem``."""
+    mark = getattr(exc, "problem_mark", None)
+    problem = getattr(exc, "problem", None) or " ".join(str(exc).split())
+    where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+    return f"{where}{problem}"

@@ -137,7 +137,10 @@ class IntersectionEnv(gym.Env):
         return obs, self._info(obs_only=True)
 
     def step(self, action):
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        try:
+            a = np.asarray(action, dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError):
+            a = np.empty(0)
         if a.size != 1 or not np.all(np.isfinite(a)):
             raise ValueError(f"action must be one finite number in [-1, 1] (throttle > 0, brake < 0); got {action!r}")
         if not self._episode:

@@ -17,6 +17,8 @@ from typing import Any
 
 import yaml
 
+from hmp.config import yaml_problem
+
 
 class ScenarioError(ValueError):
     """A scenario file that cannot be used; the message names the file and the field."""
@@ -154,7 +156,7 @@ def load_scenario(file: str | Path) -> Scenario:
     try:
         raw = yaml.safe_load(file.read_text())
     except yaml.YAMLError as exc:
-        raise ScenarioError(f"{file}: not valid YAML ({exc})") from None
+        raise ScenarioError(f"{file}: not valid YAML ({yaml_problem(exc)})") from None
     r = _Reader(file)
     top = r.mapping(raw, "(top level)", {"network", "host", "subtasks"})
     net = r.mapping(top["network"], "network", {"net_file", "sumocfg"})

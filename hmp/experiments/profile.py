@@ -16,6 +16,8 @@ from pathlib import Path
 
 import yaml
 
+from hmp.config import yaml_problem
+
 from .methods import METHODS, agent_config
 
 PROFILE_DIR = Path(__file__).resolve().parents[2] / "experiments" / "profiles"
@@ -93,7 +95,7 @@ def load_profile(name_or_path: str) -> Profile:
     try:
         raw = yaml.safe_load(path.read_text()) or {}
     except yaml.YAMLError as exc:
-        raise ProfileError(f"{path}: not valid YAML ({exc})") from None
+        raise ProfileError(f"{path}: not valid YAML ({yaml_problem(exc)})") from None
     if not isinstance(raw, dict) or set(raw) - _KEYS:
         raise ProfileError(f"{path}: unknown key(s) {sorted(set(raw) - _KEYS) if isinstance(raw, dict) else raw}")
     if "extends" in raw:

@@ -81,9 +81,10 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
     from hmp.env import EnvConfig, IntersectionEnv
 
     run_dir = Path(run_dir)
-    prepare_run_dir(run_dir, resume, force)
+    # the env first: a bad scenario or network fails here, before --force clears the run directory
     env = IntersectionEnv(scenario=scenario, presence=0.0, config=EnvConfig(max_steps=profile.max_steps))
     try:
+        prepare_run_dir(run_dir, resume, force)
         agent = (make_agent(method, env, seed, profile.agents.get(method)) if agent_factory is None
                  else agent_factory(env, seed))
         ckpts = Checkpoints(run_dir)
@@ -91,9 +92,7 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
         if resume:
             latest = ckpts.latest()
             if latest is not None:
-                state = json.loads((latest / "runner.json").read_text())
-                agent = _load_agent(type(agent), latest / "agent")
-                start = int(state["next_epoch"])
+                agent, start = _load_checkpoint(type(agent), latest)
             truncate_metrics(run_dir / "metrics.csv", start)
         else:
             config = {"method": method, "seed": seed, "profile": profile.to_dict(), "scenario": str(env.scenario.file),
@@ -154,15 +153,27 @@ def _agent_config(agent) -> dict | None:
     return config_to_dict(cfg) if dataclasses.is_dataclass(cfg) else None
 
 
-def _load_agent(cls, directory: Path):
+CORRUPT_ADVICE = ("the run cannot continue from it: start it again with --force (`hmp train`, `hmp reproduce`), "
+                  "or put an intact copy of that checkpoint in its place")
+
+
+def _load_checkpoint(cls, latest: Path):
+    """``(agent, next_epoch)`` from a checkpoint directory. A damaged one raises ``CheckpointError``
+    naming the file (or the agent's directory) and saying what to do (:data:`CORRUPT_ADVICE`)."""
     from hmp.baselines import CheckpointError
 
     try:
-        return cls.load(directory)
-    except CheckpointError:
-        raise
+        next_epoch = int(json.loads((latest / "runner.json").read_text())["next_epoch"])
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise CheckpointError(f"{latest / 'runner.json'}: corrupt checkpoint ({type(exc).__name__}: {exc}); "
+                              f"{CORRUPT_ADVICE}") from None
+    try:
+        return cls.load(latest / "agent"), next_epoch
+    except CheckpointError as exc:
+        raise CheckpointError(f"{exc}; {CORRUPT_ADVICE}") from None
     except Exception as exc:  # whatever a truncated or foreign file makes torch/json/numpy raise
-        raise CheckpointError(f"{directory}: corrupt checkpoint ({type(exc).__name__}: {exc})") from None
+        raise CheckpointError(f"{latest / 'agent'}: corrupt checkpoint ({type(exc).__name__}: {exc}); "
+                              f"{CORRUPT_ADVICE}") from None
 
 
 def _recorder():

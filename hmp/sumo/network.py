@@ -35,34 +35,37 @@ class RoadNetwork:
             self._net = sumolib.net.readNet(str(self.net_file), withInternal=True)
         except Exception as exc:  # sumolib raises whatever its XML parser raised
             raise NetworkError(f"{self.net_file}: not a readable SUMO network ({exc})") from None
+        # Lanes by id. sumolib's getLane splits "EDGE_INDEX" and indexes the edge's lane list, so an
+        # existing edge with a lane index it lacks raises IndexError and "S2C_-1" is the last lane.
+        self._lanes = {lane.getID(): lane for edge in self._net.getEdges(withInternal=True)
+                       for lane in edge.getLanes()}
 
     # --- lanes ---------------------------------------------------------------------------------------
     def has_lane(self, lane_id: str) -> bool:
-        try:
-            self._net.getLane(lane_id)
-            return True
-        except KeyError:
-            return False
+        return lane_id in self._lanes
 
     def lane_ids(self) -> list[str]:
-        return [lane.getID() for edge in self._net.getEdges(withInternal=True) for lane in edge.getLanes()]
+        return list(self._lanes)
+
+    def _lane(self, lane_id: str):
+        try:
+            return self._lanes[lane_id]
+        except (KeyError, TypeError):
+            raise NetworkError(f"{self.net_file}: no lane {lane_id!r}") from None
 
     def lane_shape(self, lane_id: str) -> np.ndarray:
-        try:
-            return np.asarray(self._net.getLane(lane_id).getShape(), dtype=float)
-        except KeyError:
-            raise NetworkError(f"{self.net_file}: no lane {lane_id!r}") from None
+        return np.asarray(self._lane(lane_id).getShape(), dtype=float)
 
     def _via_lanes(self, from_lane: str, to_lane: str) -> list[str]:
         """Internal lanes between two consecutive normal lanes (following internal-junction splits)."""
-        lane = self._net.getLane(from_lane)
+        lane = self._lane(from_lane)
         for con in lane.getOutgoing():
             if con.getToLane().getID() != to_lane:
                 continue
             vias, via = [], con.getViaLaneID()
             while via:
                 vias.append(via)
-                nxt = [c for c in self._net.getLane(via).getOutgoing() if c.getToLane().getID() == to_lane]
+                nxt = [c for c in self._lane(via).getOutgoing() if c.getToLane().getID() == to_lane]
                 via = nxt[0].getViaLaneID() if nxt else ""
             return vias
         raise NetworkError(f"{self.net_file}: no connection from lane {from_lane!r} to lane {to_lane!r}")

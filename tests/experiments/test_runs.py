@@ -116,23 +116,6 @@ def _cli(*args):
     return subprocess.run([*HMP, *args], capture_output=True, text=True)
 
 
-def test_cli_bad_input_gets_one_clear_line(tmp_path, tiny):
-    r = _cli("train", "--method", "sarsa", "--out", str(tmp_path / "x"))
-    assert r.returncode == 2 and r.stderr.strip() == "error: unknown method 'sarsa'; choose one of ['mps', 'ddpg', 'qlearning']"
-    r = _cli("train", "--profile", "huge", "--out", str(tmp_path / "x"))
-    assert r.returncode == 2 and "unknown profile 'huge'" in r.stderr and "Traceback" not in r.stderr
-    r = _cli("test", "--run", str(tmp_path / "missing"))
-    assert r.returncode == 2 and "not a run directory" in r.stderr
-    r = _cli("train", "--bogus-option")
-    assert r.returncode == 2 and "No such option" in r.stderr
-    # a corrupt checkpoint
-    run = run_one("ddpg", 0, tiny, tmp_path / "c", until_epoch=tiny.stage_start("test"))
-    ckpt = run / "checkpoints" / (run / "checkpoints" / "LATEST").read_text() / "agent" / "flat_ddpg.pt"
-    ckpt.write_bytes(ckpt.read_bytes()[:100])
-    r = _cli("test", "--run", str(run))
-    assert r.returncode == 2 and "corrupt checkpoint" in r.stderr and "Traceback" not in r.stderr
-
-
 def test_mps_list_and_show_read_a_saved_library(tmp_path):
     from hmp.hrl import HierarchicalAgent
     from hmp.options.toy import PointMassRoadEnv

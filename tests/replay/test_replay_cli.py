@@ -1,4 +1,4 @@
-"""``hmp replay``: bad input gives one clear line and a non-zero exit (no traceback)."""
+"""``hmp replay``: bad input gives one clear line and exit code 2 (no traceback), and writes nothing."""
 
 from __future__ import annotations
 
@@ -7,20 +7,10 @@ from typer.testing import CliRunner
 
 from hmp.cli import app
 
+from cli_helpers import one_error_line as _one_error_line
 from replay_helpers import needs_gui
 
 runner = CliRunner()
-
-
-def _one_error_line(result, *expected: str) -> str:
-    assert result.exit_code != 0, result.output
-    assert "Traceback" not in result.output
-    assert result.exception is None or isinstance(result.exception, SystemExit), result.exception
-    lines = [ln for ln in result.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1 and lines[0].startswith("error: "), result.stderr
-    for e in expected:
-        assert e in lines[0], lines[0]
-    return lines[0]
 
 
 def test_missing_file(tmp_path):
@@ -44,6 +34,7 @@ def test_no_sumo_gui_binary(monkeypatch, episode_file, tmp_path):
     monkeypatch.setattr(sumolib, "checkBinary", lambda name, *a, **k: str(tmp_path / "no" / name))
     r = runner.invoke(app, ["replay", str(episode_file), "--screenshot", str(tmp_path / "f")])
     _one_error_line(r, "sumo-gui not found")
+    assert not (tmp_path / "f").exists()
 
 
 def test_no_xvfb_and_no_display(monkeypatch, episode_file, tmp_path):
@@ -54,6 +45,7 @@ def test_no_xvfb_and_no_display(monkeypatch, episode_file, tmp_path):
     monkeypatch.setattr(shutil, "which", lambda name, *a, **k: None if name == "xvfb-run" else real_which(name, *a, **k))
     r = runner.invoke(app, ["replay", str(episode_file), "--screenshot", str(tmp_path / "f")])
     _one_error_line(r, "xvfb-run", "install")
+    assert not (tmp_path / "f").exists()
     r = runner.invoke(app, ["replay", str(episode_file)])  # interactive replay without any display
     _one_error_line(r, "no DISPLAY", "--screenshot")
 
