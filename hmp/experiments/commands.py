@@ -17,6 +17,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from hmp.cli_fail import fail
+from hmp.paths import repo_relative, resolve_stored
 
 from .methods import METHODS
 
@@ -80,7 +81,8 @@ def _run_phase(run: Path, phase: str, method: str | None, seed: int, profile: st
             if not cfg_file.is_file():
                 fail(f"{run}: not a run directory (no config.json); start one with `hmp train`")
             cfg = json.loads(cfg_file.read_text())
-            prof, method, seed, scenario = Profile.from_dict(cfg["profile"]), cfg["method"], cfg["seed"], cfg["scenario"]
+            prof, method, seed = Profile.from_dict(cfg["profile"]), cfg["method"], cfg["seed"]
+            scenario = str(resolve_stored(cfg["scenario"]))  # stored relative to the repository root
             fresh = False
         names = [s.name for s in prof.stages]
         until = {"train": prof.stage_start("test") if "test" in names else None,
@@ -191,8 +193,9 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
     t = table2(metrics)
     t.to_csv(out / "table2.csv", index=False)
     versions = sorted({json.loads((r / "config.json").read_text())["code_version"] for r in runs})
-    made_by = f"`hmp reproduce --profile {profile}`" if elapsed_s is not None else f"`hmp table {runs_root}`"
-    prov = (f"Produced by {made_by} from {len(runs)} finished runs under `{runs_root}`, code version(s) {', '.join(versions)}, "
+    where = repo_relative(runs_root)  # no path of this machine in files that may be committed
+    made_by = f"`hmp reproduce --profile {profile}`" if elapsed_s is not None else f"`hmp table {where}`"
+    prov = (f"Produced by {made_by} from {len(runs)} finished runs under `{where}`, code version(s) {', '.join(versions)}, "
             f"on {time.strftime('%Y-%m-%d')}; machine: {machine_line()}"
             + _sweep_note(elapsed_s, jobs, executor, ran, kept))
     (out / "table2.md").write_text(to_markdown(t, prov))

@@ -18,6 +18,8 @@ from typing import Callable
 
 import numpy as np
 
+from hmp.paths import repo_relative
+
 from .methods import make_agent
 from .profile import Profile
 from .rundir import Checkpoints, MetricsWriter, RunDirError, atomic_write_text, code_version, truncate_metrics
@@ -95,7 +97,7 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
                 agent, start = _load_checkpoint(type(agent), latest)
             truncate_metrics(run_dir / "metrics.csv", start)
         else:
-            config = {"method": method, "seed": seed, "profile": profile.to_dict(), "scenario": str(env.scenario.file),
+            config = {"method": method, "seed": seed, "profile": profile.to_dict(), "scenario": repo_relative(env.scenario.file),
                       "code_version": code_version(), "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
                       "agent_config": _agent_config(agent), "agent_factory": agent_factory is not None}
             atomic_write_text(run_dir / "config.json", json.dumps(config, indent=2))

@@ -7,7 +7,8 @@ A NumPy ``.npz`` archive (a zip of ``.npy`` arrays, written with ``numpy.savez_c
 
 ``meta``
     a 0-d unicode array with one JSON object: ``format`` (``"hmp-episode"``), ``version`` (1),
-    ``scenario_file``, ``net_file``, ``sumocfg`` (the paths as the scenario gave them), ``net_sha256`` (of
+    ``scenario_file``, ``net_file``, ``sumocfg`` (POSIX paths relative to the repository root, e.g.
+    ``sumo_net/intersection.sumocfg``, or absolute for a file outside it: :mod:`hmp.paths`), ``net_sha256`` (of
     the network file when recorded, so a replay can warn if it changed), ``seed`` (the ``reset`` seed, or
     null), ``method`` (e.g. ``"hrl"``, ``"ddpg"``), ``step_length_s``, ``episode_spec`` (what the env drew
     at reset: SUMO seed, per subtask present/moved/start_m/speed_mps), ``vehicle_ids`` and
@@ -48,6 +49,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from hmp.paths import resolve_stored
 
 FORMAT = "hmp-episode"
 VERSION = 1
@@ -265,9 +268,15 @@ class EpisodeRecord:
             raise EpisodeFileError(f"{path}: inconsistent episode file ({exc})") from None
         return rec
 
+    def resolve(self, stored: str, episode_path: str | os.PathLike | None = None) -> Path:
+        """The file one of the stored paths (``net_file``, ``sumocfg``, ``scenario_file``) names on this
+        machine (:func:`hmp.paths.resolve_stored`; a relative path not in the repository is also looked
+        for beside the episode file ``episode_path``)."""
+        return resolve_stored(stored, *(() if episode_path is None else (Path(episode_path).parent,)))
+
     def check_network(self) -> str | None:
         """A one-line warning if the network file is gone or changed since recording, else ``None``."""
-        p = Path(self.net_file)
+        p = self.resolve(self.net_file)
         if not p.is_file():
             return f"network file {self.net_file} not found"
         if self.net_sha256 and file_sha256(p) != self.net_sha256:

@@ -70,7 +70,7 @@ def write_fcd(record: EpisodeRecord, path: str | os.PathLike, net_file: str | os
     path.parent.mkdir(parents=True, exist_ok=True)
     poses = record.poses
     n_f, n_v = poses.shape[:2]
-    net = Path(net_file or record.net_file)
+    net = Path(net_file) if net_file else record.resolve(record.net_file)
     lanes = np.full((n_f, n_v), "", dtype=object)
     lpos = np.zeros((n_f, n_v))
     ok = ~np.isnan(poses[:, :, _FX])

@@ -111,15 +111,6 @@ def display_prefix(headless: bool, window: tuple[int, int], xvfb_run: str | None
     return [xvfb, "-a", "-s", f"-screen 0 {w + 200}x{h + 200}x24"]
 
 
-def resolve_file(name: str, episode_path: str | os.PathLike | None) -> Path:
-    """A path stored in an episode as given; if relative and missing, relative to the episode's folder."""
-    p = Path(name)
-    if p.is_file() or p.is_absolute() or episode_path is None:
-        return p
-    alt = Path(episode_path).parent / p
-    return alt if alt.is_file() else p
-
-
 def mp_legend(record: EpisodeRecord) -> list[tuple[str, str, tuple[int, int, int, int]]]:
     """``(mp id, colour name, rgba)`` for every MP the episode uses, in order of first use."""
     out, seen = [], set()
@@ -176,7 +167,7 @@ def replay(record: EpisodeRecord, *, episode_path: str | os.PathLike | None = No
     gui = find_sumo_gui(gui_binary)
     headless = screenshot_dir is not None or gif is not None
     prefix = display_prefix(headless, window)
-    cfg = Path(sumocfg) if sumocfg else resolve_file(record.sumocfg, episode_path)
+    cfg = Path(sumocfg) if sumocfg else record.resolve(record.sumocfg, episode_path)
     if not cfg.is_file():
         raise ReplayError(f"SUMO configuration {cfg} not found (recorded as {record.sumocfg}); pass --sumocfg")
     warnings = []

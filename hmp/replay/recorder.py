@@ -27,6 +27,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from hmp.paths import repo_relative
+
 from .episode import POSE_FIELDS, EpisodeRecord, _json_roundtrip, file_sha256
 
 _SHA_CACHE: dict[tuple[str, int, int], str] = {}
@@ -95,7 +97,8 @@ class EpisodeRecorder:
         """Begin an episode; call right after ``env.reset(seed=seed)`` (captures frame 0)."""
         u = env.unwrapped
         sc = u.scenario
-        self._meta = {"scenario_file": str(sc.file), "net_file": str(sc.net_file), "sumocfg": str(sc.sumocfg),
+        self._meta = {"scenario_file": repo_relative(sc.file), "net_file": repo_relative(sc.net_file),
+                      "sumocfg": repo_relative(sc.sumocfg),
                       "net_sha256": _net_sha256(str(sc.net_file)), "seed": None if seed is None else int(seed),
                       "method": str(method or ""),
                       "step_length_s": float(getattr(getattr(getattr(u, "config", None), "bridge", None),

@@ -1,0 +1,86 @@
+"""Committed artefacts work on a fresh clone anywhere: every episode file and run config names its
+scenario and network relative to the repository (resolved here, no GUI), and no committed file holds an
+absolute path of the machine that wrote it."""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from hmp.paths import REPO_ROOT, repo_relative, resolve_stored
+
+
+def _tracked(*patterns: str) -> list[Path]:
+    try:
+        out = subprocess.run(["git", "ls-files", "-z", *patterns], cwd=REPO_ROOT, capture_output=True, check=True)
+    except (OSError, subprocess.CalledProcessError):
+        pytest.skip("not a git checkout")
+    return [REPO_ROOT / f for f in out.stdout.decode().split("\0") if f]
+
+
+EPISODES = _tracked("*.npz")
+CONFIGS = _tracked("*config.json")
+
+
+def test_paths_are_stored_relative_to_the_repository_and_resolved_there(tmp_path):
+    assert repo_relative(REPO_ROOT / "sumo_net" / "intersection.sumocfg") == "sumo_net/intersection.sumocfg"
+    assert resolve_stored("sumo_net/intersection.sumocfg") == REPO_ROOT / "sumo_net" / "intersection.sumocfg"
+    outside = tmp_path / "my.yaml"
+    outside.write_text("")
+    assert repo_relative(outside) == str(outside.resolve())  # a user's file outside the repo stays absolute
+    assert resolve_stored(str(outside)) == outside
+    (tmp_path / "beside.xml").write_text("")
+    assert resolve_stored("beside.xml", tmp_path) == tmp_path / "beside.xml"
+
+
+def test_there_are_committed_episodes_and_run_configs():
+    assert len(EPISODES) >= 45 and len(CONFIGS) >= 15
+
+
+@pytest.mark.parametrize("path", EPISODES, ids=lambda p: p.name)
+def test_every_committed_episode_file_resolves_its_network(path):
+    from hmp.replay import EpisodeRecord
+    from hmp.replay.fcd import match_lanes
+
+    rec = EpisodeRecord.load(path)
+    for stored in (rec.scenario_file, rec.net_file, rec.sumocfg):
+        assert not Path(stored).is_absolute(), stored
+        assert rec.resolve(stored).is_file(), stored
+    assert rec.check_network() is None  # found, and the network it was recorded on (sha256)
+    lanes, _ = match_lanes(rec.resolve(rec.net_file), rec.front_xy("host")[:1])
+    assert lanes[0] == "S2C_1"  # the host's first pose is on the route's start lane
+
+
+@pytest.mark.parametrize("path", CONFIGS, ids=lambda p: str(p.parent.relative_to(REPO_ROOT)))
+def test_every_committed_run_config_resolves_its_scenario(path):
+    stored = json.loads(path.read_text())["scenario"]
+    assert not Path(stored).is_absolute() and resolve_stored(stored).is_file(), stored
+
+
+MACHINE_PATH = re.compile(r"(?<![\w.~/-])/(?:work|home|Users|root|mnt|scratch|data)/[\w.-]")
+
+
+def test_no_committed_file_holds_an_absolute_path_of_a_machine():
+    """Text files and the metadata of episode files: no path of a home or work folder, and not the
+    root of this clone (a command that wrote its own location into a committed file)."""
+    from hmp.replay import EpisodeRecord
+
+    here = str(REPO_ROOT)
+    found = []
+    for f in _tracked():
+        if f.suffix == ".npz":
+            rec = EpisodeRecord.load(f)
+            text = json.dumps([rec.scenario_file, rec.net_file, rec.sumocfg, rec.extra])
+        else:
+            try:
+                text = f.read_text()
+            except UnicodeDecodeError:  # images
+                continue
+        found += [f"{f.relative_to(REPO_ROOT)}: {m}" for m in MACHINE_PATH.findall(text)]
+        if here in text:
+            found.append(f"{f.relative_to(REPO_ROOT)}: {here}")
+    assert not found, found
