@@ -15,7 +15,9 @@ after ``max_steps`` steps (1000, paper Figs. 4-5).
 Subtasks: each has a presence probability (``presence``, per episode) and its vehicle moves with the
 scenario's ``move_probability`` (else it stays stopped at its start point, off the host's lane). A moving
 vehicle sets off when the host passes its trigger point (or at once). ``info`` reports per subtask
-``subtask_<name>_present``, ``_moved`` and ``_passed``, plus each reward term and the outcome flags.
+``subtask_<name>_present``, ``_moved`` and ``_passed``, plus each reward term and the outcome flags
+(``goal``; ``is_success``, the same flag under the name Stable-Baselines3 reads for its success rates).
+Observations in [-1, 1]: ``gym.make(..., normalize_obs=True)`` (:mod:`hmp.env.wrappers`).
 """
 
 from __future__ import annotations
@@ -165,7 +167,7 @@ class IntersectionEnv(gym.Env):
         info = self._info()
         info.update(terms)
         info.update(collision=collision, collision_kind=out.collision, collided_with=out.collided_with,
-                    sumo_collision=out.sumo_collision, goal=goal)
+                    sumo_collision=out.sumo_collision, goal=goal, is_success=goal)  # is_success: SB3's name
         return obs, float(reward), terminated, truncated, info
 
     def close(self) -> None:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from hmp.env import ENV_ID, EnvConfig  # importing hmp.env registers hmp/Intersection-v0
+from hmp.env import ENV_ID, EnvConfig  # `import hmp` registers hmp/Intersection-v0 (tests/env/test_registration.py)
 
 SUBTASKS = ("lane_change", "left_turn", "u_turn")
 

@@ -1,7 +1,10 @@
-"""Stable-Baselines3 as an outside consumer of the env: its checker is silent and its DDPG trains."""
+"""Stable-Baselines3 as an outside consumer of the env: its checker is silent on the env as it is and as
+``gym.make(..., normalize_obs=True)`` gives it, and its DDPG trains (the full SB3 TD3 run that reaches the
+goal is ``examples/sb3_td3.py``, not a test)."""
 
 import warnings
 
+import gymnasium as gym
 import numpy as np
 
 
@@ -18,3 +21,11 @@ def test_sb3_checker_and_ddpg_train_500_steps(make_env):
     model.learn(total_timesteps=500)
     action, _ = model.predict(env.reset(seed=0)[0], deterministic=True)
     assert action.shape == (1,) and np.all(np.abs(action) <= 1.0)
+    env.close()
+    scaled = gym.make("hmp/Intersection-v0", presence=1.0, normalize_obs=True)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            check_env(scaled, warn=True)
+    finally:
+        scaled.close()
