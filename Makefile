@@ -28,7 +28,7 @@ $(STAMP): pyproject.toml .apt.stamp
 	test -x $(PY) || python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q torch==2.13.0
-	$(PY) -m pip install -q -e ".[test,ray,media]"
+	$(PY) -m pip install -q -e ".[test,ray,media,tensorboard]"
 	@touch $@
 
 setup: $(STAMP)

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import os
 import platform
+import tempfile
 import time
+from pathlib import Path
 
 
 def machine_line() -> str:
@@ -44,11 +46,13 @@ def env_throughput(steps: int = 50_000, seed: int = 0, presence: float = 1.0) ->
 
 def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: int = 5) -> dict:
     """Steps/s of one env step + one DDPG update (Table I nets, batch 64, one update per env step), beside
-    (a) the bare DDPG update on the same networks and (b) Stable-Baselines3's DDPG with the same network
-    sizes, batch size and update ratio on the same env, all in this process on one thread.
+    (a) the bare DDPG update on the same networks, (b) Stable-Baselines3's DDPG with the same network
+    sizes, batch size and update ratio on the same env, and (tb) the hmp step with the run's TensorBoard
+    logging (:class:`hmp.experiments.tensorboard_log.RunLog`, as the runner calls it: every step, and each
+    episode's end), all in this process on one thread.
 
-    The three are timed in ``rounds`` interleaved blocks of ``steps // rounds`` (a, hmp, b, a, hmp, b,
-    ...), so a slow spell of the machine hits all three; the figures are the medians over rounds, and
+    The contenders are timed in ``rounds`` interleaved blocks of ``steps // rounds`` (a, hmp, tb, b, a,
+    ...), so a slow spell of the machine hits all of them; the figures are the medians over rounds, and
     the ratios are medians of the per-round ratios. ``per_round`` keeps every round's milliseconds.
     """
     import numpy as np
@@ -60,6 +64,7 @@ def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: 
     from hmp.baselines import FlatDDPG, FlatDDPGConfig
     from hmp.env import IntersectionEnv
     from hmp.rl import DDPGConfig
+    from hmp.experiments.tensorboard_log import RunLog
     from hmp.rl.bench import ddpg_update_step
 
     block = max(1, steps // rounds)
@@ -81,6 +86,27 @@ def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: 
             bare()
 
     timed = {"bare": bare_steps, "hmp": hmp_steps}
+    tb_dir = tempfile.TemporaryDirectory(prefix="hmp-bench-tb-")
+    log = RunLog.open(Path(tb_dir.name), agent, resume=False)
+    if log is not None:  # the tensorboard package is installed
+        def tb_steps(n: int) -> None:
+            obs = env.reset()[0]
+            ret, ep_steps, epoch = 0.0, 0, 0
+            for _ in range(n):
+                a = agent.act(obs, explore=True)
+                log_driver = log.driver(agent)
+                nxt, r, term, trunc, info = env.step(a)
+                log.step(agent.observe(obs, a, r, nxt, term, trunc, info), log_driver)
+                ret, ep_steps = ret + r, ep_steps + 1
+                if term or trunc:
+                    log.episode_end(agent.end_episode())
+                    log.epoch({"return": ret, "goal": int(info["goal"]), "collision": int(info["collision"]),
+                               "timeout": int(trunc), "mean_speed_mps": info["speed_mps"], "steps": ep_steps,
+                               "epoch": epoch, "n_mps": 0}, "bench", epoch, 0, True)
+                    ret, ep_steps, epoch = 0.0, 0, epoch + 1
+                obs = nxt if not (term or trunc) else env.reset()[0]
+
+        timed["tb"] = tb_steps
     env.reset(seed=seed)
     try:
         from stable_baselines3 import DDPG as SB3DDPG
@@ -99,6 +125,8 @@ def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: 
     # warm-up: fill the replay memories past learning_starts and let every path run a while
     bare_steps(warmup // 4)
     hmp_steps(warmup)
+    if "tb" in timed:
+        timed["tb"](warmup // 4)
     if "sb3" in timed:
         model.learn(total_timesteps=warmup)
     per_round: dict[str, list[float]] = {k: [] for k in timed}
@@ -108,6 +136,9 @@ def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: 
             run(block)
             per_round[name].append((time.perf_counter() - t0) * 1e3 / block)
     env.close()
+    if log is not None:
+        log.close()
+    tb_dir.cleanup()
     ms = {k: np.asarray(v) for k, v in per_round.items()}
     out: dict = {"rounds": rounds, "block": block, "per_round": per_round}
     out["bare_update_ms"] = float(np.median(ms["bare"]))
@@ -118,6 +149,8 @@ def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: 
     out["sb3_steps_per_s"] = 1e3 / out["sb3_step_ms"]
     out["hmp_vs_bare"] = float(np.median(ms["bare"] / ms["hmp"]))  # share of the bare update's rate
     out["hmp_vs_sb3"] = float(np.median(ms["sb3"] / ms["hmp"])) if "sb3" in ms else float("nan")
+    out["tb_step_ms"] = float(np.median(ms["tb"])) if "tb" in ms else float("nan")
+    out["tb_slowdown"] = float(np.median(ms["tb"] / ms["hmp"]) - 1.0) if "tb" in ms else float("nan")
     return out
 
 

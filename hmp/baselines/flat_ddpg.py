@@ -47,13 +47,16 @@ class FlatDDPG(Agent):
         return self.ddpg.act(obs, epsilon=eps)
 
     def observe(self, obs, action, reward, next_obs, terminated, truncated, info) -> dict[str, float]:
+        """Store and learn; returns the last update's ``critic_loss``, ``actor_loss``, ``q_mean`` when this
+        step updated the networks, else ``{}``."""
         self.buffer.add(obs, action, reward, next_obs, terminated)
         self.steps += 1
         if self.steps % self.config.train_every_steps == 0:
             m = self.ddpg.train_from(self.buffer, self.config.gradient_steps)
             if m:
                 self._last = m
-        return self._last
+                return m
+        return {}
 
     def end_episode(self) -> dict[str, float]:
         return {"epsilon": self.epsilon(self.steps), **self._last}

@@ -87,7 +87,7 @@ class TabularQ(Agent):
         td = target - row[a]
         row[a] += c.alpha * td
         self.steps += 1
-        return {"td_error": float(td)}
+        return {"td_error": float(td), "q_value": float(row[a])}
 
     def end_episode(self) -> dict[str, float]:
         return {"epsilon": self.epsilon(self.steps), "states": float(len(self.q))}

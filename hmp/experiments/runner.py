@@ -23,6 +23,7 @@ from hmp.paths import repo_relative
 from .methods import make_agent
 from .profile import Profile
 from .rundir import Checkpoints, MetricsWriter, RunDirError, atomic_write_text, code_version, truncate_metrics
+from .tensorboard_log import RunLog
 
 SUBTASKS = ("lane_change", "left_turn", "u_turn")
 
@@ -85,6 +86,7 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
     run_dir = Path(run_dir)
     # the env first: a bad scenario or network fails here, before --force clears the run directory
     env = IntersectionEnv(scenario=scenario, presence=0.0, config=EnvConfig(max_steps=profile.max_steps))
+    log = None
     try:
         prepare_run_dir(run_dir, resume, force)
         agent = (make_agent(method, env, seed, profile.agents.get(method)) if agent_factory is None
@@ -105,6 +107,7 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
         writer = MetricsWriter(run_dir / "metrics.csv", metric_columns(env.subtask_names))
         truncate_metrics(run_dir / "timing.csv", start)
         timing = MetricsWriter(run_dir / "timing.csv", ["epoch", "wall_s"])  # kept apart: metrics stay deterministic
+        log = RunLog.open(run_dir, agent, resume)  # TensorBoard event files beside metrics.csv (or None)
         ema, goals, done_epochs = None, 0, 0
         eval_start = profile.stage_start(profile.stages[-1].name)
         current_stage = None
@@ -120,9 +123,11 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
                 recorder = _recorder()
             t_epoch = time.perf_counter()
             row = _run_epoch(env, agent, epoch_seed(seed, epoch), stage.learn, recorder, method,
-                             run_dir / "episodes" / f"{method}_seed{seed}_epoch{epoch:05d}.npz")
+                             run_dir / "episodes" / f"{method}_seed{seed}_epoch{epoch:05d}.npz", log=log)
             row.update(epoch=epoch, stage=stage.name, stage_epoch=stage_epoch)
             writer.append(row)
+            if log is not None:
+                log.epoch(row, stage.name, stage_epoch, stage.epochs, stage.learn)
             timing.append({"epoch": epoch, "wall_s": round(time.perf_counter() - t_epoch, 4)})
             ema = row["return"] if ema is None else 0.95 * ema + 0.05 * row["return"]
             goals += int(row["goal"])
@@ -142,6 +147,8 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
             atomic_write_text(run_dir / "DONE", time.strftime("%Y-%m-%dT%H:%M:%S"))
         return run_dir
     finally:
+        if log is not None:
+            log.close()
         env.close()
 
 
@@ -186,16 +193,20 @@ def _recorder():
     return EpisodeRecorder()
 
 
-def _run_epoch(env, agent, env_seed: int, learn: bool, recorder, method: str, record_path: Path) -> dict:
+def _run_epoch(env, agent, env_seed: int, learn: bool, recorder, method: str, record_path: Path,
+               log: RunLog | None = None) -> dict:
     obs, info = env.reset(seed=env_seed)
     if recorder is not None:
         recorder.start(env, env_seed, method)
     ret, steps, speed_sum = 0.0, 0, 0.0
     while True:
         action = agent.act(obs, explore=learn)
+        driver = log.driver(agent) if log is not None else None
         next_obs, reward, terminated, truncated, info = env.step(action)
         if learn:
-            agent.observe(obs, action, reward, next_obs, terminated, truncated, info)
+            step_metrics = agent.observe(obs, action, reward, next_obs, terminated, truncated, info)
+        if log is not None:
+            log.step(step_metrics if learn else None, driver)
         if recorder is not None:
             recorder.record(env, action, reward, info, mp_id=int(agent.metrics().get("current_mp", -1)))
         ret += reward
@@ -205,6 +216,8 @@ def _run_epoch(env, agent, env_seed: int, learn: bool, recorder, method: str, re
         if terminated or truncated:
             break
     ep = agent.end_episode()
+    if log is not None:
+        log.episode_end(ep)
     if recorder is not None:
         recorder.finish().save(record_path)
     row = {"return": round(ret, 6), "steps": steps, "collision": int(info["collision"]),

@@ -280,7 +280,7 @@ class HierarchicalAgent(Agent):
         if learn_now and fb_learns and len(mgr.fallback_buffer) >= max(fb.config.learning_starts, fb.config.batch_size):
             for _ in range(cfg.fallback_updates_per_step):
                 m = fb.update(mgr.fallback_buffer.sample(fb.config.batch_size))
-            metrics["fallback_critic_loss"] = m["critic_loss"] if cfg.fallback_updates_per_step else 0.0
+                metrics.update({f"fallback_{k}": v for k, v in m.items()})  # critic_loss, actor_loss, q_mean
         for j in receivers[: cfg.max_mp_updates_per_step] if learn_now else ():
             o = self.library[j]
             bs = o.policy.config.batch_size
@@ -290,7 +290,7 @@ class HierarchicalAgent(Agent):
         if learn_now and self.ddqn is not None and len(mgr.upper_buffer) >= max(self.ddqn.config.learning_starts, 1):
             for _ in range(cfg.ddqn_updates_per_step):
                 m = self.ddqn.update(mgr.upper_buffer.sample(self.ddqn.config.batch_size))
-            metrics["ddqn_loss"] = m["loss"] if cfg.ddqn_updates_per_step else 0.0
+                metrics.update(ddqn_loss=m["loss"], ddqn_q_mean=m["q_mean"])
 
         # 3) SMDP bookkeeping of the running option
         if self._cur == FALLBACK:

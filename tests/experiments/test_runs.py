@@ -1,6 +1,7 @@
 """Run directories: resume after a kill gives contiguous epochs, the same seed gives the same metrics,
 bad input gets a clear message (DESIGN §6)."""
 
+import importlib.util
 import json
 import os
 import signal
@@ -33,6 +34,12 @@ def test_killed_mid_stage_and_resumed_matches_an_uninterrupted_run(tmp_path, tin
     assert list(b["epoch"]) == list(range(tiny.total_epochs))  # contiguous, no duplicates
     pd.testing.assert_frame_equal(a, b)  # and the same numbers as a run never interrupted
     assert (part / "DONE").exists()
+    if importlib.util.find_spec("tensorboard") is not None:  # the [tensorboard] extra
+        from test_tensorboard import read_events, scalars
+
+        # two event files, and TensorBoard drops the epochs 3-4 the killed process had logged after the checkpoint
+        assert len(list(part.glob("events.out.tfevents.*"))) == 2
+        assert scalars(read_events(part), "epoch/return") == scalars(read_events(whole), "epoch/return")
 
 
 def test_sigkill_then_resume_gives_contiguous_epochs(tmp_path):
