@@ -11,7 +11,7 @@ RESUME ?= 1
 FORCE ?=
 APT_PACKAGES := xvfb xauth libx11-6 libxext6 libxrender1 libxcb1 libatomic1 libgl1 libglx-mesa0 libgl1-mesa-dri
 
-.PHONY: setup test demo net bench-env bench-learn reproduce-table2 clean-venv
+.PHONY: setup test demo net bench-env bench-learn sb3-example reproduce-table2 clean-venv
 
 # System packages: Xvfb runs sumo-gui headless for replay screenshots. Installed only if missing.
 .apt.stamp:
@@ -47,6 +47,10 @@ bench-env: $(STAMP)
 
 bench-learn: $(STAMP)
 	$(HMP) bench learn
+
+# An outside learner on hmp: Stable-Baselines3 TD3 on stage 0 with normalize_obs=True (minutes).
+sb3-example: $(STAMP)
+	$(PY) examples/sb3_td3.py
 
 clean-venv:
 	rm -rf $(VENV) .apt.stamp

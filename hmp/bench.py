@@ -136,7 +136,9 @@ def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: 
             run(block)
             per_round[name].append((time.perf_counter() - t0) * 1e3 / block)
     env.close()
+    log_us = float("nan")
     if log is not None:
+        log_us = _log_cost_us(log, agent.ddpg.update, agent.buffer, episode_steps=400)
         log.close()
     tb_dir.cleanup()
     ms = {k: np.asarray(v) for k, v in per_round.items()}
@@ -151,7 +153,25 @@ def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: 
     out["hmp_vs_sb3"] = float(np.median(ms["sb3"] / ms["hmp"])) if "sb3" in ms else float("nan")
     out["tb_step_ms"] = float(np.median(ms["tb"])) if "tb" in ms else float("nan")
     out["tb_slowdown"] = float(np.median(ms["tb"] / ms["hmp"]) - 1.0) if "tb" in ms else float("nan")
+    out["log_us_per_step"] = log_us
+    out["log_share"] = log_us / (1e3 * out["hmp_step_ms"])
     return out
+
+
+def _log_cost_us(log, update, buffer, episode_steps: int, n: int = 20_000) -> float:
+    """Microseconds per env step that the run's TensorBoard logging itself costs: ``n`` calls of
+    ``log.step`` with a real update's metrics (one update per step, every 100th written) and one
+    ``log.epoch`` per ``episode_steps``, timed alone (the interleaved rounds are too noisy for a 2% cut)."""
+    metrics = update(buffer.sample(64))
+    row = {"return": 1.0, "goal": 1, "collision": 0, "timeout": 0, "mean_speed_mps": 5.0, "steps": episode_steps,
+           "epoch": 0, "n_mps": 0}
+    t0 = time.perf_counter()
+    for i in range(1, n + 1):
+        log.step(metrics, None)
+        if i % episode_steps == 0:
+            log.episode_end({"epsilon": 0.1})
+            log.epoch(row, "bench", 1, 1, True)
+    return (time.perf_counter() - t0) * 1e6 / n
 
 
 def _learn_epochs(env, agent, n: int, seed0: int, progress=None) -> list[dict]:

@@ -92,7 +92,9 @@ def bench_learn(steps: int = typer.Option(2000, min=100, help="Timed learning st
     typer.echo(f"(b) Stable-Baselines3 DDPG : {r['sb3_steps_per_s']:7.1f} steps/s ({r['sb3_step_ms']:.2f} ms)"
                f"  -> hmp is {r['hmp_vs_sb3']:.2f}x")
     typer.echo(f"hmp + TensorBoard logging  : {1e3 / r['tb_step_ms']:7.1f} steps/s ({r['tb_step_ms']:.2f} ms)"
-               f"  -> logging costs {100 * r['tb_slowdown']:+.1f}% of a learning step")
+               f"  -> {100 * r['tb_slowdown']:+.1f}% (noise of the rounds)")
+    typer.echo(f"TensorBoard logging alone  : {r['log_us_per_step']:7.1f} us per env step = "
+               f"{100 * r['log_share']:.2f}% of the hmp step (target <= 2%)")
     for name, label in (("bare", "(a)"), ("hmp", "hmp"), ("tb", "tb "), ("sb3", "(b)")):
         if name in r["per_round"]:
             typer.echo(f"  {label} ms per round: " + " ".join(f"{x:.2f}" for x in r["per_round"][name]))

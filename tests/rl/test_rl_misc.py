@@ -79,3 +79,4 @@ def test_learning_step_benchmark_interleaves_rounds_and_reports_medians():
     if logged:
         tb = np.asarray(r["per_round"]["tb"]) / np.asarray(r["per_round"]["hmp"])
         assert r["tb_slowdown"] == float(np.median(tb) - 1.0)
+        assert 0 < r["log_us_per_step"] < 1e3 * r["hmp_step_ms"]  # timed: a fraction of a learning step
