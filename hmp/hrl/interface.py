@@ -22,7 +22,8 @@ Contract:
   the last ``act``; the agent stores it and learns. ``terminated`` / ``truncated`` are gymnasium's
   (a time-out is not a terminal state). ``info`` is the env's info dict (only documented keys are
   read, e.g. ``goal``; never an oracle subtask label for decisions). Returns a (possibly empty) dict
-  of scalar metrics of this step.
+  of scalar metrics of this step: on a step that updated networks, their losses and Q values (keys
+  with ``loss``, ``td_error``, ``q_mean``, ``q_value``; a run's TensorBoard log samples them).
 * ``end_episode()``: must be called after every episode, learning or not; returns the episode's
   metrics (JSON-able: numbers, strings, lists) and resets per-episode state. Calling it twice is safe.
 * ``save(directory)`` writes everything needed to act identically (and, where the agent says so, to
