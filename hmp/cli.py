@@ -7,15 +7,12 @@ from typing import Optional
 
 import typer
 
+from hmp.cli_fail import fail
+
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Motion-primitive hierarchical RL at a SUMO intersection (He et al., ITSC 2022).")
 bench_app = typer.Typer(no_args_is_help=True, help="Benchmarks: print a figure and the machine it ran on.")
 app.add_typer(bench_app, name="bench")
-
-
-def fail(msg: str, code: int = 2) -> None:
-    typer.echo(f"error: {msg}", err=True)
-    raise typer.Exit(code)
 
 
 def _user_errors():
@@ -94,7 +91,11 @@ def bench_learn(steps: int = typer.Option(2000, min=100, help="Timed learning st
                f"  -> hmp is {100 * r['hmp_vs_bare']:.0f}% of it")
     typer.echo(f"(b) Stable-Baselines3 DDPG : {r['sb3_steps_per_s']:7.1f} steps/s ({r['sb3_step_ms']:.2f} ms)"
                f"  -> hmp is {r['hmp_vs_sb3']:.2f}x")
-    for name, label in (("bare", "(a)"), ("hmp", "hmp"), ("sb3", "(b)")):
+    typer.echo(f"hmp + TensorBoard logging  : {1e3 / r['tb_step_ms']:7.1f} steps/s ({r['tb_step_ms']:.2f} ms)"
+               f"  -> {100 * r['tb_slowdown']:+.1f}% (noise of the rounds)")
+    typer.echo(f"TensorBoard logging alone  : {r['log_us_per_step']:7.1f} us per env step = "
+               f"{100 * r['log_share']:.2f}% of the hmp step (target <= 2%)")
+    for name, label in (("bare", "(a)"), ("hmp", "hmp"), ("tb", "tb "), ("sb3", "(b)")):
         if name in r["per_round"]:
             typer.echo(f"  {label} ms per round: " + " ".join(f"{x:.2f}" for x in r["per_round"][name]))
     typer.echo(f"medians of {r['rounds']} interleaved rounds of {r['block']} steps; networks: actor/critic 400-300, "

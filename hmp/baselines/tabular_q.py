@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from hmp.hrl.interface import Agent
-from hmp.options._config import config_from_dict, config_to_dict
+from hmp.config import config_from_dict, config_to_dict
 from hmp.rl import EpsilonConfig
 
 from .common import CheckpointError
@@ -87,7 +87,7 @@ class TabularQ(Agent):
         td = target - row[a]
         row[a] += c.alpha * td
         self.steps += 1
-        return {"td_error": float(td)}
+        return {"td_error": float(td), "q_value": float(row[a])}
 
     def end_episode(self) -> dict[str, float]:
         return {"epsilon": self.epsilon(self.steps), "states": float(len(self.q))}

@@ -17,7 +17,9 @@ scenario's ``move_probability`` (else it stays stopped at its start point, off t
 vehicle waits until its trigger fires (``hmp.env.triggers``): in v1 when the host's time to arrival at the
 conflict point (or its time gap to a cut-in) falls to a per-episode threshold, in v0 when the host passes a
 fixed point of its route; a vehicle without a trigger moves at once. ``info`` reports per subtask
-``subtask_<name>_present``, ``_moved`` and ``_passed``, plus each reward term and the outcome flags.
+``subtask_<name>_present``, ``_moved`` and ``_passed``, plus each reward term and the outcome flags
+(``goal``; ``is_success``, the same flag under the name Stable-Baselines3 reads for its success rates).
+Observations in [-1, 1]: ``gym.make(..., normalize_obs=True)`` (:mod:`hmp.env.wrappers`).
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from typing import Any, Mapping
 import gymnasium as gym
 import numpy as np
 
+from hmp.registration import DEFAULT_ENV_ID, ENVS
 from hmp.sumo import BridgeParams, RoadNetwork, SumoBridge, VehicleSpec
 
 from .layout import Layout, build_layout
@@ -38,11 +41,8 @@ from .reward import RewardConfig, reward_terms
 from .scenario import ArrivalTrigger, GapTrigger, Scenario, ScenarioError, load_scenario
 from .triggers import EpisodeTrigger, episode_trigger, route_offsets, travel_time_s
 
-SCENARIO_DIR = Path(__file__).resolve().parents[2] / "experiments" / "scenarios"
-# Gymnasium ids and their scenario files: v0 (position triggers, the first sweep's) and v1 (arrival-timed)
-SCENARIOS = {"hmp/Intersection-v0": SCENARIO_DIR / "intersection.yaml",
-             "hmp/Intersection-v1": SCENARIO_DIR / "intersection-v1.yaml"}
-DEFAULT_ENV_ID = "hmp/Intersection-v1"
+# Gymnasium ids and their scenario files (hmp.registration): v1 (arrival-timed, the default) and v0
+SCENARIOS = {env_id: Path(kwargs["scenario"]) for env_id, kwargs in ENVS.items()}
 DEFAULT_SCENARIO = SCENARIOS[DEFAULT_ENV_ID]
 
 
@@ -169,7 +169,10 @@ class IntersectionEnv(gym.Env):
         return obs, self._info(obs_only=True)
 
     def step(self, action):
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        try:
+            a = np.asarray(action, dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError):
+            a = np.empty(0)
         if a.size != 1 or not np.all(np.isfinite(a)):
             raise ValueError(f"action must be one finite number in [-1, 1] (throttle > 0, brake < 0); got {action!r}")
         if not self._episode:
@@ -194,7 +197,7 @@ class IntersectionEnv(gym.Env):
         info = self._info()
         info.update(terms)
         info.update(collision=collision, collision_kind=out.collision, collided_with=out.collided_with,
-                    sumo_collision=out.sumo_collision, goal=goal)
+                    sumo_collision=out.sumo_collision, goal=goal, is_success=goal)  # is_success: SB3's name
         return obs, float(reward), terminated, truncated, info
 
     def close(self) -> None:

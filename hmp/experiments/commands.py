@@ -16,15 +16,13 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from .profile import LEARNERS, METHODS, REFERENCES
+from hmp.cli_fail import fail
+from hmp.paths import repo_relative, resolve_stored
+
+from .methods import LEARNERS, METHODS, REFERENCES
 
 console = Console(stderr=True)
 RESULTS_DIR = Path(__file__).resolve().parents[2] / "experiments" / "results"
-
-
-def _fail(msg: str, code: int = 2):
-    typer.echo(f"error: {msg}", err=True)
-    raise typer.Exit(code)
 
 
 def _errors():
@@ -75,19 +73,20 @@ def _run_phase(run: Path, phase: str, method: str | None, seed: int, profile: st
     try:
         if phase == "train" or method is not None:  # a new run: `hmp train`, or `hmp eval` of a reference driver
             if method not in METHODS:
-                _fail(f"unknown method {method!r}; choose one of {list(METHODS)}")
+                fail(f"unknown method {method!r}; choose one of {list(METHODS)}")
             if phase == "train" and method in REFERENCES:
-                _fail(f"{method} is a reference driver: it does not learn; run `hmp eval --method {method} --out DIR`")
+                fail(f"{method} is a reference driver: it does not learn; run `hmp eval --method {method} --out DIR`")
             if phase == "eval" and method in LEARNERS:
-                _fail(f"{method} learns: `hmp train --method {method}` first, then `hmp eval --run DIR`")
+                fail(f"{method} learns: `hmp train --method {method}` first, then `hmp eval --run DIR`")
             prof = load_profile(profile)
             fresh = not resume
         else:
             cfg_file = run / "config.json"
             if not cfg_file.is_file():
-                _fail(f"{run}: not a run directory (no config.json); start one with `hmp train`")
+                fail(f"{run}: not a run directory (no config.json); start one with `hmp train`")
             cfg = json.loads(cfg_file.read_text())
-            prof, method, seed, scenario = Profile.from_dict(cfg["profile"]), cfg["method"], cfg["seed"], cfg["scenario"]
+            prof, method, seed = Profile.from_dict(cfg["profile"]), cfg["method"], cfg["seed"]
+            scenario = str(resolve_stored(cfg["scenario"]))  # stored relative to the repository root
             fresh = False
         names = [s.name for s in prof.stages]
         until = {"train": prof.stage_start("test") if "test" in names else None,
@@ -98,7 +97,7 @@ def _run_phase(run: Path, phase: str, method: str | None, seed: int, profile: st
     except typer.Exit:
         raise
     except _errors() as exc:
-        _fail(str(exc))
+        fail(str(exc))
     typer.echo(f"{phase}: {method} seed {seed} -> {run}")
 
 
@@ -129,10 +128,10 @@ def evaluate(run: Optional[Path] = typer.Option(None, "--run", help="A run direc
     """Evaluation: greedy, no learning; the epochs Table II is computed from. A learner is evaluated from its
     run (--run); a reference driver runs the same evaluation epochs from scratch (--method, --out)."""
     if (run is None) == (method is None):
-        _fail("give either --run DIR (a learner's run) or --method NAME --out DIR (a reference driver)")
+        fail("give either --run DIR (a learner's run) or --method NAME --out DIR (a reference driver)")
     if method is not None:
         if out is None:
-            _fail("--method needs --out DIR, the run directory to create")
+            fail("--method needs --out DIR, the run directory to create")
         _run_phase(out, "eval", method, seed, profile, False, force, scenario)
     else:
         _run_phase(run, "eval", None, 0, "", True, False, None)
@@ -157,15 +156,15 @@ def reproduce(profile: str = typer.Option("full", help="full (the paper's schedu
         chosen = prof.methods if methods is None else tuple(m.strip() for m in methods.split(","))
         bad = set(chosen) - set(METHODS)
         if bad:
-            _fail(f"unknown method(s) {sorted(bad)}; choose from {list(METHODS)}")
+            fail(f"unknown method(s) {sorted(bad)}; choose from {list(METHODS)}")
         if executor not in ("pool", "ray"):
-            _fail(f"unknown executor {executor!r}; choose pool or ray")
+            fail(f"unknown executor {executor!r}; choose pool or ray")
         root = out or (RESULTS_DIR if prof.name == "full" else RESULTS_DIR / prof.name)
         runs_root = root / "runs"
         specs = plan(prof, runs_root, chosen, range(seeds or prof.seeds))
         existing = [s for s in specs if Path(s.run_dir).exists() and any(Path(s.run_dir).iterdir())]
         if existing and not (resume or force):
-            _fail(f"{runs_root}: {len(existing)} run(s) already exist; use --resume to continue or --force to overwrite")
+            fail(f"{runs_root}: {len(existing)} run(s) already exist; use --resume to continue or --force to overwrite")
         t0 = time.time()
         console.print(f"reproduce: {len(specs)} runs ({', '.join(chosen)} x {seeds or prof.seeds} seeds), profile "
                       f"{prof.name} ({prof.total_epochs} epochs each), {executor} with {jobs} job(s) -> {root}")
@@ -186,14 +185,14 @@ def reproduce(profile: str = typer.Option("full", help="full (the paper's schedu
             console.print(f"kept {kept} run(s) that had finished before (under {runs_root}); --force reruns them")
         console.print(f"{len(results) - kept} run(s) finished in {elapsed / 60:.1f} min; {len(failed)} failed")
         if len(failed) == len(results):
-            _fail("every run failed; see the messages above", 1)
+            fail("every run failed; see the messages above", 1)
         _write_results(runs_root, root, prof.name, elapsed, jobs, executor, ran=len(results) - kept, kept=kept)
         if failed:
-            _fail(f"{len(failed)} run(s) failed; rerun with --resume to retry them", 1)
+            fail(f"{len(failed)} run(s) failed; rerun with --resume to retry them", 1)
     except typer.Exit:
         raise
     except _errors() as exc:
-        _fail(str(exc))
+        fail(str(exc))
 
 
 def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | None = None, jobs: int | None = None,
@@ -213,8 +212,9 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
     t = table2(metrics)
     t.to_csv(out / "table2.csv", index=False)
     versions = sorted({json.loads((r / "config.json").read_text())["code_version"] for r in runs})
-    made_by = f"`hmp reproduce --profile {profile}`" if elapsed_s is not None else f"`hmp table {runs_root}`"
-    prov = (f"Produced by {made_by} from {len(runs)} finished runs under `{runs_root}`, code version(s) {', '.join(versions)}, "
+    where = repo_relative(runs_root)  # no path of this machine in files that may be committed
+    made_by = f"`hmp reproduce --profile {profile}`" if elapsed_s is not None else f"`hmp table {where}`"
+    prov = (f"Produced by {made_by} from {len(runs)} finished runs under `{where}`, code version(s) {', '.join(versions)}, "
             f"on {time.strftime('%Y-%m-%d')}; machine: {machine_line()}"
             + _sweep_note(elapsed_s, jobs, executor, ran, kept))
     (out / "table2.md").write_text(to_markdown(t, prov))
@@ -282,7 +282,7 @@ def table(runs: Path = typer.Argument(..., help="Directory holding run directori
     except typer.Exit:
         raise
     except _errors() as exc:
-        _fail(str(exc))
+        fail(str(exc))
 
 
 def figures(runs: Path = typer.Argument(..., help="Directory holding run directories."),
@@ -297,7 +297,7 @@ def figures(runs: Path = typer.Argument(..., help="Directory holding run directo
     except typer.Exit:
         raise
     except _errors() as exc:
-        _fail(str(exc))
+        fail(str(exc))
     typer.echo(f"figures written to {out}")
 
 
@@ -315,8 +315,8 @@ def _library_dir(path: Path) -> Path:
         latest = Checkpoints(path).latest()
         if latest is not None and (latest / "agent" / "library" / "library.json").is_file():
             return latest / "agent" / "library"
-        _fail(f"{path}: this run has no MP library (method is not mps, or no checkpoint yet)")
-    _fail(f"{path}: no MP library here (expected library.json, an agent directory or a run directory)")
+        fail(f"{path}: this run has no MP library (method is not mps, or no checkpoint yet)")
+    fail(f"{path}: no MP library here (expected library.json, an agent directory or a run directory)")
 
 
 def _load_library(path: Path):
@@ -328,7 +328,7 @@ def _load_library(path: Path):
     except typer.Exit:
         raise
     except Exception as exc:
-        _fail(f"{d}: corrupt MP library ({type(exc).__name__}: {exc})")
+        fail(f"{d}: corrupt MP library ({type(exc).__name__}: {exc})")
 
 
 @mps_app.command("list")
@@ -346,6 +346,6 @@ def mps_show(path: Path = typer.Argument(..., help="Run directory, checkpoint, a
     lib, _ = _load_library(path)
     rows = {r["id"]: r for r in lib.describe()}
     if mp_id not in rows:
-        _fail(f"no MP with id {mp_id}; ids: {sorted(rows)}")
+        fail(f"no MP with id {mp_id}; ids: {sorted(rows)}")
     for k, v in rows[mp_id].items():
         typer.echo(f"{k:>18}: {v}")

@@ -18,11 +18,14 @@ from pathlib import Path
 
 import yaml
 
+from hmp.config import yaml_problem
+
+from hmp.registration import DEFAULT_ENV_ID, ENVS
+
+from .methods import METHODS, agent_config
+
 PROFILE_DIR = Path(__file__).resolve().parents[2] / "experiments" / "profiles"
-LEARNERS = ("mps", "ddpg", "qlearning")  # the paper's three methods
-REFERENCES = ("blind", "privileged")  # reference drivers (hmp.reference): evaluation epochs only, no learning
-METHODS = LEARNERS + REFERENCES
-DEFAULT_ENV = "hmp/Intersection-v1"
+DEFAULT_ENV = DEFAULT_ENV_ID
 V0_ENV = "hmp/Intersection-v0"  # what a profile or run saved before env ids were recorded ran on
 
 
@@ -102,7 +105,7 @@ def load_profile(name_or_path: str) -> Profile:
     try:
         raw = yaml.safe_load(path.read_text()) or {}
     except yaml.YAMLError as exc:
-        raise ProfileError(f"{path}: not valid YAML ({exc})") from None
+        raise ProfileError(f"{path}: not valid YAML ({yaml_problem(exc)})") from None
     if not isinstance(raw, dict) or set(raw) - _KEYS:
         raise ProfileError(f"{path}: unknown key(s) {sorted(set(raw) - _KEYS) if isinstance(raw, dict) else raw}")
     if "extends" in raw:
@@ -125,10 +128,8 @@ def load_profile(name_or_path: str) -> Profile:
             raise ProfileError(f"{path}: methods: unknown {sorted(bad)}; known: {list(METHODS)}")
         agents = _agents(path, merged.get("agents"))
         env = str(merged.get("env", DEFAULT_ENV))
-        from hmp.env import SCENARIOS
-
-        if env not in SCENARIOS:
-            raise ProfileError(f"{path}: env: unknown id {env!r}; known: {list(SCENARIOS)}")
+        if env not in ENVS:
+            raise ProfileError(f"{path}: env: unknown id {env!r}; known: {list(ENVS)}")
         probes = {k: int(merged.get(k, 0)) for k in ("probe_episodes", "record_probe_episodes")}
         if min(probes.values()) < 0:
             raise ProfileError(f"{path}: probe_episodes and record_probe_episodes must be >= 0, got {probes}")
@@ -148,8 +149,6 @@ def _agents(path: Path, agents) -> dict[str, dict]:
         return {}
     if not isinstance(agents, dict):
         raise ProfileError(f"{path}: agents: expected a mapping of method -> settings, got {type(agents).__name__}")
-    from .methods import agent_config
-
     for method, overrides in agents.items():
         try:  # an unknown method fails here too (methods.default_config)
             agent_config(method, overrides)

@@ -18,10 +18,13 @@ from typing import Callable
 
 import numpy as np
 
+from hmp.paths import repo_relative
+
 from .methods import make_agent
 from .probes import probe_columns, run_probes
 from .profile import Profile
 from .rundir import Checkpoints, MetricsWriter, RunDirError, atomic_write_text, code_version, truncate_metrics
+from .tensorboard_log import RunLog
 
 SUBTASKS = ("lane_change", "left_turn", "u_turn")
 
@@ -87,12 +90,14 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
     from hmp.env import EnvConfig, IntersectionEnv
 
     run_dir = Path(run_dir)
-    prepare_run_dir(run_dir, resume, force)
     from hmp.env import scenario_of
 
+    # the env first: a bad scenario or network fails here, before --force clears the run directory
     env = IntersectionEnv(scenario=scenario or scenario_of(profile.env), presence=0.0,
                           config=EnvConfig(max_steps=profile.max_steps))
+    log = None
     try:
+        prepare_run_dir(run_dir, resume, force)
         agent = (make_agent(method, env, seed, profile.agents.get(method)) if agent_factory is None
                  else agent_factory(env, seed))
         ckpts = Checkpoints(run_dir)
@@ -102,15 +107,14 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
         if resume:
             latest = ckpts.latest()
             if latest is not None:
-                state = json.loads((latest / "runner.json").read_text())
-                if not reference:
-                    agent = _load_agent(type(agent), latest / "agent")
-                start = int(state["next_epoch"])
+                loaded, start = _load_checkpoint(type(agent), latest)
+                if not reference:  # a fixed rule acts the same fresh (the privileged one needs its env)
+                    agent = loaded
             for f in ("metrics.csv", "probes.csv", "probe_timing.csv"):
                 truncate_metrics(run_dir / f, start)
         else:
             config = {"method": method, "seed": seed, "profile": profile.to_dict(), "env": profile.env,
-                      "scenario": str(env.scenario.file),
+                      "scenario": repo_relative(env.scenario.file),
                       "code_version": code_version(), "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
                       "agent_config": _agent_config(agent), "agent_factory": agent_factory is not None}
             atomic_write_text(run_dir / "config.json", json.dumps(config, indent=2))
@@ -123,6 +127,7 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
             probes = MetricsWriter(run_dir / "probes.csv", probe_columns(env.subtask_names))
             probe_timing = MetricsWriter(run_dir / "probe_timing.csv", ["after_epoch", "after_stage", "episodes", "wall_s"])
             recorded_stages = {s.name for s in [s for s in profile.stages if s.learn][-2:]}
+        log = RunLog.open(run_dir, agent, resume)  # TensorBoard event files beside metrics.csv (or None)
         ema, goals, done_epochs = None, 0, 0
         current_stage = None
         end = profile.total_epochs if until_epoch is None else min(until_epoch, profile.total_epochs)
@@ -137,9 +142,11 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
                 recorder = _recorder()
             t_epoch = time.perf_counter()
             row = _run_epoch(env, agent, epoch_seed(seed, epoch), stage.learn, recorder, method,
-                             run_dir / "episodes" / f"{method}_seed{seed}_epoch{epoch:05d}.npz")
+                             run_dir / "episodes" / f"{method}_seed{seed}_epoch{epoch:05d}.npz", log=log)
             row.update(epoch=epoch, stage=stage.name, stage_epoch=stage_epoch)
             writer.append(row)
+            if log is not None:
+                log.epoch(row, stage.name, stage_epoch, stage.epochs, stage.learn)
             timing.append({"epoch": epoch, "wall_s": round(time.perf_counter() - t_epoch, 4)})
             ema = row["return"] if ema is None else 0.95 * ema + 0.05 * row["return"]
             goals += int(row["goal"])
@@ -171,6 +178,8 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
             atomic_write_text(run_dir / "DONE", time.strftime("%Y-%m-%dT%H:%M:%S"))
         return run_dir
     finally:
+        if log is not None:
+            log.close()
         env.close()
 
 
@@ -178,21 +187,33 @@ def _agent_config(agent) -> dict | None:
     """The agent's settings as plain data (every hmp agent keeps a frozen dataclass in ``config``)."""
     import dataclasses
 
-    from hmp.options._config import config_to_dict
+    from hmp.config import config_to_dict
 
     cfg = getattr(agent, "config", None)
     return config_to_dict(cfg) if dataclasses.is_dataclass(cfg) else None
 
 
-def _load_agent(cls, directory: Path):
+CORRUPT_ADVICE = ("the run cannot continue from it: start it again with --force (`hmp train`, `hmp reproduce`), "
+                  "or put an intact copy of that checkpoint in its place")
+
+
+def _load_checkpoint(cls, latest: Path):
+    """``(agent, next_epoch)`` from a checkpoint directory. A damaged one raises ``CheckpointError``
+    naming the file (or the agent's directory) and saying what to do (:data:`CORRUPT_ADVICE`)."""
     from hmp.baselines import CheckpointError
 
     try:
-        return cls.load(directory)
-    except CheckpointError:
-        raise
+        next_epoch = int(json.loads((latest / "runner.json").read_text())["next_epoch"])
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise CheckpointError(f"{latest / 'runner.json'}: corrupt checkpoint ({type(exc).__name__}: {exc}); "
+                              f"{CORRUPT_ADVICE}") from None
+    try:
+        return cls.load(latest / "agent"), next_epoch
+    except CheckpointError as exc:
+        raise CheckpointError(f"{exc}; {CORRUPT_ADVICE}") from None
     except Exception as exc:  # whatever a truncated or foreign file makes torch/json/numpy raise
-        raise CheckpointError(f"{directory}: corrupt checkpoint ({type(exc).__name__}: {exc})") from None
+        raise CheckpointError(f"{latest / 'agent'}: corrupt checkpoint ({type(exc).__name__}: {exc}); "
+                              f"{CORRUPT_ADVICE}") from None
 
 
 def _recorder():
@@ -203,16 +224,20 @@ def _recorder():
     return EpisodeRecorder()
 
 
-def _run_epoch(env, agent, env_seed: int, learn: bool, recorder, method: str, record_path: Path) -> dict:
+def _run_epoch(env, agent, env_seed: int, learn: bool, recorder, method: str, record_path: Path,
+               log: RunLog | None = None) -> dict:
     obs, info = env.reset(seed=env_seed)
     if recorder is not None:
         recorder.start(env, env_seed, method)
     ret, steps, speed_sum = 0.0, 0, 0.0
     while True:
         action = agent.act(obs, explore=learn)
+        driver = log.driver(agent) if log is not None else None
         next_obs, reward, terminated, truncated, info = env.step(action)
         if learn:
-            agent.observe(obs, action, reward, next_obs, terminated, truncated, info)
+            step_metrics = agent.observe(obs, action, reward, next_obs, terminated, truncated, info)
+        if log is not None:
+            log.step(step_metrics if learn else None, driver)
         if recorder is not None:
             recorder.record(env, action, reward, info, mp_id=int(agent.metrics().get("current_mp", -1)))
         ret += reward
@@ -222,6 +247,8 @@ def _run_epoch(env, agent, env_seed: int, learn: bool, recorder, method: str, re
         if terminated or truncated:
             break
     ep = agent.end_episode()
+    if log is not None:
+        log.episode_end(ep)
     if recorder is not None:
         recorder.finish().save(record_path)
     row = {"return": round(ret, 6), "steps": steps, "collision": int(info["collision"]),

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from hmp.hrl.interface import Agent
-from hmp.options._config import config_from_dict, config_to_dict
+from hmp.config import config_from_dict, config_to_dict
 
 
 def accel_to_action(accel_mps2: float, max_accel_mps2: float = 3.0, max_decel_mps2: float = 6.0) -> np.ndarray:

@@ -26,14 +26,16 @@ def test_driver_shares_count_fallback_steps_and_those_with_a_vehicle(tmp_path):
         (run / "config.json").write_text(json.dumps({"method": method, "seed": seed}))
     eps = tmp_path / "mps" / "seed0" / "episodes"
     # 10 steps: MP 0 for 4 (empty road), fallback for 6, of which 5 with the lane-change vehicle nearest
-    episode([0, 0, 0, 0, -1, -1, -1, -1, -1, -1], [""] * 5 + ["lane_change"] * 5).save(eps / "a.npz")
-    episode([-1, -1, 2, 2], ["u_turn"] * 4, goal_last=False).save(eps / "b.npz")
+    a, b = "mps_seed0_epoch02600", "mps_seed0_epoch02601"  # evaluation episodes, as the runner names them
+    episode([0, 0, 0, 0, -1, -1, -1, -1, -1, -1], [""] * 5 + ["lane_change"] * 5).save(eps / f"{a}.npz")
+    episode([-1, -1, 2, 2], ["u_turn"] * 4, goal_last=False).save(eps / f"{b}.npz")
+    episode([-1] * 3, [""] * 3).save(eps / "mps_probe_test_left_turn_00.npz")  # a probe episode: not counted
     d = driver_shares([tmp_path / "mps" / "seed0", tmp_path / "ddpg" / "seed0"])  # ddpg runs are skipped
-    assert list(d["episode"]) == ["a", "b"] and list(d["outcome"]) == ["goal", "collision"]
+    assert list(d["episode"]) == [a, b] and list(d["outcome"]) == ["goal", "collision"]
     assert list(d["fallback_steps"]) == [6, 2] and list(d["vehicle_steps"]) == [5, 4]
     assert list(d["fallback_vehicle_steps"]) == [5, 2]
     assert list(d["last_driver"]) == ["fallback", "MP 2"]
     md = drivers_markdown(d)
-    assert "| a | goal | 10 | 60% | 5 | 100% | fallback |" in md
+    assert f"| {a} | goal | 10 | 60% | 5 | 100% | fallback |" in md
     assert "Collisions: 1 of 2 episodes; the fallback drove the colliding step in 0 of them." in md
     assert "the fallback drove 57% of 14 steps, and 78% of the 9 steps with a real vehicle nearest" in md
