@@ -20,7 +20,7 @@ import pandas as pd
 from hmp.experiments.rundir import eval_episode_files
 from hmp.replay.episode import EpisodeRecord
 
-__all__ = ["driver_shares", "drivers_markdown"]
+__all__ = ["driver_shares", "drivers_markdown", "figure_route_drivers", "zone_bounds", "zone_usage", "zone_usage_markdown"]
 
 COLUMNS = ["method", "seed", "episode", "outcome", "steps", "fallback_steps", "vehicle_steps", "fallback_vehicle_steps",
            "last_driver"]
@@ -68,3 +68,103 @@ def drivers_markdown(d: pd.DataFrame, provenance: str = "") -> str:
     if provenance:
         lines += ["", provenance]
     return "\n".join(lines) + "\n"
+
+
+ZONE_COLUMNS = ["method", "seed", "zone_index", "zone", "driver", "steps", "share"]
+AFTER_ZONES = "after_zones"  # from the last zone's end to the goal
+
+
+def zone_bounds(scenario_file: str) -> list[tuple[str, float]]:
+    """``[(zone, end progress m), ...]`` along the host's route, in route order: each subtask's zone runs
+    from the previous zone's end (or the start) to its own end."""
+    from hmp.env.layout import build_layout
+    from hmp.env.scenario import load_scenario
+    from hmp.paths import resolve_stored
+    from hmp.sumo import RoadNetwork
+
+    sc = load_scenario(resolve_stored(scenario_file))
+    layout = build_layout(sc, RoadNetwork(sc.net_file))
+    return sorted(((st.spec.name, st.zone_end_m - layout.start_m) for st in layout.subtasks), key=lambda z: z[1])
+
+
+def zone_usage(runs: list[Path]) -> pd.DataFrame:
+    """Per ``mps`` run and zone of the route: which driver (``MP <id>`` or ``fallback``) drove which share
+    of the zone's steps, over the run's recorded evaluation episodes (columns :data:`ZONE_COLUMNS`)."""
+    rows, bounds_of = [], {}
+    for r in runs:
+        cfg = json.loads((r / "config.json").read_text())
+        if cfg["method"] != "mps":
+            continue
+        counts: dict[tuple[str, str], int] = {}
+        for f in eval_episode_files(r):
+            ep = EpisodeRecord.load(f)
+            if ep.scenario_file not in bounds_of:
+                bounds_of[ep.scenario_file] = zone_bounds(ep.scenario_file)
+            bounds = bounds_of[ep.scenario_file]
+            ends = np.array([b for _, b in bounds])
+            names = [n for n, _ in bounds] + [AFTER_ZONES]
+            zone = np.searchsorted(ends, np.asarray(ep.info["progress_m"], float), side="right")
+            for z, m in zip(zone, np.asarray(ep.mp)):
+                key = (int(z), names[int(z)], "fallback" if m == -1 else f"MP {int(m)}")
+                counts[key] = counts.get(key, 0) + 1
+        totals: dict[int, int] = {}
+        for (zi, _, _), n in counts.items():
+            totals[zi] = totals.get(zi, 0) + n
+        for (zi, z, drv), n in sorted(counts.items()):
+            rows.append({"method": "mps", "seed": int(cfg["seed"]), "zone_index": zi, "zone": z, "driver": drv,
+                         "steps": n, "share": n / totals[zi]})
+    return pd.DataFrame(rows, columns=ZONE_COLUMNS)
+
+
+def zone_usage_markdown(z: pd.DataFrame, library: dict[int, dict[int, dict]] | None = None, provenance: str = "") -> str:
+    """Per run and zone, the drivers by share of steps (an MP's creation stage from ``library[seed][id]``
+    when given: the committed ``mp_library.json``)."""
+    lines = ["## Which MP drove each zone of the route (recorded evaluation episodes)", "",
+             "| seed | zone | steps | drivers (share of the zone's steps) |", "|---|---|---|---|"]
+    for (seed, _, zone), g in z.groupby(["seed", "zone_index", "zone"]):
+        parts = []
+        for r in g.sort_values("share", ascending=False).itertuples():
+            label = r.driver
+            if library and r.driver.startswith("MP "):
+                info = library.get(int(seed), {}).get(int(r.driver.split()[1]))
+                if info:
+                    label += f" ({info.get('kind', '')}, {info.get('stage', '')})"
+            parts.append(f"{label} {r.share:.0%}")
+        lines.append(f"| {seed} | {zone} | {int(g['steps'].sum())} | " + ", ".join(parts) + " |")
+    if provenance:
+        lines += ["", provenance]
+    return "\n".join(lines) + "\n"
+
+
+def figure_route_drivers(runs: list[Path], path: Path, max_runs: int = 5) -> Path | None:
+    """The host's path in the recorded evaluation episodes of up to ``max_runs`` MP runs, coloured by the MP
+    that drove each step (grey: the fallback); one panel per run."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    mp_runs = [r for r in runs if json.loads((r / "config.json").read_text())["method"] == "mps"][:max_runs]
+    if not mp_runs:
+        return None
+    fig, axes = plt.subplots(1, len(mp_runs), figsize=(3.6 * len(mp_runs), 3.8), squeeze=False)
+    cmap = plt.get_cmap("tab20")
+    for ax, r in zip(axes[0], mp_runs):
+        seen = set()
+        for f in eval_episode_files(r):
+            ep = EpisodeRecord.load(f)
+            xy = ep.pose("host", ("x_m", "y_m"))[1:]
+            mp = np.asarray(ep.mp)
+            for m in np.unique(mp):
+                sel = mp == m
+                label = None if m in seen else ("fallback" if m == -1 else f"MP {int(m)}")
+                seen.add(m)
+                ax.scatter(xy[sel, 0], xy[sel, 1], s=2, color="0.6" if m == -1 else cmap(int(m) % 20), label=label)
+        cfg = json.loads((r / "config.json").read_text())
+        ax.set(title=f"MPs, seed {cfg['seed']}", xlabel="x (m)", ylabel="y (m)", aspect="equal")
+        ax.legend(fontsize=6, markerscale=4, loc="lower left")
+    fig.suptitle("Who drives the route in evaluation (recorded episodes)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

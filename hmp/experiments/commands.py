@@ -305,7 +305,8 @@ mps_app = typer.Typer(no_args_is_help=True, help="List and inspect a motion-prim
 
 
 def _library_dir(path: Path) -> Path:
-    """A library directory, an agent directory, a checkpoint, or a run directory (its latest checkpoint)."""
+    """A library directory, an agent directory, a checkpoint, a run directory (its latest checkpoint), or
+    a run's ``mp_library.json`` (the description a finished run keeps without weights)."""
     from .rundir import Checkpoints
 
     for cand in (path, path / "library", path / "agent" / "library"):
@@ -315,16 +316,23 @@ def _library_dir(path: Path) -> Path:
         latest = Checkpoints(path).latest()
         if latest is not None and (latest / "agent" / "library" / "library.json").is_file():
             return latest / "agent" / "library"
+        if (path / "mp_library.json").is_file():
+            return path / "mp_library.json"
         fail(f"{path}: this run has no MP library (method is not mps, or no checkpoint yet)")
+    if path.name == "mp_library.json" and path.is_file():
+        return path
     fail(f"{path}: no MP library here (expected library.json, an agent directory or a run directory)")
 
 
-def _load_library(path: Path):
+def _library_rows(path: Path) -> tuple[list[dict], Path]:
+    """``MPLibrary.describe()`` rows of the library at ``path`` (see :func:`_library_dir`)."""
     from hmp.hrl import MPLibrary
 
     d = _library_dir(path)
     try:
-        return MPLibrary.load(d, include_buffers=False), d
+        if d.name == "mp_library.json":
+            return list(json.loads(d.read_text())["mps"]), d
+        return MPLibrary.load(d, include_buffers=False).describe(), d
     except typer.Exit:
         raise
     except Exception as exc:
@@ -334,17 +342,19 @@ def _load_library(path: Path):
 @mps_app.command("list")
 def mps_list(path: Path = typer.Argument(..., help="Run directory, checkpoint, agent or library directory.")):
     """One row per MP: phase, termination, when and why it was created, set size, use."""
-    lib, d = _load_library(path)
-    typer.echo(f"MP library {d}: {len(lib)} MP(s)\n")
-    typer.echo(lib.table())
+    from hmp.hrl.library import describe_table
+
+    rows, d = _library_rows(path)
+    typer.echo(f"MP library {d}: {len(rows)} MP(s)\n")
+    typer.echo(describe_table(rows))
 
 
 @mps_app.command("show")
 def mps_show(path: Path = typer.Argument(..., help="Run directory, checkpoint, agent or library directory."),
              mp_id: int = typer.Argument(..., help="The MP's id (see `hmp mps list`).")):
     """Everything recorded about one MP."""
-    lib, _ = _load_library(path)
-    rows = {r["id"]: r for r in lib.describe()}
+    rows, _ = _library_rows(path)
+    rows = {r["id"]: r for r in rows}
     if mp_id not in rows:
         fail(f"no MP with id {mp_id}; ids: {sorted(rows)}")
     for k, v in rows[mp_id].items():

@@ -54,6 +54,7 @@ class Profile:
     env: str = DEFAULT_ENV  # the Gymnasium id whose scenario the runs use
     probe_episodes: int = 0  # per probe task at the end of each learning stage (hmp.experiments.probes); 0: none
     record_probe_episodes: int = 0  # of each subtask probe after the last two learning stages, saved for replay
+    keep_stage_checkpoints: bool = False  # keep the checkpoint of every stage end (pilots reload them)
 
     @property
     def total_epochs(self) -> int:
@@ -85,11 +86,12 @@ class Profile:
                    methods=tuple(d["methods"]), checkpoint_every=int(d["checkpoint_every"]),
                    record_eval_episodes=int(d["record_eval_episodes"]), max_steps=int(d["max_steps"]),
                    agents=dict(d.get("agents") or {}), env=str(d.get("env", V0_ENV)),
-                   probe_episodes=int(d.get("probe_episodes", 0)), record_probe_episodes=int(d.get("record_probe_episodes", 0)))
+                   probe_episodes=int(d.get("probe_episodes", 0)), record_probe_episodes=int(d.get("record_probe_episodes", 0)),
+                   keep_stage_checkpoints=bool(d.get("keep_stage_checkpoints", False)))
 
 
 _KEYS = {"extends", "seeds", "methods", "checkpoint_every", "record_eval_episodes", "stages", "epoch_scale",
-         "max_steps", "agents", "env", "probe_episodes", "record_probe_episodes"}
+         "max_steps", "agents", "env", "probe_episodes", "record_probe_episodes", "keep_stage_checkpoints"}
 
 
 def available_profiles() -> list[str]:
@@ -136,7 +138,8 @@ def load_profile(name_or_path: str) -> Profile:
         return Profile(name=path.stem, stages=stages, seeds=int(merged["seeds"]), methods=methods,
                        checkpoint_every=int(merged["checkpoint_every"]),
                        record_eval_episodes=int(merged.get("record_eval_episodes", 0)),
-                       max_steps=int(merged.get("max_steps", 1000)), agents=agents, env=env, **probes)
+                       max_steps=int(merged.get("max_steps", 1000)), agents=agents, env=env,
+                       keep_stage_checkpoints=bool(merged.get("keep_stage_checkpoints", False)), **probes)
     except (KeyError, TypeError, ValueError) as exc:
         if isinstance(exc, ProfileError):
             raise

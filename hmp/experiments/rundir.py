@@ -114,18 +114,23 @@ class Checkpoints:
             raise RunDirError(f"{pointer}: names {d.name}, which is incomplete; the run directory is damaged")
         return d
 
-    def save(self, next_epoch: int, save_agent, runner_state: dict) -> Path:
+    KEEP = "KEEP"  # a checkpoint holding this file is never pruned (profile keep_stage_checkpoints)
+
+    def save(self, next_epoch: int, save_agent, runner_state: dict, keep: bool = False) -> Path:
+        """Write a complete checkpoint, point LATEST at it, and prune the older ones (but kept ones)."""
         self.dir.mkdir(parents=True, exist_ok=True)
         name = f"ckpt-{next_epoch:06d}"
         tmp = Path(tempfile.mkdtemp(dir=self.dir, prefix=f".{name}."))
         save_agent(tmp / "agent")
         atomic_write_text(tmp / "runner.json", json.dumps({**runner_state, "next_epoch": next_epoch}))
+        if keep:
+            (tmp / self.KEEP).write_text("kept: a stage end\n")
         final = self.dir / name
         if final.exists():
             shutil.rmtree(final)
         os.replace(tmp, final)
         atomic_write_text(self.dir / "LATEST", name)
         for old in self.dir.glob("ckpt-*"):
-            if old.name != name:
+            if old.name != name and not (old / self.KEEP).exists():
                 shutil.rmtree(old, ignore_errors=True)
         return final

@@ -162,7 +162,8 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
                 probe_timing.append({"after_epoch": epoch, "after_stage": stage.name, "episodes": len(rows),
                                      "wall_s": round(time.perf_counter() - t_probe, 4)})
             if last_of_stage or (epoch + 1) % profile.checkpoint_every == 0:
-                ckpts.save(epoch + 1, agent.save_checkpoint, {"method": method, "seed": seed})
+                ckpts.save(epoch + 1, agent.save_checkpoint, {"method": method, "seed": seed},
+                           keep=last_of_stage and profile.keep_stage_checkpoints)
             if on_epoch:
                 on_epoch(Progress(method, seed, stage.name, epoch + 1, profile.total_epochs, ema, goals / done_epochs))
             if stop_after is not None and done_epochs >= stop_after:
@@ -175,12 +176,22 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
         if stop_after is not None and done_epochs >= stop_after:
             return run_dir
         if end == profile.total_epochs:
+            describe = getattr(agent, "describe_library", None)
+            if callable(describe):  # the MP library without weights, readable from a fresh clone
+                atomic_write_text(run_dir / "mp_library.json", json.dumps(describe(), indent=1, default=_plain))
             atomic_write_text(run_dir / "DONE", time.strftime("%Y-%m-%dT%H:%M:%S"))
         return run_dir
     finally:
         if log is not None:
             log.close()
         env.close()
+
+
+def _plain(o):
+    """JSON for NumPy scalars and NaN-free floats in a library description."""
+    if isinstance(o, np.generic):
+        return o.item()
+    raise TypeError(f"not JSON-serialisable: {type(o).__name__}")
 
 
 def _agent_config(agent) -> dict | None:

@@ -60,6 +60,7 @@ __all__ = ["HierarchicalConfig", "HierarchicalAgent", "FALLBACK"]
 
 FALLBACK = -1  # "option index" of the fallback / global DDPG
 FORMAT = "hmp.hierarchical/1"
+LIBRARY_DESCRIPTION_FORMAT = "hmp.mplibrary-description/1"
 
 
 @dataclass(frozen=True)
@@ -398,6 +399,12 @@ class HierarchicalAgent(Agent):
             "ddqn_actions": 0 if self.ddqn is None else self.ddqn.n_actions,
             "upper_epsilon": self.upper_epsilon(),
         }
+
+    def describe_library(self) -> dict:
+        """The library as plain data, without weights (a run keeps it as ``mp_library.json``, which
+        ``hmp mps list/show`` read where no checkpoint is): one row per MP and the manager's events."""
+        return {"format": LIBRARY_DESCRIPTION_FORMAT, "n_mps": self.manager.n_mps, "mps": self.library.describe(),
+                "events": self.manager.events}
 
     # ------------------------------------------------------------------ persistence
     def save(self, directory: str | Path, include_buffers: bool = False) -> None:

@@ -28,7 +28,7 @@ from hmp.options.features import FeatureMap
 from hmp.options.option import CreationInfo, Option, OptionStats, Phase, TerminationKind
 from hmp.rl import DDPG, DDPGConfig, ReplayBuffer
 
-__all__ = ["MPLibrary", "save_option", "load_option"]
+__all__ = ["MPLibrary", "describe_table", "save_option", "load_option"]
 
 FORMAT = "hmp.mplibrary/1"
 
@@ -86,6 +86,8 @@ class MPLibrary:
             return bool(inside[j]) if j is not None else False
         if o.termination is TerminationKind.COVERED:
             return bool(inside.any() and (inside.sum() - int(inside[i])) > 0)
+        if o.termination is TerminationKind.SITUATION:
+            return bool(not inside[i] and inside.any())
         return False
 
     def evaluate(self, state: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
@@ -148,21 +150,14 @@ class MPLibrary:
                 "steps_executed": st.steps_executed,
                 "ddpg_updates": o.policy.n_updates,
                 "init_gradient_steps": st.init_gradient_steps,
+                "k_steps": o.k_steps,
+                "grown_positives": st.grown_positives,
             })
         return rows
 
     def table(self) -> str:
         """:meth:`describe` as a Markdown table."""
-        rows = self.describe()
-        if not rows:
-            return "(empty MP library)"
-        cols = ["index", "name", "phase", "termination", "kind", "created_epoch", "reason", "n_support",
-                "n_positives", "executions", "success_rate"]
-        lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-        for r in rows:
-            vals = [f"{r[c]:.2f}" if isinstance(r[c], float) else str(r[c]) for c in cols]
-            lines.append("| " + " | ".join(vals) + " |")
-        return "\n".join(lines)
+        return describe_table(self.describe())
 
     # ------------------------------------------------------------------ persistence
     def save(self, directory: str | Path, include_buffers: bool = False) -> None:
@@ -192,6 +187,20 @@ class MPLibrary:
             by_id[o.id] = o
             lib.add(o)
         return lib
+
+
+
+def describe_table(rows: list[dict]) -> str:
+    """Rows of :meth:`MPLibrary.describe` (or of a run's ``mp_library.json``) as a Markdown table."""
+    if not rows:
+        return "(empty MP library)"
+    cols = ["index", "name", "phase", "termination", "kind", "stage", "created_epoch", "reason", "n_support",
+            "n_positives", "executions", "success_rate"]
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for r in rows:
+        vals = [f"{r.get(c):.2f}" if isinstance(r.get(c), float) else str(r.get(c, "")) for c in cols]
+        lines.append("| " + " | ".join(vals) + " |")
+    return "\n".join(lines)
 
 
 def save_option(o: Option, directory: Path, include_buffers: bool = False) -> dict:
@@ -243,7 +252,7 @@ def load_option(entry: dict, directory: Path, fmap: FeatureMap, ccfg: Classifier
         id=int(entry["id"]), classifier=clf, policy=policy, buffer=buffer,
         termination=TerminationKind(entry["termination"]), parent=parent,
         timeout_steps=int(entry["timeout_steps"]), created=created, phase=Phase(entry["phase"]),
-        name=entry["name"], max_samples=int(entry.get("max_samples", 2000)),
+        name=entry["name"], max_samples=int(entry.get("max_samples", 2000)), k_steps=entry.get("k_steps"),
     )
     o.stats = OptionStats(**entry["stats"])
     o.n_policy_steps = int(entry.get("n_policy_steps", 0))

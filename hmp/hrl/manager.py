@@ -48,8 +48,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hmp.hrl.library import MPLibrary
-from hmp.options.chain import ChainConfig, SkillChain, Trajectory
-from hmp.options.option import CreationInfo, Option, TerminationKind
+from hmp.options.chain import ChainConfig, SkillChain, Trajectory, label_trajectory
+from hmp.options.option import CreationInfo, Option, TerminationKind, initiation_matrix
 from hmp.rl import DDPG, DDPGConfig, DDQN, DDQNConfig, ReplayBuffer
 
 __all__ = ["ManagerConfig", "MPManager"]
@@ -64,6 +64,15 @@ class ManagerConfig:
     novelty_min_episodes: int = 3  # novel episodes in the window that start a new MP
     novelty_window: int = 10  # episodes
     novelty_cooldown_episodes: int = 0  # after an MP is added, episodes before the novelty test runs again
+    # How novelty MPs end (module docstring): "covered" (in any other MP's set; the first design) or
+    # "situation" (outside its own set and in another's: it runs while its situation lasts)
+    novelty_termination: str = "covered"
+    novelty_k_steps: int | None = None  # K of novelty MPs (None: the chain's K); their timeout scales with it
+    # Grow before create (None: off): an episode's uncovered states that reach a novelty MP's termination
+    # within its K and lie within grow_radius (feature units) of its positives become its positives; it
+    # refits once grow_min_new have come in. Only the uncovered states left over count for the novelty test.
+    grow_radius: float | None = None
+    grow_min_new: int = 20
     ddqn: DDQNConfig = field(default_factory=DDQNConfig)  # decision layer (Table I)
     fallback: DDPGConfig = field(default_factory=DDPGConfig)  # global option / explorer (Table I nets)
 
@@ -76,6 +85,14 @@ class ManagerConfig:
             raise ValueError("ManagerConfig.novelty_min_steps must be >= 1")
         if self.novelty_cooldown_episodes < 0:
             raise ValueError("ManagerConfig.novelty_cooldown_episodes must be >= 0")
+        if self.novelty_termination not in ("covered", "situation"):
+            raise ValueError("ManagerConfig.novelty_termination must be 'covered' or 'situation'")
+        if self.novelty_k_steps is not None and self.novelty_k_steps < 1:
+            raise ValueError("ManagerConfig.novelty_k_steps must be >= 1")
+        if self.grow_radius is not None and not self.grow_radius > 0:
+            raise ValueError("ManagerConfig.grow_radius must be > 0")
+        if self.grow_min_new < 1:
+            raise ValueError("ManagerConfig.grow_min_new must be >= 1")
 
 
 class MPManager:
@@ -141,11 +158,14 @@ class MPManager:
             parent = self.chain.chain[-1] if self.chain.chain else None
             term = TerminationKind.GOAL if parent is None else TerminationKind.PARENT
         elif kind == "novelty":
-            parent, term = None, (TerminationKind.COVERED if self.n_mps else TerminationKind.GOAL)
+            kind_after = (TerminationKind.SITUATION if self.config.novelty_termination == "situation"
+                          else TerminationKind.COVERED)
+            parent, term = None, (kind_after if self.n_mps else TerminationKind.GOAL)
         else:
             raise ValueError(f"kind must be 'chain' or 'novelty', got {kind!r}")
         created = CreationInfo(epoch=int(epoch), step=int(step), reason=reason, kind=kind, stage=self.stage)
-        option = self.chain.new_option(term, parent, created, donor=None)
+        option = self.chain.new_option(term, parent, created, donor=None,
+                                       k_steps=self.config.novelty_k_steps if kind == "novelty" else None)
         self.n_started += 1
         self.window.clear()
         self._event("started", option, epoch, step, reason=reason)
@@ -186,6 +206,9 @@ class MPManager:
 
         uncovered = self.uncovered_steps(traj)
         out["uncovered_steps"] = uncovered
+        if cfg.grow_radius is not None and self.chain.complete and self.chain.gathering is None:
+            out["grown"] = self._grow(traj, epoch, step)
+            uncovered -= sum(out["grown"].values())
         was_complete = self.chain.complete
         self.chain.update_completion(traj.obs[0] if len(traj.obs) else None, self.library.options)
         if self.chain.complete and not was_complete:
@@ -216,6 +239,47 @@ class MPManager:
         out["chain_complete"] = self.chain.complete
         out["gathering"] = None if self.chain.gathering is None else self.chain.gathering.id
         return out
+
+    def _grow(self, traj: Trajectory, epoch: int, step: int) -> dict[int, int]:
+        """Grow before create (``ManagerConfig.grow_radius``): give each uncovered state of ``traj`` that
+        reaches some novelty MP's termination within that MP's K, and lies within ``grow_radius`` of its
+        positives in feature space, to the nearest such MP as a positive. Returns ``{mp id: states}``."""
+        options = self.library.options
+        novelty = [o for o in options if o.created.kind == "novelty"]
+        if not novelty or len(traj) == 0:
+            return {}
+        matrix = initiation_matrix(options, traj.obs)
+        covered = matrix.any(axis=1)
+        unc = np.flatnonzero(~covered[:-1])
+        if not len(unc):
+            return {}
+        fmap = self.library.feature_map
+        feats = fmap(traj.obs[unc])
+        best = np.full(len(unc), np.inf)
+        owner = np.full(len(unc), -1)
+        for ci, o in enumerate(novelty):
+            in_term = self.chain.termination_mask(o, traj.obs, options, matrix)
+            labels = label_trajectory(in_term, traj.goal, covered[:-1], self.chain.k_of(o))[unc]
+            pos = np.flatnonzero(labels == 1)
+            if not len(pos) or not len(o.positives):
+                continue
+            ref = fmap(o.positives.data)
+            d = np.sqrt(((feats[pos, None, :] - ref[None, :, :]) ** 2).sum(-1).min(axis=1))
+            closer = (d <= self.config.grow_radius) & (d < best[pos])
+            best[pos[closer]], owner[pos[closer]] = d[closer], ci
+        grown = {}
+        for ci in np.unique(owner[owner >= 0]):
+            o = novelty[int(ci)]
+            states = traj.obs[unc[owner == ci]]
+            o.positives.add(states)
+            o.stats.grown_positives += len(states)
+            o.stats.grow_pending += len(states)
+            grown[o.id] = int(len(states))
+            if o.stats.grow_pending >= self.config.grow_min_new and o.classifier.fit(o.positives.data):
+                o.stats.grow_pending = 0
+                o.stats.grow_refits += 1
+                self._event("grown", o, epoch, step, positives=len(o.positives))
+        return grown
 
     def _chain_reason(self) -> str:
         if not self.chain.chain:

@@ -218,8 +218,10 @@ class SkillChain:
         parent: Option | None,
         created: CreationInfo,
         donor: DDPG | None = None,
+        k_steps: int | None = None,
     ) -> Option:
-        """A new GATHERING option (becomes :attr:`gathering`). ``donor``: policy to copy (else fresh)."""
+        """A new GATHERING option (becomes :attr:`gathering`). ``donor``: policy to copy (else fresh);
+        ``k_steps``: its own K (else the chain's), its timeout scaled with it."""
         if self.gathering is not None:
             raise RuntimeError(f"{self.gathering.name} is still gathering; one option gathers at a time")
         oid = self.next_id
@@ -232,9 +234,11 @@ class SkillChain:
             buffer=ReplayBuffer(self.config.option_buffer_size, self.obs_dim, 1, seed=seed),
             termination=termination,
             parent=parent,
-            timeout_steps=self.config.timeout_steps,
+            timeout_steps=(self.config.timeout_steps if k_steps is None
+                           else max(1, round(self.config.timeout_steps * k_steps / self.config.k_steps))),
             created=created,
             max_samples=self.config.max_samples,
+            k_steps=k_steps,
         )
         self.gathering = option
         return option
@@ -245,6 +249,10 @@ class SkillChain:
         return DDPG(self.obs_dim, 1, self.config.ddpg, self.obs_low, self.obs_high, seed=seed)
 
     # ------------------------------------------------------------------ labelling
+    def k_of(self, option: Option) -> int:
+        """The option's K (its own, or the chain's)."""
+        return self.config.k_steps if option.k_steps is None else option.k_steps
+
     def termination_mask(self, option: Option, states: np.ndarray, options: Sequence[Option],
                          matrix: np.ndarray | None = None) -> np.ndarray:
         """``(T,)`` bool: states in ``option``'s termination set (the goal is handled by the caller)."""
@@ -258,7 +266,13 @@ class SkillChain:
                 return np.zeros(len(states), dtype=bool)
             return matrix[:, idx[0]].copy()
         others = [j for j, o in enumerate(options) if o is not option]
-        return matrix[:, others].any(axis=1) if others else np.zeros(len(states), dtype=bool)
+        in_others = matrix[:, others].any(axis=1) if others else np.zeros(len(states), dtype=bool)
+        if option.termination is TerminationKind.SITUATION and option.executable:
+            own = [j for j, o in enumerate(options) if o is option]
+            if own:
+                return in_others & ~matrix[:, own[0]]
+            return in_others & ~option.classifier.predict(states)
+        return in_others
 
     def gather(self, traj: Trajectory, options: Sequence[Option]) -> dict:
         """Label ``traj`` for the gathering option; store its samples and positive transitions.
@@ -272,7 +286,7 @@ class SkillChain:
         matrix = initiation_matrix(options, traj.obs)
         covered = matrix.any(axis=1)
         in_term = self.termination_mask(option, traj.obs, options, matrix)
-        labels = label_trajectory(in_term, traj.goal, covered[:-1], self.config.k_steps)
+        labels = label_trajectory(in_term, traj.goal, covered[:-1], self.k_of(option))
         pos = np.flatnonzero(labels == 1)
         neg = np.flatnonzero(labels == 0)
         option.positives.add(traj.obs[pos])
@@ -336,7 +350,7 @@ class SkillChain:
         st.executions += 1
         if success:
             st.successes += 1
-            option.positives.add(states[-self.config.k_steps:])
+            option.positives.add(states[-self.k_of(option):])
         else:
             st.failures += 1
             if len(states):

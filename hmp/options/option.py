@@ -10,6 +10,9 @@
     MP be equal to the initiation set of the first MP"); ``option.parent`` is that :class:`Option`;
   - ``COVERED``: the initiation set of any *other* executable option (an MP created by the MP manager
     for a new situation ends as soon as a known situation is back). ``option.parent`` is ``None``.
+  - ``SITUATION``: states *outside its own* initiation set that another executable option covers: the
+    MP runs for as long as its situation lasts and hands over where a known one takes over. Unlike
+    ``COVERED``, an overlap with another MP's set neither ends it nor makes it unavailable.
 
   Every option also ends at the goal, at its timeout (``timeout_steps``) and at the episode's end.
 
@@ -45,6 +48,7 @@ class TerminationKind(str, Enum):
     GOAL = "goal"
     PARENT = "parent"
     COVERED = "covered"
+    SITUATION = "situation"
 
 
 @dataclass(frozen=True)
@@ -73,6 +77,9 @@ class OptionStats:
     fitted_epoch: int = -1  # epoch of the first fit (GATHERING -> TRAINING)
     trained_epoch: int = -1  # epoch of TRAINING -> TRAINED
     init_gradient_steps: int = 0  # DDPG updates spent initialising (bounded by the chain config)
+    grown_positives: int = 0  # positives added by the MP manager's growth (uncovered states near its data)
+    grow_pending: int = 0  # of those, added since the last refit
+    grow_refits: int = 0  # classifier refits after growth
 
 
 class SampleStore:
@@ -122,6 +129,8 @@ class Option:
         timeout_steps: an execution longer than this ends as a failure (a negative sample).
         created: creation metadata.
         max_samples: cap of the stored positive and negative samples each.
+        k_steps: this option's K (a state is positive when its termination is reached within K steps);
+            ``None``: the chain's ``ChainConfig.k_steps``.
     """
 
     def __init__(
@@ -137,6 +146,7 @@ class Option:
         phase: Phase = Phase.GATHERING,
         name: str | None = None,
         max_samples: int = 2000,
+        k_steps: int | None = None,
     ) -> None:
         termination = TerminationKind(termination)
         if termination is TerminationKind.PARENT and parent is None:
@@ -157,6 +167,7 @@ class Option:
         self.positives = SampleStore(max_samples, seed=self.id * 2 + 1)
         self.negatives = SampleStore(max_samples, seed=self.id * 2 + 2)
         self.n_policy_steps = 0  # env steps this option's epsilon schedule has counted
+        self.k_steps = None if k_steps is None else int(k_steps)
 
     # ------------------------------------------------------------------ sets
     @property
@@ -175,6 +186,8 @@ class Option:
             return self.parent.initiation(state)
         if self.termination is TerminationKind.COVERED:
             return any(o is not self and o.initiation(state) for o in others)
+        if self.termination is TerminationKind.SITUATION:
+            return not self.initiation(state) and any(o is not self and o.initiation(state) for o in others)
         return False
 
     def can_start(self, state: np.ndarray, others: Sequence[Option] = ()) -> bool:
@@ -202,6 +215,7 @@ class Option:
             "n_positives": len(self.positives),
             "n_negatives": len(self.negatives),
             "n_policy_steps": self.n_policy_steps,
+            "k_steps": self.k_steps,
             "ddpg_updates": self.policy.n_updates,
         }
 
@@ -210,6 +224,8 @@ class Option:
             return f"I({self.parent.name})"
         if self.termination is TerminationKind.COVERED:
             return "I(any other MP)"
+        if self.termination is TerminationKind.SITUATION:
+            return "outside own I, in another MP's I"
         return "goal"
 
     def __repr__(self) -> str:

@@ -137,3 +137,17 @@ def test_mps_list_and_show_read_a_saved_library(tmp_path):
     (tmp_path / "empty").mkdir()
     r = _cli("mps", "list", str(tmp_path / "empty"))
     assert r.returncode == 2 and "no MP library here" in r.stderr
+
+
+def test_a_finished_mp_run_keeps_its_library_description_and_mps_list_reads_it(tmp_path, tiny):
+    import shutil
+
+    run = run_one("mps", 0, tiny, tmp_path / "r")
+    desc = json.loads((run / "mp_library.json").read_text())
+    assert desc["format"] == "hmp.mplibrary-description/1" and desc["n_mps"] == len(desc["mps"])
+    shutil.rmtree(run / "checkpoints")  # as committed: no weights
+    r = _cli("mps", "list", str(run))
+    assert r.returncode == 0 and f"{desc['n_mps']} MP(s)" in r.stdout and "mp_library.json" in r.stdout
+    if desc["mps"]:
+        r = _cli("mps", "show", str(run), str(desc["mps"][0]["id"]))
+        assert r.returncode == 0 and "termination" in r.stdout

@@ -1,0 +1,88 @@
+"""Pilot of an MP-manager variant on scenario v1 (issue 12): one seed through ``v1_pilot.yaml`` (the whole
+protocol, shortened), then a summary: MPs and when they were added, the retention matrix from the probes
+(goal % of each probe after each learning stage), the test stage's first 100 epochs, the evaluation, and
+who drove the recorded evaluation episodes (an MP or the fallback).
+
+A variant is a set of ``HierarchicalConfig`` overrides (``VARIANTS``); ``--method ddpg`` runs flat DDPG
+through the same schedule for comparison. Never read the evaluation epochs to choose a variant: the
+probes and the test stage are what a pilot compares (the evaluation epochs are printed for the record).
+
+Usage (repository root, with the venv)::
+
+    python experiments/pilots/mp_pilot.py VARIANT OUT [--seed 0] [--method mps|ddpg]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+from hmp.config import config_replace
+from hmp.experiments.profile import load_profile
+from hmp.experiments.runner import run_one
+from hmp.hrl import HierarchicalAgent, HierarchicalConfig
+
+HERE = Path(__file__).resolve().parent
+
+VARIANTS: dict[str, dict] = {
+    "current": {},  # hmp's defaults when the pilot was written (2026-12-15)
+    # novelty MPs run while their situation lasts, with a K that spans it, and grow before a new one starts
+    "situation": {"manager": {"novelty_termination": "situation", "novelty_k_steps": 400, "grow_radius": 1.0}},
+    # ... and the classifiers see the host's position at 30 m per unit instead of 10 m
+    "situation-coarse": {"manager": {"novelty_termination": "situation", "novelty_k_steps": 400, "grow_radius": 1.0},
+                         "chain": {"features": {"pos_scale_m": 30.0}}},
+}
+
+
+def summary(run: Path) -> str:
+    from hmp.analysis.drivers import driver_shares
+
+    d = pd.read_csv(run / "metrics.csv")
+    lines = []
+    if "n_mps" in d and d["n_mps"].max() > 0:
+        ch = d[d["n_mps"].diff().fillna(d["n_mps"]) != 0]
+        lines.append(f"MPs: {int(d['n_mps'].max())}; added at " + ", ".join(
+            f"{e} ({s[:6]}:{n})" for e, s, n in zip(ch["epoch"], ch["stage"], ch["n_mps"])))
+    p = pd.read_csv(run / "probes.csv")
+    m = p.pivot_table(index="after_stage", columns="probe", values="goal", aggfunc="mean", sort=False)
+    lines.append("probe goal % after each stage:\n" + (100 * m).round(0).to_string())
+    t = d[d["stage"] == "test"]
+    lines.append(f"test: first 100 goal {t.goal.head(100).mean():.0%} return {t['return'].head(100).mean():.1f}; "
+                 f"last 100 goal {t.goal.tail(100).mean():.0%}")
+    ev = d[d["stage"] == "eval"]
+    lines.append(f"eval ({len(ev)}): goal {ev.goal.mean():.0%} collision {ev.collision.mean():.0%} "
+                 f"speed {ev.mean_speed_mps.mean():.2f} return {ev['return'].mean():.1f}")
+    dr = driver_shares([run])
+    if not dr.empty:
+        steps, fb = dr["steps"].sum(), dr["fallback_steps"].sum()
+        veh, fbv = dr["vehicle_steps"].sum(), dr["fallback_vehicle_steps"].sum()
+        lines.append(f"recorded eval episodes: MPs drove {1 - fb / steps:.0%} of {steps} steps and "
+                     f"{1 - fbv / max(veh, 1):.0%} of the {veh} with a vehicle nearest")
+    wall = pd.read_csv(run / "timing.csv")["wall_s"].sum() + pd.read_csv(run / "probe_timing.csv")["wall_s"].sum()
+    lines.append(f"wall {wall / 60:.1f} min")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("variant", choices=sorted(VARIANTS))
+    ap.add_argument("out", type=Path)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--method", default="mps", choices=["mps", "ddpg"])
+    ap.add_argument("--profile", default=str(HERE / "v1_pilot.yaml"))
+    args = ap.parse_args(argv)
+    prof = load_profile(args.profile)
+    factory = None
+    if args.method == "mps":
+        cfg = config_replace(HierarchicalConfig(), VARIANTS[args.variant], "variant")
+        factory = lambda env, seed: HierarchicalAgent.from_env(env, cfg, seed)  # noqa: E731
+    run_one(args.method, args.seed, prof, args.out, force=True, agent_factory=factory)
+    print(f"{args.method} variant {args.variant}, seed {args.seed}")
+    print(summary(args.out))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
