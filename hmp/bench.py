@@ -22,26 +22,30 @@ def machine_line() -> str:
     return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, {platform.system()}"
 
 
-def env_throughput(steps: int = 50_000, seed: int = 0, presence: float = 1.0) -> dict:
-    """Env steps/s with uniform random actions, all subtasks present, resets included, one process."""
+def env_throughput(steps: int = 50_000, seed: int = 0, presence: float = 1.0, background: str | None = None) -> dict:
+    """Env steps/s with uniform random actions, all subtasks present, resets included, one process;
+    ``background``: a density of SUMO's own traffic (its warm-up is part of each reset)."""
     import numpy as np
 
     from hmp.env import IntersectionEnv
 
-    env = IntersectionEnv(presence=presence)
+    env = IntersectionEnv(presence=presence, background=background)
     rng = np.random.default_rng(seed)
     actions = rng.uniform(-1.0, 1.0, (steps, 1)).astype(np.float32)
     env.reset(seed=seed)
-    episodes = 0
+    episodes, n_background = 0, 0
     t0 = time.perf_counter()
     for a in actions:
         _, _, term, trunc, _ = env.step(a)
         if term or trunc:
             env.reset()
             episodes += 1
+        if env.bridge.background is not None:
+            n_background += len(env.bridge.background.ids)
     dt = time.perf_counter() - t0
     env.close()
-    return {"steps": steps, "episodes": episodes, "seconds": dt, "steps_per_s": steps / dt}
+    return {"steps": steps, "episodes": episodes, "seconds": dt, "steps_per_s": steps / dt,
+            "background": env.background, "mean_background_vehicles": n_background / steps}
 
 
 def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: int = 5) -> dict:

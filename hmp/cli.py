@@ -68,13 +68,23 @@ app.command("replay")(_replay)
 
 @bench_app.command("env")
 def bench_env(steps: int = typer.Option(50_000, min=100, help="Env steps to time."),
-              seed: int = typer.Option(0)):
-    """Env steps/s with random actions and all three subtasks present (one core)."""
+              seed: int = typer.Option(0),
+              background: Optional[str] = typer.Option(None, help="Also time this density of SUMO's own background "
+                                                                  "traffic (light, dense), after the figure without.")):
+    """Env steps/s with random actions and all three subtasks present (one core); with --background the
+    same with SUMO's own traffic, printed beside the figure without it."""
     from hmp.bench import env_throughput, machine_line
 
-    r = env_throughput(steps, seed)
-    typer.echo(f"env throughput: {r['steps_per_s']:,.0f} steps/s ({r['steps']} steps, {r['episodes']} resets, "
-               f"{r['seconds']:.2f} s), all three subtasks present, random actions")
+    try:
+        runs = [env_throughput(steps, seed)] + ([env_throughput(steps, seed, background=background)]
+                                                if background not in (None, "none") else [])
+    except _user_errors() as exc:
+        fail(str(exc))
+    for r in runs:
+        bg = ("no background traffic" if r["background"] == "none" else
+              f"background {r['background']} (mean {r['mean_background_vehicles']:.1f} SUMO vehicles)")
+        typer.echo(f"env throughput: {r['steps_per_s']:,.0f} steps/s ({r['steps']} steps, {r['episodes']} resets, "
+                   f"{r['seconds']:.2f} s), all three subtasks present, random actions, {bg}")
     typer.echo(f"machine: {machine_line()}")
 
 

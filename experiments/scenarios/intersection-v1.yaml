@@ -59,3 +59,42 @@ subtasks:
       start_m: [20, 40]
       speed_mps: [4.0, 6.0]
       trigger: {kind: time_to_arrival, offset_s: [-1.5, 1.0], min_distance_m: 12.0, speed_floor_mps: 1.0}
+
+# SUMO's own traffic around the host (hmp.env.background, docs/scenario.md#background-traffic): flows that
+# SUMO inserts and drives itself (car-following, lane changes, junction right-of-way); the host and the
+# subtask vehicles stay bridge-driven. `none` (no flows) is the paper's scenario and the default:
+# gym.make("hmp/Intersection-v1", background="dense"), `hmp eval --run DIR --background dense`.
+# N-S is the major road (netconvert: state M), E-W the minor one. A rate is vehs_per_hour (Poisson
+# arrivals of that mean) or probability_per_s; the same reset seed gives the same traffic.
+background:
+  warmup_s: 40.0                   # SUMO runs the flows this long before the host and subtask vehicles are placed
+  spawn_clearance_m: 30.0          # then removes background vehicles this close to their starts
+  vtypes:
+    krauss: {car_follow_model: Krauss, sigma: 0.5, speed_factor: 1.0, speed_dev: 0.1}   # SUMO's default car
+    idm: {car_follow_model: IDM, speed_factor: 1.0, speed_dev: 0.1}
+  densities:
+    none: []
+    light:                         # about 500 vehicles/h into the junction
+      - {route: [N2C, C2S], vtype: krauss, vehs_per_hour: 130}
+      - {route: [S2C, C2N], vtype: krauss, vehs_per_hour: 130}
+      - {route: [E2C, C2W], vtype: krauss, vehs_per_hour: 70}
+      - {route: [W2C, C2E], vtype: krauss, vehs_per_hour: 70}
+      - {route: [N2C, C2E], vtype: krauss, vehs_per_hour: 20}
+      - {route: [N2C, C2W], vtype: krauss, vehs_per_hour: 20}
+      - {route: [S2C, C2W], vtype: krauss, vehs_per_hour: 20}
+      - {route: [S2C, C2E], vtype: krauss, vehs_per_hour: 20}
+      - {route: [E2C, C2S], vtype: krauss, vehs_per_hour: 15}
+      - {route: [W2C, C2N], vtype: krauss, vehs_per_hour: 15}
+    dense:                         # about 1,600 vehicles/h into the junction
+      - {route: [N2C, C2S], vtype: krauss, vehs_per_hour: 400}
+      - {route: [S2C, C2N], vtype: krauss, vehs_per_hour: 400}
+      - {route: [E2C, C2W], vtype: krauss, vehs_per_hour: 200}
+      - {route: [W2C, C2E], vtype: krauss, vehs_per_hour: 200}
+      - {route: [N2C, C2E], vtype: krauss, vehs_per_hour: 60}
+      - {route: [N2C, C2W], vtype: krauss, vehs_per_hour: 60}
+      - {route: [S2C, C2W], vtype: krauss, vehs_per_hour: 60}
+      - {route: [S2C, C2E], vtype: krauss, vehs_per_hour: 60}
+      - {route: [E2C, C2S], vtype: krauss, vehs_per_hour: 40}
+      - {route: [W2C, C2N], vtype: krauss, vehs_per_hour: 40}
+      - {route: [E2C, C2N], vtype: krauss, vehs_per_hour: 40}
+      - {route: [W2C, C2S], vtype: krauss, vehs_per_hour: 40}

@@ -20,6 +20,12 @@ fixed point of its route; a vehicle without a trigger moves at once. ``info`` re
 ``subtask_<name>_present``, ``_moved`` and ``_passed``, plus each reward term and the outcome flags
 (``goal``; ``is_success``, the same flag under the name Stable-Baselines3 reads for its success rates).
 Observations in [-1, 1]: ``gym.make(..., normalize_obs=True)`` (:mod:`hmp.env.wrappers`).
+
+Background traffic (``background="light"`` or ``"dense"``, a density of the scenario file's ``background``
+section; ``hmp.env.background``): SUMO's own vehicles around the host, driven by SUMO. They count for the
+nearest-vehicle half of the observation and for hmp's collision test like the subtask vehicles; the same
+reset seed gives the same traffic (SUMO's ``--seed`` is drawn from ``np_random``). The default,
+``none``, is the paper's scenario and runs exactly as without the feature.
 """
 
 from __future__ import annotations
@@ -34,6 +40,7 @@ import numpy as np
 
 from hmp.registration import DEFAULT_ENV_ID, ENVS
 from hmp.sumo import BridgeParams, RoadNetwork, SumoBridge, VehicleSpec
+from hmp.sumo.bridge import BACKGROUND_ROLE
 
 from .layout import Layout, build_layout
 from .privileged import privileged_state
@@ -78,7 +85,7 @@ class IntersectionEnv(gym.Env):
 
     def __init__(self, scenario: str | Path | Scenario | None = None, presence: Mapping[str, float] | None = None,
                  move_probability: Mapping[str, float] | float | None = None, config: EnvConfig | None = None,
-                 sumo_args: tuple[str, ...] = ()) -> None:
+                 sumo_args: tuple[str, ...] = (), background: str | None = None) -> None:
         self.scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario or DEFAULT_SCENARIO)
         self.config = config or EnvConfig()
         self.network = RoadNetwork(self.scenario.net_file)
@@ -88,6 +95,7 @@ class IntersectionEnv(gym.Env):
         self.move_probability = self._check_probs(move_probability, "move_probability",
                                                   {s.name: s.move_probability for s in self.scenario.subtasks})
         self.bridge = SumoBridge(self.network, str(self.scenario.sumocfg), self.config.bridge, tuple(sumo_args))
+        self.set_background(background)
         x0, y0, x1, y1 = self.network.bounds()
         m = self.config.sensing_range_m + 10.0
         vmax = self.config.bridge.limits.v_max_mps
@@ -97,6 +105,7 @@ class IntersectionEnv(gym.Env):
         self.action_space = gym.spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
         self._steps = 0
         self._episode: dict[str, Any] = {}
+        self._lane_paths: dict = {}  # privileged state: background vehicles' paths by lanes (hmp.env.privileged)
 
     # --- configuration -------------------------------------------------------------------------------
     def _check_probs(self, probs, name: str, default: dict[str, float]) -> dict[str, float]:
@@ -121,17 +130,28 @@ class IntersectionEnv(gym.Env):
         if move_probability is not None:
             self.move_probability = self._check_probs(move_probability, "move_probability", self.move_probability)
 
+    def set_background(self, density: str | None) -> None:
+        """Background traffic from the next reset on: a density of the scenario's ``background`` section
+        (``none``/None: no background, the paper's scenario)."""
+        spec = self.scenario.background_density(density)
+        self.background = spec.name
+        self.bridge.set_background(spec)
+
     # --- gymnasium API -------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         if options and "presence" in options:
             self.set_stage(options["presence"], options.get("move_probability"))
+        if options and "background" in options:
+            self.set_background(options["background"])
         rng = self.np_random
         sumo_seed = int(rng.integers(0, 2**31 - 1))
         L = self.layout
         host = VehicleSpec(self.bridge.HOST_ID, "host", L.host_path, L.host_route_edge, L.start_m,
-                           self.scenario.host.start_speed_mps, color=HOST_COLOR)
+                           self.scenario.host.start_speed_mps, color=HOST_COLOR, route_edges=L.host_route_edges)
         others, ep = [], {"sumo_seed": sumo_seed, "subtasks": {}}
+        if self.bridge.background_spec.active:  # recorded only with background: v1 episodes stay as they were
+            ep["background"] = self.background
         waiting = []  # (subtask layout, vehicle id, this episode's trigger draw)
         for i, st in enumerate(L.subtasks):
             name = st.spec.name
@@ -151,7 +171,7 @@ class IntersectionEnv(gym.Env):
             vid = f"{name}"
             at_once = moves and trig is None
             others.append(VehicleSpec(vid, name, st.path, st.route_edge, start_m, speed if at_once else 0.0,
-                                      speed, at_once, SUBTASK_COLORS[i % len(SUBTASK_COLORS)]))
+                                      speed, at_once, SUBTASK_COLORS[i % len(SUBTASK_COLORS)], st.route_edges))
             if at_once:
                 ep["subtasks"][name]["set_off_step"] = 0
             elif moves:
@@ -241,13 +261,16 @@ class IntersectionEnv(gym.Env):
             d2 = (ox - hx) ** 2 + (oy - hy) ** 2
             if d2 <= best_d2:
                 best, best_d2 = o, d2
-        if best is None:
+        other = None if best is None else best.state()
+        nearest = "" if best is None else best.spec.vid
+        for vid, (ox, oy, oyaw, ov, _) in self.bridge.background_states().items():  # empty without background
+            d2 = (ox - hx) ** 2 + (oy - hy) ** 2
+            if d2 < best_d2 or (other is None and d2 <= best_d2):  # ties: the subtask vehicle
+                other, nearest, best_d2 = (ox, oy, oyaw, ov), vid, d2
+        if other is None:
             r = self.config.sensing_range_m
             other = (hx + r * math.cos(hyaw), hy + r * math.sin(hyaw), hyaw, hv)
-            self._nearest = ""
-        else:
-            other = best.state()
-            self._nearest = best.spec.vid
+        self._nearest = nearest
         return np.array((hx, hy, hyaw, hv, *other), dtype=np.float32)
 
     def _info(self, obs_only: bool = False) -> dict[str, Any]:
@@ -270,6 +293,9 @@ class IntersectionEnv(gym.Env):
             cx, cy, yaw, v = veh.state()
             fx, fy, ang = self.bridge.front_pose(veh)
             out.append({"vid": veh.spec.vid, "role": veh.spec.role, "x_m": cx, "y_m": cy, "yaw_rad": yaw, "v_mps": v,
+                        "front_x_m": fx, "front_y_m": fy, "angle_deg": ang})
+        for vid, cx, cy, yaw, v, fx, fy, ang in self.bridge.background_poses():  # SUMO's own traffic, if any
+            out.append({"vid": vid, "role": BACKGROUND_ROLE, "x_m": cx, "y_m": cy, "yaw_rad": yaw, "v_mps": v,
                         "front_x_m": fx, "front_y_m": fy, "angle_deg": ang})
         return out
 

@@ -8,6 +8,7 @@ import numpy as np
 
 from hmp.sumo import NetworkError, Path, RoadNetwork, hermite_join
 
+from .background import background_edge_fields
 from .scenario import ArrivalTrigger, LanePos, Leg, PositionTrigger, Scenario, ScenarioError, Subtask, scenario_lane_fields
 from .triggers import conflict_point
 
@@ -22,6 +23,7 @@ class SubtaskLayout:
     zone_end_m: float  # along the host route
     trigger_m: float | None  # a position trigger's point along the host route (rear axle)
     conflict: tuple[float, float] | None  # where the path first meets the host route: (route m, path m)
+    route_edges: tuple[str, ...] = ()  # its path's edges as far as SUMO connects them (background traffic)
 
 
 @dataclass(frozen=True)
@@ -31,6 +33,7 @@ class Layout:
     start_m: float
     goal_m: float
     subtasks: tuple[SubtaskLayout, ...]
+    host_route_edges: tuple[str, ...] = ()  # the host route's edges (its SUMO route with background traffic)
 
 
 def _pos_on_chain(segments, lp: LanePos, field: str, sc: Scenario) -> float:
@@ -60,10 +63,21 @@ def _leg_points(net: RoadNetwork, leg: Leg, field: str, sc: Scenario) -> np.ndar
     return chain.xy[ia:ib + 1]
 
 
+def _check_background_routes(sc: Scenario, net: RoadNetwork) -> None:
+    for field, route in background_edge_fields(sc.background):
+        for e in route:
+            if not net.has_edge(e):
+                raise ScenarioError(f"{sc.file}: {field}: edge {e!r} does not exist in {net.net_file.name}")
+        for a, b in zip(route, route[1:]):
+            if not net.edges_connected(a, b):
+                raise ScenarioError(f"{sc.file}: {field}: no connection from edge {a!r} to {b!r} in {net.net_file.name}")
+
+
 def build_layout(sc: Scenario, net: RoadNetwork) -> Layout:
     for field, lane in scenario_lane_fields(sc):
         if not net.has_lane(lane):
             raise ScenarioError(f"{sc.file}: {field}: lane {lane!r} does not exist in {net.net_file.name}")
+    _check_background_routes(sc, net)
     try:
         pts, segs = net.lane_chain(list(sc.host.lanes))
     except NetworkError as exc:
@@ -100,6 +114,8 @@ def build_layout(sc: Scenario, net: RoadNetwork) -> Layout:
                                 "vehicle's path never meets the host's route")
         subs.append(SubtaskLayout(spec=s, path=path, route_edge=s.vehicle.legs[0].lanes[0].rsplit("_", 1)[0],
                                   zone_end_m=_pos_on_chain(segs, s.zone_end, f"{f}.zone_end", sc), trigger_m=trig,
-                                  conflict=conflict))
+                                  conflict=conflict, route_edges=net.connected_prefix(
+                                      [net.edge_of(lane) for leg in s.vehicle.legs for lane in leg.lanes])))
     return Layout(host_path=host_path, host_route_edge=sc.host.lanes[0].rsplit("_", 1)[0], start_m=start_m,
-                  goal_m=goal_m, subtasks=tuple(subs))
+                  goal_m=goal_m, subtasks=tuple(subs),
+                  host_route_edges=net.connected_prefix([net.edge_of(lane) for lane in sc.host.lanes]))

@@ -23,13 +23,16 @@ A moving vehicle's ``trigger`` says when it sets off (absent: at once). Three ki
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import yaml
 
 from hmp.config import yaml_problem
+from hmp.sumo.background import BackgroundSpec
+
+from .background import DEFAULT_DENSITY, parse_background
 
 
 class ScenarioError(ValueError):
@@ -127,10 +130,20 @@ class Scenario:
     sumocfg: Path
     host: HostSpec
     subtasks: tuple[Subtask, ...]
+    # named densities of SUMO's own background traffic (hmp.env.background); "none" is always there
+    background: dict[str, BackgroundSpec] = field(default_factory=lambda: parse_background(None, None))
 
     @property
     def subtask_names(self) -> tuple[str, ...]:
         return tuple(s.name for s in self.subtasks)
+
+    def background_density(self, name: str | None) -> BackgroundSpec:
+        """The density ``name`` (None: ``none``); ScenarioError naming the ones this file has."""
+        name = DEFAULT_DENSITY if name is None else name
+        if name not in self.background:
+            raise ScenarioError(f"{self.file}: background: no density {name!r}; this scenario has "
+                                f"{sorted(self.background)}")
+        return self.background[name]
 
 
 # --- parsing ------------------------------------------------------------------------------------------
@@ -225,7 +238,7 @@ def load_scenario(file: str | Path) -> Scenario:
     except yaml.YAMLError as exc:
         raise ScenarioError(f"{file}: not valid YAML ({yaml_problem(exc)})") from None
     r = _Reader(file)
-    top = r.mapping(raw, "(top level)", {"network", "host", "subtasks"})
+    top = r.mapping(raw, "(top level)", {"network", "host", "subtasks"}, {"background"})
     net = r.mapping(top["network"], "network", {"net_file", "sumocfg"})
     h = r.mapping(top["host"], "host", {"lanes", "start", "goal"}, {"start_speed_mps"})
     host = HostSpec(
@@ -264,7 +277,8 @@ def load_scenario(file: str | Path) -> Scenario:
             move_probability=r.number(s.get("move_probability", 0.5), f"{f}.move_probability", 0.0, 1.0),
         ))
     return Scenario(file=file, net_file=r.path_file(net["net_file"], "network.net_file"),
-                    sumocfg=r.path_file(net["sumocfg"], "network.sumocfg"), host=host, subtasks=tuple(subtasks))
+                    sumocfg=r.path_file(net["sumocfg"], "network.sumocfg"), host=host, subtasks=tuple(subtasks),
+                    background=parse_background(r, top.get("background")))
 
 
 def scenario_lane_fields(sc: Scenario) -> list[tuple[str, str]]:

@@ -14,6 +14,13 @@ accelerations:
    obstacle) while the vehicle has not set off, and once it has, plans to arrive there just after the
    vehicle has left, so it slows rather than stops where it can.
 
+Background traffic (SUMO's own vehicles, when the env has it) enters the same three rules from its true
+SUMO state (``hmp.env.privileged``): a background vehicle in the host's lane ahead is followed with the
+IDM, and one whose next lanes (as SUMO plans them) cross the host's route is a crossing whose occupancy
+window is predicted at the vehicle's current speed (SUMO decides its speed; a stopped one, e.g. yielding
+at the minor road's stop line, is not expected to come). So the ceiling stays a ceiling under traffic as
+far as constant-speed prediction reaches; what it still hits is in ``robustness.md``.
+
 It is a reference, not a learner: no learning, no exploration, and it cheats by design.
 """
 
@@ -28,6 +35,9 @@ import numpy as np
 from hmp.env.triggers import route_offsets, travel_time_s
 
 from .base import ReferenceDriver, accel_to_action
+
+
+BACKGROUND_STOPPED_MPS = 0.1  # a background vehicle slower than this is taken to stay where it is
 
 
 @dataclass(frozen=True)
@@ -130,5 +140,7 @@ class PrivilegedYield(ReferenceDriver):
     def _time_to(self, o, target_m: float) -> float:
         if o.s_m >= target_m:
             return 0.0
+        if o.profile is None:  # a background vehicle: SUMO decides its speed; predicted at its current one
+            return (target_m - o.s_m) / o.v_mps if o.v_mps > BACKGROUND_STOPPED_MPS else math.inf
         return travel_time_s(o.profile, o.path.ds_m, o.s_m, target_m, o.target_mps, self._pid, self._limits,
                              self._dt, v0_mps=o.v_mps)

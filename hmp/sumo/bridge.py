@@ -3,16 +3,27 @@
 hmp computes every vehicle's motion itself (bicycle model + pure pursuit; PID speed for the other
 vehicles), places each vehicle in SUMO with ``moveToXY(keepRoute=2)`` every step so SUMO draws, records
 and cross-checks exactly what hmp computed, and decides collisions with its own geometry.
+
+Optional *background* traffic (:mod:`hmp.sumo.background`, off by default) is SUMO's own: flows that SUMO
+inserts and drives with its car-following, lane-change and right-of-way models. The bridge then gives
+every bridge-driven vehicle its whole route in SUMO (so that SUMO sees where it is heading and junction
+foes yield to it), runs the flows ``warmup_s`` before placing its vehicles, clears their start areas,
+reads the background vehicles back after every step and tests the host against them as well. Without
+background nothing of this runs: not one SUMO call more.
 """
 
 from __future__ import annotations
 
 import math
+import shutil
+import tempfile
 from dataclasses import dataclass, field
+from pathlib import Path as FsPath
 
 import libsumo
 import numpy as np
 
+from .background import NO_BACKGROUND, ROLE, BackgroundReader, BackgroundSpec, route_file_xml
 from .collision import DrivableArea, obb_overlap
 from .kinematics import (LongitudinalLimits, PIDGains, PurePursuitParams, SpeedPID, VehicleGeometry,
                          bicycle_step, curve_speed_profile, lookahead_m, pure_pursuit_steer)
@@ -34,6 +45,9 @@ class VehicleSpec:
     target_speed_mps: float = 0.0  # PID set point of an other vehicle once it moves
     moving: bool = False  # other vehicles: start moving now (else wait for ``set_moving``)
     color: tuple[int, int, int, int] = (30, 100, 255, 255)
+    # the SUMO route given with background traffic (its whole path's connected edges, so that SUMO's
+    # junction model sees where it goes); () or without background: just ``route_edge``
+    route_edges: tuple[str, ...] = ()
 
 
 class Vehicle:
@@ -100,6 +114,9 @@ class SumoBridge:
         self.session = SumoSession(sumocfg, params.step_length_s, extra_sumo_args)
         self.host: Vehicle | None = None
         self.others: list[Vehicle] = []
+        self.background_spec: BackgroundSpec = NO_BACKGROUND
+        self.background: BackgroundReader | None = None  # set while background traffic is on
+        self._route_dir: str | None = None
         # Curve speed limit of each path at an unbounded set speed, keyed by the path object itself (kept
         # alive here, so its id is never reused while cached). The profile for a set speed v is exactly
         # min(v, that limit) (see _profile), so every episode gets the profile of its own drawn speed and
@@ -107,11 +124,31 @@ class SumoBridge:
         self._curve_limits: dict[int, tuple[Path, np.ndarray]] = {}
 
     # --- lifecycle -----------------------------------------------------------------------------------
+    def set_background(self, spec: BackgroundSpec | None) -> None:
+        """Background traffic from the next reset on (``None`` or a density without flows: none)."""
+        spec = spec or NO_BACKGROUND
+        self.background_spec = spec
+        if not spec.active:
+            self.session.route_file = None
+            return
+        if self._route_dir is None:
+            self._route_dir = tempfile.mkdtemp(prefix="hmp-background-")
+        path = FsPath(self._route_dir) / f"{spec.name}.rou.xml"
+        path.write_text(route_file_xml(spec, self.params.geometry))
+        self.session.route_file = path
+
     def reset(self, seed: int, host: VehicleSpec, others: list[VehicleSpec]) -> None:
         self.session.start(seed)  # starts, or reloads a running session
         geom = self.params.geometry
         self.host = Vehicle(host, geom)
         self.others = [Vehicle(spec, geom) for spec in others]
+        spec = self.background_spec
+        if spec.active:
+            libsumo.simulationStep(spec.warmup_s)  # the flows fill the road before the episode starts
+            self._clear_starts(spec.spawn_clearance_m)
+            self.background = BackgroundReader({v.spec.vid for v in (self.host, *self.others)}, geom)
+        else:
+            self.background = None
         lim = self.params.limits
         for veh in self.others:
             veh.pid = SpeedPID(self.params.pid, self.params.step_length_s, -lim.max_decel_mps2, lim.max_accel_mps2)
@@ -121,9 +158,28 @@ class SumoBridge:
         self._place_all()
         libsumo.simulationStep()
         self.session.move_pending = False
+        self._read_background()
 
     def close(self) -> None:
         self.session.close()
+        if self._route_dir is not None:
+            shutil.rmtree(self._route_dir, ignore_errors=True)
+            self._route_dir = None
+
+    def _clear_starts(self, clearance_m: float) -> None:
+        """Remove the background vehicles whose front bumper is within ``clearance_m`` of a bridge-driven
+        vehicle's body centre at its start."""
+        starts = [v.centre for v in (self.host, *self.others)]
+        r2, gv = clearance_m ** 2, libsumo.vehicle
+        for vid in gv.getIDList():
+            fx, fy = gv.getPosition(vid)
+            if any((fx - x) ** 2 + (fy - y) ** 2 <= r2 for x, y in starts):
+                gv.remove(vid)
+
+    def _read_background(self) -> None:
+        if self.background is not None:
+            hx, hy = self.host.centre
+            self.background.read(hx, hy)
 
     MAX_CACHED_PATHS = 64  # a scenario has a handful; a caller making new paths every reset cannot grow it
 
@@ -143,10 +199,11 @@ class SumoBridge:
 
     def _add(self, veh: Vehicle) -> None:
         spec, geom = veh.spec, self.params.geometry
-        route_id = f"r_{spec.route_edge}"
+        edges = list(spec.route_edges) if self.background_spec.active and spec.route_edges else [spec.route_edge]
+        route_id = "r_" + "_".join(edges)
         try:
             if route_id not in libsumo.route.getIDList():
-                libsumo.route.add(route_id, [spec.route_edge])
+                libsumo.route.add(route_id, edges)
             libsumo.vehicle.add(spec.vid, route_id, typeID="DEFAULT_VEHTYPE", departSpeed="0")
             libsumo.vehicle.setLength(spec.vid, geom.length_m)
             libsumo.vehicle.setWidth(spec.vid, geom.width_m)
@@ -186,6 +243,7 @@ class SumoBridge:
         self._place_all()
         libsumo.simulationStep()
         self.session.move_pending = False
+        self._read_background()
         return self._collisions()
 
     def _place_all(self) -> None:
@@ -206,6 +264,13 @@ class SumoBridge:
             if obb_overlap(hb, o.box()):
                 out.collision, out.collided_with = "vehicle", o.spec.vid
                 break
+        if self.background is not None and out.collision != "vehicle":
+            hl, hw = h.half_length, h.half_width
+            reach = 2.0 * math.hypot(hl, hw)  # two footprints cannot overlap with centres farther apart
+            for vid, (cx, cy, yaw, _, _) in self.background.states(self.background.within(reach)).items():
+                if obb_overlap(hb, (cx, cy, yaw, hl, hw)):
+                    out.collision, out.collided_with = "vehicle", vid
+                    break
         if self.params.sumo_crosscheck:
             for col in libsumo.simulation.getCollisions():
                 if self.HOST_ID in (col.collider, col.victim):
@@ -226,6 +291,30 @@ class SumoBridge:
     def vehicles(self) -> list[Vehicle]:
         return [self.host, *self.others]
 
+    def background_states(self, radius_m: float | None = None) -> dict[str, tuple[float, float, float, float, float]]:
+        """Background vehicles this step, vid -> (centre x_m, centre y_m, yaw_rad, v_mps, SUMO angle_deg):
+        with ``radius_m`` every one whose centre may be that close to the host's; without, those that can
+        be the nearest to it (and any within a car's reach). Empty without background."""
+        if self.background is None:
+            return {}
+        bg = self.background
+        return bg.states(bg.within(radius_m) if radius_m is not None else bg.candidates(self.params.geometry.length_m))
+
+    def background_poses(self) -> list[tuple[str, float, float, float, float, float, float, float]]:
+        """Every background vehicle this step: (vid, centre x, y, yaw, v, front x, y, SUMO angle)."""
+        return [] if self.background is None else self.background.all_poses()
+
+    def background_lanes(self, vids) -> dict[str, tuple[str, float, tuple[str, ...]]]:
+        """For the privileged reference driver: each background vehicle's lane, position on it (m) and the
+        lanes it will take next (internal junction lanes included) as SUMO plans them."""
+        gv, out = libsumo.vehicle, {}
+        for vid in vids:
+            lane, pos = gv.getLaneID(vid), gv.getLanePosition(vid)
+            links = gv.getNextLinks(vid)
+            nxt = () if not links else tuple(x for x in (links[0][4], links[0][0]) if x)
+            out[vid] = (lane, pos, nxt)
+        return out
+
     def teleport(self, veh: Vehicle, x_m: float, y_m: float, yaw_rad: float) -> None:
         """Put a vehicle's rear axle somewhere (tests: push the host off the road, force a crash)."""
         veh.x, veh.y, veh.yaw = x_m, y_m, yaw_rad
@@ -233,4 +322,6 @@ class SumoBridge:
         veh.idx, veh.s, veh.lateral = veh.path.track(x_m, y_m, veh.idx)
 
 
-__all__ = ["BridgeParams", "SumoBridge", "StepOutcome", "Vehicle", "VehicleSpec"]
+__all__ = ["BACKGROUND_ROLE", "BridgeParams", "SumoBridge", "StepOutcome", "Vehicle", "VehicleSpec"]
+
+BACKGROUND_ROLE = ROLE

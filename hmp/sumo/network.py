@@ -53,6 +53,44 @@ class RoadNetwork:
         except (KeyError, TypeError):
             raise NetworkError(f"{self.net_file}: no lane {lane_id!r}") from None
 
+    def edge_of(self, lane_id: str) -> str:
+        return self._lane(lane_id).getEdge().getID()
+
+    def has_edge(self, edge_id: str) -> bool:
+        return isinstance(edge_id, str) and self._net.hasEdge(edge_id)
+
+    def edges_connected(self, from_edge: str, to_edge: str) -> bool:
+        """Some lane of ``from_edge`` has a connection to ``to_edge`` (SUMO can route a vehicle on)."""
+        return to_edge in {e.getID() for e in self._net.getEdge(from_edge).getOutgoing()}
+
+    def connected_prefix(self, edges: list[str]) -> tuple[str, ...]:
+        """``edges`` with consecutive repeats merged, up to the first pair SUMO has no connection for (a
+        scripted U-turn): the part of a scripted path a SUMO route can hold."""
+        out: list[str] = []
+        for e in edges:
+            if out and e == out[-1]:
+                continue
+            if out and not self.edges_connected(out[-1], e):
+                break
+            out.append(e)
+        return tuple(out)
+
+    def lanes_ahead(self, lane_id: str, to_lane: str) -> list[str]:
+        """The lanes from ``lane_id`` (a normal or an internal junction lane) to the next normal lane
+        ``to_lane``, the internal lanes between included (sumolib lists each internal lane's connection
+        to ``to_lane`` with the next internal lane as its via); [] if no connection leads there."""
+        chain, lane = [lane_id], self._lane(lane_id)
+        for _ in range(8):  # a junction has at most a few internal lanes in a row
+            con = next((c for c in lane.getOutgoing() if c.getToLane().getID() == to_lane), None)
+            if con is None:
+                return []
+            via = con.getViaLaneID()
+            if not via:
+                return chain + [to_lane]
+            chain.append(via)
+            lane = self._lane(via)
+        return []
+
     def lane_shape(self, lane_id: str) -> np.ndarray:
         return np.asarray(self._lane(lane_id).getShape(), dtype=float)
 

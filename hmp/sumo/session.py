@@ -1,7 +1,8 @@
 """The libsumo session: start, reload, close; one per process (DESIGN §3).
 
 libsumo runs one simulation per process and a second ``start`` silently replaces the first, so a
-class-level guard refuses a second live session. Reset is ``simulation.load`` (~6 ms) with a fresh seed.
+class-level guard refuses a second live session. Reset is ``simulation.load`` (~6 ms) with a fresh seed
+(and, with background traffic, its route file: ``route_file``, read at the next start or reload).
 A reload while a ``moveToXY`` is pending segfaults SUMO 1.28, so the session remembers pending moves and
 steps once before reloading.
 """
@@ -29,10 +30,12 @@ class SumoSession:
         self.extra_args = list(extra_args)
         self.move_pending = False
         self._running = False
+        self.route_file: Path | None = None  # background traffic (hmp.sumo.background); None: none
 
     def _args(self, seed: int) -> list[str]:
+        routes = [] if self.route_file is None else ["--route-files", str(self.route_file)]
         return ["-c", str(self.config_file), "--seed", str(int(seed)), "--step-length", repr(self.step_length_s),
-                "--collision.mingap-factor", "0", *self.extra_args]
+                "--collision.mingap-factor", "0", *routes, *self.extra_args]
 
     @property
     def running(self) -> bool:
