@@ -12,7 +12,8 @@ A NumPy ``.npz`` archive (a zip of ``.npy`` arrays, written with ``numpy.savez_c
     the network file when recorded, so a replay can warn if it changed), ``seed`` (the ``reset`` seed, or
     null), ``method`` (e.g. ``"hrl"``, ``"ddpg"``), ``step_length_s``, ``episode_spec`` (what the env drew
     at reset: SUMO seed, per subtask present/moved/start_m/speed_mps), ``vehicle_ids`` and
-    ``vehicle_roles`` (``"host"`` or the subtask name, one per vehicle column), ``vehicle_length_m`` and
+    ``vehicle_roles`` (``"host"``, the subtask name, or ``"background"`` for SUMO's own traffic, one per
+    vehicle column; a background vehicle is NaN in the frames before it entered and after it left), ``vehicle_length_m`` and
     ``vehicle_width_m`` (the footprint every vehicle had, 4.5 m x 1.8 m by default), ``pose_fields``,
     ``info_keys`` and free-form ``extra`` metadata.
 ``poses``

@@ -4,7 +4,7 @@ own tools (``sumolib.output.parse``, ``traceExporter.py``, ``plotXMLAttributes.p
 One ``<timestep time="t">`` per recorded frame (frame 0 = after reset, at ``t = 0``); one ``<vehicle>`` per
 vehicle in that frame with ``id``, ``x``/``y`` (the SUMO position: the front bumper, exactly what the
 bridge sent with ``moveToXY``), ``angle`` (navigational degrees in [0, 360)), ``type`` (the vehicle's role:
-``host`` or the subtask name), ``speed`` (m/s), ``pos`` and ``lane`` (the nearest lane of the network, by
+``host``, the subtask name or ``background``), ``speed`` (m/s), ``pos`` and ``lane`` (the nearest lane of the network, by
 distance of the front bumper to the lane centre line, internal junction lanes included; empty if the
 network file is not available) and ``slope`` (0: the network is flat).
 """

@@ -12,7 +12,8 @@ What is shown
       colour says which motion primitive (MP) is in use (``MP_COLORS``, cycled by MP index; the legend is
       printed to the terminal when the replay starts). Each subtask vehicle keeps its env colour
       (``SUBTASK_COLORS`` by the subtask's order in the scenario: lane_change blue, left_turn cyan,
-      u_turn purple).
+      u_turn purple); SUMO's own background traffic (role ``background``) is grey (``BACKGROUND_COLOR``).
+      The terminal legend names each subtask vehicle and counts the background ones.
     * a head-up text label near the view's top-left corner (a POI whose *type* text sumo-gui draws, with
       the ``hmp-replay`` view scheme written to a temporary ``--gui-settings-file``):
       ``MP <id> | t <s> | <host speed> m/s`` (``<method> | t <s> | <v> m/s`` for flat methods); every
@@ -49,6 +50,8 @@ VIEW = "View #0"
 SCHEME = "hmp-replay"
 HOST_COLOR = (220, 30, 30, 255)  # as hmp.env.intersection.HOST_COLOR
 SUBTASK_COLORS = [(30, 100, 255, 255), (0, 180, 220, 255), (130, 60, 230, 255), (40, 160, 90, 255)]  # as hmp.env
+BACKGROUND_COLOR = (150, 150, 150, 255)  # as hmp.sumo.background (which imports libsumo, so not imported here)
+BACKGROUND_ROLE = "background"
 MP_COLORS = [("red", (220, 30, 30, 255)), ("orange", (255, 140, 0, 255)), ("yellow", (240, 220, 0, 255)),
              ("magenta", (230, 0, 200, 255)), ("white", (250, 250, 250, 255)), ("brown", (140, 80, 30, 255)),
              ("pink", (255, 150, 190, 255)), ("lime", (150, 230, 40, 255))]
@@ -136,10 +139,12 @@ def _mp_color(m, record: EpisodeRecord) -> tuple[str, tuple[int, int, int, int]]
 def _vehicle_color(role: str, record: EpisodeRecord) -> tuple[int, int, int, int]:
     if role == "host":
         return HOST_COLOR
+    if role == BACKGROUND_ROLE:
+        return BACKGROUND_COLOR
     names = list((record.episode_spec or {}).get("subtasks", {}))
     if role in names:
         return SUBTASK_COLORS[names.index(role) % len(SUBTASK_COLORS)]
-    others = [r for r in dict.fromkeys(record.vehicle_roles) if r != "host"]
+    others = [r for r in dict.fromkeys(record.vehicle_roles) if r not in ("host", BACKGROUND_ROLE)]
     return SUBTASK_COLORS[others.index(role) % len(SUBTASK_COLORS)]
 
 
@@ -183,10 +188,7 @@ def replay(record: EpisodeRecord, *, episode_path: str | os.PathLike | None = No
         log("host colour = motion primitive in use: " + ", ".join(f"MP {m} {name}" for m, name, _ in mp_legend(record)))
     else:
         log(f"host red ({record.method or 'flat method'}: no motion primitives)")
-    names = [f"{vid} {_color_name(_vehicle_color(role, record))}" for vid, role in
-             zip(record.vehicle_ids, record.vehicle_roles) if role != "host"]
-    if names:
-        log("other vehicles: " + ", ".join(names))
+    log_legend(record, log)
 
     tmp = tempfile.TemporaryDirectory(prefix="hmp-replay-")
     settings = Path(tmp.name) / "view.xml"
@@ -375,11 +377,23 @@ def replay_positions(record: EpisodeRecord, **kwargs) -> dict[str, np.ndarray]:
     return replay(record, **kwargs).positions
 
 
+def log_legend(record: EpisodeRecord, log: Callable[[str], None]) -> None:
+    """The other vehicles' colours: each subtask vehicle by name, the background vehicles counted."""
+    names = [f"{vid} {_color_name(_vehicle_color(role, record))}" for vid, role in
+             zip(record.vehicle_ids, record.vehicle_roles) if role not in ("host", BACKGROUND_ROLE)]
+    if names:
+        log("other vehicles: " + ", ".join(names))
+    n_bg = record.vehicle_roles.count(BACKGROUND_ROLE)
+    if n_bg:
+        density = (record.episode_spec or {}).get("background", "")
+        log(f"background traffic{f' ({density})' if density else ''}: {n_bg} SUMO-driven vehicle(s), grey")
+
+
 def _color_name(rgba) -> str:
     names = {HOST_COLOR: "red", SUBTASK_COLORS[0]: "blue", SUBTASK_COLORS[1]: "cyan", SUBTASK_COLORS[2]: "purple",
-             SUBTASK_COLORS[3]: "green"}
+             SUBTASK_COLORS[3]: "green", BACKGROUND_COLOR: "grey"}
     return names.get(tuple(rgba), "rgb" + str(tuple(rgba[:3])))
 
 
-__all__ = ["HOST_COLOR", "MP_COLORS", "ReplayError", "ReplayResult", "SUBTASK_COLORS", "display_prefix",
-           "find_sumo_gui", "frame_range", "mp_legend", "replay", "replay_positions", "write_gif"]
+__all__ = ["BACKGROUND_COLOR", "HOST_COLOR", "MP_COLORS", "ReplayError", "ReplayResult", "SUBTASK_COLORS",
+           "display_prefix", "find_sumo_gui", "frame_range", "log_legend", "mp_legend", "replay", "replay_positions", "write_gif"]
