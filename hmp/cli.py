@@ -61,6 +61,11 @@ app.command()(_exp.table)
 app.command()(_exp.figures)
 app.add_typer(_exp.mps_app, name="mps")
 
+from hmp.experiments import artefact_commands as _art  # noqa: E402
+
+app.add_typer(_art.policy_app, name="policy")
+app.command()(_art.robustness)
+
 from hmp.replay.cli import replay_command as _replay  # noqa: E402
 
 app.command("replay")(_replay)

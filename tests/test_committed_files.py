@@ -1,6 +1,7 @@
 """Committed artefacts work on a fresh clone anywhere: every episode file and run config names its
-scenario and network relative to the repository (resolved here, no GUI), and no committed file holds an
-absolute path of the machine that wrote it."""
+scenario and network relative to the repository (resolved here, no GUI), every committed policy loads and
+replays its run's recorded evaluation episode action for action, every finished v1 run commits its policy,
+and no committed file holds an absolute path of the machine that wrote it."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import re
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from hmp.paths import REPO_ROOT, repo_relative, resolve_stored
@@ -22,8 +24,14 @@ def _tracked(*patterns: str) -> list[Path]:
     return [REPO_ROOT / f for f in out.stdout.decode().split("\0") if f]
 
 
-EPISODES = _tracked("*.npz")
+def _is_policy_file(p: Path) -> bool:
+    return p.parent.name == "policy"  # hmp.experiments.policy: weights, Q-tables, classifiers, manifests
+
+
+EPISODES = [p for p in _tracked("*.npz") if not _is_policy_file(p)]
 CONFIGS = _tracked("*config.json")
+POLICIES = _tracked("*/policy/policy.json")
+V1_FINISHED = _tracked("experiments/results/runs/*/*/DONE")
 
 
 def test_paths_are_stored_relative_to_the_repository_and_resolved_there(tmp_path):
@@ -61,6 +69,40 @@ def test_every_committed_run_config_resolves_its_scenario(path):
     assert not Path(stored).is_absolute() and resolve_stored(stored).is_file(), stored
 
 
+@pytest.mark.parametrize("done", V1_FINISHED, ids=lambda p: str(p.parent.relative_to(REPO_ROOT)))
+def test_every_committed_finished_v1_run_commits_its_policy(done):
+    assert done.parent / "policy" / "policy.json" in POLICIES, (
+        f"{done.parent}: no committed policy; `hmp policy export {done.parent.relative_to(REPO_ROOT)}` makes it")
+
+
+@pytest.mark.parametrize("path", POLICIES, ids=lambda p: str(p.parent.parent.relative_to(REPO_ROOT)))
+def test_every_committed_policy_loads_and_replays_its_runs_evaluation(path, make_env):
+    """The policy drives the run's first recorded evaluation episode again: the same action at every step."""
+    from hmp.env import EnvConfig
+    from hmp.experiments.policy import load_policy
+    from hmp.experiments.profile import Profile
+    from hmp.experiments.rundir import eval_episode_files
+    from hmp.replay import EpisodeRecord
+
+    run = path.parent.parent
+    cfg = json.loads((run / "config.json").read_text())
+    prof = Profile.from_dict(cfg["profile"])
+    env = make_env(scenario=resolve_stored(cfg["scenario"]), presence=prof.stages[-1].presence,
+                   config=EnvConfig(max_steps=prof.max_steps))
+    policy = load_policy(path.parent, env)
+    episodes = eval_episode_files(run)
+    rec = EpisodeRecord.load(episodes[0]) if episodes else None
+    obs, _ = env.reset(seed=rec.seed if rec else 0)
+    for k in range(rec.n_steps if rec else 50):
+        a = policy.act(obs)
+        assert a.shape == (1,) and -1.0 <= a[0] <= 1.0
+        if rec is not None:
+            assert np.array_equal(a.astype(np.float64), rec.actions[k]), (episodes[0].name, k)
+        obs, _, term, trunc, _ = env.step(a)
+        if term or trunc:
+            break
+
+
 MACHINE_PATH = re.compile(r"(?<![\w.~/-])/(?:work|home|Users|root|mnt|scratch|data)/[\w.-]")
 
 
@@ -72,6 +114,8 @@ def test_no_committed_file_holds_an_absolute_path_of_a_machine():
     here = str(REPO_ROOT)
     found = []
     for f in _tracked():
+        if _is_policy_file(f) and f.suffix != ".json":
+            continue  # weights and arrays; the manifests are text and checked below
         if f.suffix == ".npz":
             rec = EpisodeRecord.load(f)
             text = json.dumps([rec.scenario_file, rec.net_file, rec.sumocfg, rec.extra])

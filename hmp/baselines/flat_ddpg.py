@@ -11,6 +11,7 @@ import numpy as np
 from hmp.hrl.interface import Agent
 from hmp.config import config_from_dict, config_to_dict
 from hmp.rl import DDPG, DDPG_EPSILON, DDPGConfig, EpsilonConfig
+from hmp.rl.weights import acting_state, load_acting_state, load_weights, save_weights
 
 from .common import CheckpointError, atomic_torch_save, load_torch
 
@@ -83,6 +84,26 @@ class FlatDDPG(Agent):
             agent.steps = int(state["steps"])
         except (KeyError, TypeError, ValueError, RuntimeError) as exc:
             raise CheckpointError(f"{path}: corrupt checkpoint ({type(exc).__name__}: {exc})") from None
+        return agent
+
+    # --- the policy artefact (hmp.experiments.policy): acting only ---------------------------------------
+    POLICY_FILES = ("actor.pt",)
+
+    def save_policy(self, directory: str | Path) -> dict:
+        """The online actor (with its BatchNorm statistics) in ``actor.pt``; returns the manifest's agent
+        entry (settings, observation bounds). No critic, targets, optimisers or replay memory."""
+        save_weights({"actor": acting_state(self.ddpg)}, Path(directory) / "actor.pt")
+        return {"config": config_to_dict(self.config), "seed": self.seed, "obs_low": self.obs_low.tolist(),
+                "obs_high": self.obs_high.tolist(), "steps": self.steps}
+
+    @classmethod
+    def load_policy(cls, directory: str | Path, meta: dict) -> "FlatDDPG":
+        """An agent that acts greedily exactly as the one :meth:`save_policy` saved (its critic is untrained)."""
+        path = Path(directory) / "actor.pt"
+        agent = cls(np.asarray(meta["obs_low"], np.float32), np.asarray(meta["obs_high"], np.float32),
+                    config_from_dict(FlatDDPGConfig, meta["config"]), int(meta["seed"]))
+        load_acting_state(agent.ddpg, load_weights(path).get("actor", {}), str(path))
+        agent.steps = int(meta["steps"])
         return agent
 
 

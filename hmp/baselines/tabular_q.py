@@ -122,3 +122,36 @@ class TabularQ(Agent):
         except (ValueError, KeyError, TypeError) as exc:
             raise CheckpointError(f"{path}: corrupt checkpoint ({type(exc).__name__}: {exc})") from None
         return agent
+
+    # --- the policy artefact (hmp.experiments.policy): acting only ---------------------------------------
+    POLICY_FILES = ("q_table.npz",)
+
+    def save_policy(self, directory: str | Path) -> dict:
+        """The Q-table in ``q_table.npz`` (``keys``: int32 state bins (n, 6), ``values``: float64 (n, 5), in
+        the order the states were first visited); returns the manifest's agent entry (settings)."""
+        d = Path(directory)
+        d.mkdir(parents=True, exist_ok=True)
+        keys = np.array(list(self.q), dtype=np.int32).reshape(-1, 6)
+        values = np.array(list(self.q.values()), dtype=np.float64).reshape(-1, len(ACTIONS))
+        fd, tmp = tempfile.mkstemp(dir=d, suffix=".tmp")
+        with os.fdopen(fd, "wb") as f:
+            np.savez_compressed(f, keys=keys, values=values)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, d / "q_table.npz")
+        return {"config": config_to_dict(self.config), "seed": self.seed, "steps": self.steps, "states": len(self.q)}
+
+    @classmethod
+    def load_policy(cls, directory: str | Path, meta: dict) -> "TabularQ":
+        path = Path(directory) / "q_table.npz"
+        agent = cls(config_from_dict(TabularQConfig, meta["config"]), int(meta["seed"]))
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                keys, values = z["keys"], z["values"]
+        except Exception as exc:  # missing, truncated, foreign
+            raise CheckpointError(f"{path}: corrupt or missing Q-table ({type(exc).__name__}: {exc})") from None
+        if keys.ndim != 2 or keys.shape[1] != 6 or values.shape != (len(keys), len(ACTIONS)):
+            raise CheckpointError(f"{path}: Q-table of shapes {keys.shape}, {values.shape}; expected (n, 6), (n, 5)")
+        agent.q = {tuple(int(x) for x in k): v.copy() for k, v in zip(keys, values)}
+        agent.steps = int(meta["steps"])
+        return agent

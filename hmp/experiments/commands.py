@@ -124,11 +124,28 @@ def evaluate(run: Optional[Path] = typer.Option(None, "--run", help="A run direc
              seed: int = typer.Option(0, help="With --method: run seed (the evaluation epochs' seeds follow from it)."),
              profile: str = typer.Option("full", help="With --method: profile name or YAML file."),
              scenario: Optional[str] = typer.Option(None, help="With --method: scenario YAML (default: the profile's env)."),
-             force: bool = typer.Option(False, help="With --method: overwrite a non-empty OUT.")):
+             force: bool = typer.Option(False, help="With --method: overwrite a non-empty OUT; with --background: "
+                                                    "evaluate again."),
+             background: Optional[str] = typer.Option(None, help="With --run (a finished run): a robustness evaluation "
+                                                                 "of its policy under this background density (none, "
+                                                                 "light, dense) into RUN/robustness/; metrics.csv is "
+                                                                 "not touched."),
+             episodes: Optional[int] = typer.Option(None, min=1, help="With --background: the first N evaluation "
+                                                                      "epochs (default: all of the profile's)."),
+             record: int = typer.Option(1, min=0, help="With --background: episodes saved for `hmp replay`.")):
     """Evaluation: greedy, no learning; the epochs Table II is computed from. A learner is evaluated from its
-    run (--run); a reference driver runs the same evaluation epochs from scratch (--method, --out)."""
+    run (--run); a reference driver runs the same evaluation epochs from scratch (--method, --out). With
+    --background, a finished run's policy drives the same evaluation epochs in SUMO's own traffic
+    (robustness; `hmp table` adds it to robustness.md)."""
     if (run is None) == (method is None):
         fail("give either --run DIR (a learner's run) or --method NAME --out DIR (a reference driver)")
+    if background is not None:
+        if run is None:
+            fail("--background evaluates a finished run: give --run DIR")
+        from .artefact_commands import robustness_one
+
+        robustness_one(run, background, episodes, record, force)
+        return
     if method is not None:
         if out is None:
             fail("--method needs --out DIR, the run directory to create")
@@ -227,8 +244,12 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
         drivers.to_csv(out / "drivers.csv", index=False)
         (out / "drivers.md").write_text(drivers_markdown(drivers, prov))
     _write_retention(runs, metrics, out, prov)
+    from .artefact_commands import write_robustness
+
+    write_robustness(runs, out, prov)
     _write_figures(metrics, runs, out)
-    console.print(f"wrote {out / 'table2.md'}, {out / 'table2.csv'}, durations, drivers, retention, reuse and figures")
+    console.print(f"wrote {out / 'table2.md'}, {out / 'table2.csv'}, durations, drivers, retention, reuse, robustness "
+                  "and figures")
     typer.echo((out / "table2.md").read_text())
 
 
@@ -305,26 +326,43 @@ mps_app = typer.Typer(no_args_is_help=True, help="List and inspect a motion-prim
 
 
 def _library_dir(path: Path) -> Path:
-    """A library directory, an agent directory, a checkpoint, or a run directory (its latest checkpoint)."""
+    """A library directory, an agent directory, a checkpoint, a policy directory (``policy.json``), or a run
+    directory (its latest checkpoint; on a clone without checkpoints, its policy)."""
     from .rundir import Checkpoints
 
     for cand in (path, path / "library", path / "agent" / "library"):
         if (cand / "library.json").is_file():
             return cand
+    if (path / "policy.json").is_file():
+        return path
     if (path / "config.json").is_file():
         latest = Checkpoints(path).latest()
         if latest is not None and (latest / "agent" / "library" / "library.json").is_file():
             return latest / "agent" / "library"
-        fail(f"{path}: this run has no MP library (method is not mps, or no checkpoint yet)")
-    fail(f"{path}: no MP library here (expected library.json, an agent directory or a run directory)")
+        if (path / "policy" / "policy.json").is_file():
+            return path / "policy"
+        fail(f"{path}: this run has no MP library (method is not mps, or no checkpoint or policy yet)")
+    fail(f"{path}: no MP library here (expected library.json, an agent, policy or run directory)")
 
 
-def _load_library(path: Path):
+def _load_library(path: Path) -> tuple[str, list[dict], Path]:
+    """``(table, rows, directory)``: `hmp mps list`'s table and `show`'s rows, from a library or a policy
+    (which keeps both as they were at export)."""
     from hmp.hrl import MPLibrary
 
     d = _library_dir(path)
     try:
-        return MPLibrary.load(d, include_buffers=False), d
+        if (d / "policy.json").is_file():
+            from hmp.hrl.policy import read_mp_policy_meta
+
+            from .policy import read_manifest
+
+            if read_manifest(d).get("kind") != "mps":
+                fail(f"{d}: this policy is not an MP agent's (method {read_manifest(d).get('method')!r})")
+            meta = read_mp_policy_meta(d)
+            return meta["library_table"], meta["library_rows"], d
+        lib = MPLibrary.load(d, include_buffers=False)
+        return lib.table(), lib.describe(), d
     except typer.Exit:
         raise
     except Exception as exc:
@@ -332,19 +370,19 @@ def _load_library(path: Path):
 
 
 @mps_app.command("list")
-def mps_list(path: Path = typer.Argument(..., help="Run directory, checkpoint, agent or library directory.")):
+def mps_list(path: Path = typer.Argument(..., help="Run, policy, checkpoint, agent or library directory.")):
     """One row per MP: phase, termination, when and why it was created, set size, use."""
-    lib, d = _load_library(path)
-    typer.echo(f"MP library {d}: {len(lib)} MP(s)\n")
-    typer.echo(lib.table())
+    table, rows, d = _load_library(path)
+    typer.echo(f"MP library {d}: {len(rows)} MP(s)\n")
+    typer.echo(table)
 
 
 @mps_app.command("show")
-def mps_show(path: Path = typer.Argument(..., help="Run directory, checkpoint, agent or library directory."),
+def mps_show(path: Path = typer.Argument(..., help="Run, policy, checkpoint, agent or library directory."),
              mp_id: int = typer.Argument(..., help="The MP's id (see `hmp mps list`).")):
     """Everything recorded about one MP."""
-    lib, _ = _load_library(path)
-    rows = {r["id"]: r for r in lib.describe()}
+    _, described, _ = _load_library(path)
+    rows = {r["id"]: r for r in described}
     if mp_id not in rows:
         fail(f"no MP with id {mp_id}; ids: {sorted(rows)}")
     for k, v in rows[mp_id].items():

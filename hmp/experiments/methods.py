@@ -69,3 +69,28 @@ def make_agent(method: str, env, seed: int, overrides: dict | None = None):
     from hmp.hrl import HierarchicalAgent
 
     return HierarchicalAgent.from_env(env, config, seed=seed)
+
+
+def make_agent_class(method: str) -> type:
+    """The agent class of ``method`` (its ``load`` reads a checkpoint's agent directory)."""
+    if method == "ddpg":
+        from hmp.baselines import FlatDDPG
+
+        return FlatDDPG
+    if method == "qlearning":
+        from hmp.baselines import TabularQ
+
+        return TabularQ
+    if method == "mps":
+        from hmp.hrl import HierarchicalAgent
+
+        return HierarchicalAgent
+    if method == "blind":
+        from hmp.reference import BlindCruise
+
+        return BlindCruise
+    if method == "privileged":
+        from hmp.reference import PrivilegedYield
+
+        return PrivilegedYield
+    raise ValueError(f"unknown method {method!r}; known: {list(METHODS)}")

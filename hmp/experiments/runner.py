@@ -175,12 +175,22 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
         if stop_after is not None and done_epochs >= stop_after:
             return run_dir
         if end == profile.total_epochs:
+            _write_final_policy(agent, method, run_dir, ckpts)
             atomic_write_text(run_dir / "DONE", time.strftime("%Y-%m-%dT%H:%M:%S"))
         return run_dir
     finally:
         if log is not None:
             log.close()
         env.close()
+
+
+def _write_final_policy(agent, method: str, run_dir: Path, ckpts: Checkpoints) -> None:
+    """``<run>/policy/`` (hmp.experiments.policy): the finished run's agent, acting only."""
+    from .policy import POLICY_DIR, run_source, save_policy
+
+    latest = ckpts.latest()
+    next_epoch = None if latest is None else int(json.loads((latest / "runner.json").read_text())["next_epoch"])
+    save_policy(agent, method, run_dir / POLICY_DIR, run_source(run_dir, latest, next_epoch, True))
 
 
 def _agent_config(agent) -> dict | None:
@@ -225,7 +235,7 @@ def _recorder():
 
 
 def _run_epoch(env, agent, env_seed: int, learn: bool, recorder, method: str, record_path: Path,
-               log: RunLog | None = None) -> dict:
+               log: RunLog | None = None, last_info: dict | None = None) -> dict:
     obs, info = env.reset(seed=env_seed)
     if recorder is not None:
         recorder.start(env, env_seed, method)
@@ -247,6 +257,8 @@ def _run_epoch(env, agent, env_seed: int, learn: bool, recorder, method: str, re
         if terminated or truncated:
             break
     ep = agent.end_episode()
+    if last_info is not None:  # the caller reads more of the last step's info than the row holds
+        last_info.update(info)
     if log is not None:
         log.episode_end(ep)
     if recorder is not None:

@@ -1,0 +1,154 @@
+"""The hierarchical agent's policy artefact: what greedy acting needs, nothing to resume learning.
+
+A :class:`~hmp.hrl.HierarchicalAgent` acts greedily from its MP library (each MP's initiation classifier,
+termination, timeout and intra-option actor), the DDQN's online Q-network and the fallback's actor. This
+module writes exactly those (:func:`save_mp_policy`) and rebuilds an agent that acts as the saved one did
+(:func:`load_mp_policy`; the critics are untrained, the replay memories empty, so it must not learn).
+It reads the agent through its public attributes only (``config``, ``manager.library``,
+``manager.fallback``, ``manager.ddqn``, the options' fields), apart from the agent's own save format, so
+a new checkpoint layout leaves it working. Files::
+
+    mp_policy.json     settings, observation bounds, seed, counters, one entry per MP (id, name, phase,
+                       termination, parent, timeout, creation metadata, counters, DDPG settings), and the
+                       library's `hmp mps list` table and `hmp mps show` rows as they were at export
+    actors.pt          the fallback's and every MP's online actor, the DDQN's online Q-network
+    classifiers.npz    every MP's initiation classifier (support vectors, coefficients, offset, threshold)
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from hmp.config import config_from_dict, config_to_dict
+from hmp.hrl.agent import HierarchicalAgent, HierarchicalConfig
+from hmp.hrl.library import MPLibrary
+from hmp.options.classifier import InitiationClassifier
+from hmp.options.option import CreationInfo, Option, OptionStats, Phase, TerminationKind
+from hmp.rl import DDPG, DDPGConfig, DDQN, ReplayBuffer
+from hmp.rl.weights import WeightsError, acting_state, load_acting_state, load_weights, save_weights
+
+FORMAT = "hmp.mp-policy/1"
+FILES = ("mp_policy.json", "actors.pt", "classifiers.npz")
+
+
+def _plain(o):
+    """NumPy scalars as Python numbers (JSON keeps NaN, so `hmp mps show` prints what it printed before)."""
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, np.floating):
+        return float(o)
+    return o
+
+
+def save_mp_policy(agent: HierarchicalAgent, directory: str | Path) -> dict:
+    """Write the acting part of ``agent`` to ``directory``; returns a summary for the manifest."""
+    d = Path(directory)
+    d.mkdir(parents=True, exist_ok=True)
+    mgr, lib = agent.manager, agent.library
+    weights = {"fallback": acting_state(mgr.fallback)}
+    arrays: dict[str, np.ndarray] = {}
+    entries = []
+    for o in lib:
+        weights[f"mp_{o.id}"] = acting_state(o.policy)
+        for k, v in o.classifier.state_dict().items():
+            arrays[f"mp_{o.id}__{k}"] = np.asarray(v)
+        pol = o.policy
+        entries.append({"id": o.id, "name": o.name, "phase": o.phase.value, "termination": o.termination.value,
+                        "parent_id": None if o.parent is None else o.parent.id, "timeout_steps": o.timeout_steps,
+                        "created": asdict(o.created), "stats": asdict(o.stats), "n_policy_steps": o.n_policy_steps,
+                        "max_samples": o.positives.cap, "ddpg_updates": pol.n_updates,
+                        "policy_init": {"obs_dim": pol.obs_dim, "act_dim": pol.act_dim, "config": config_to_dict(pol.config),
+                                        "seed": pol.seed}})
+    if agent.ddqn is not None:
+        weights["ddqn"] = acting_state(agent.ddqn)
+    save_weights(weights, d / "actors.pt")
+    fd, tmp = tempfile.mkstemp(dir=d, suffix=".tmp")
+    with os.fdopen(fd, "wb") as f:
+        np.savez_compressed(f, **arrays)
+    os.replace(tmp, d / "classifiers.npz")
+    rows = [{k: _plain(v) for k, v in r.items()} for r in lib.describe()]
+    meta = {"format": FORMAT, "config": config_to_dict(agent.config), "obs_dim": agent.obs_dim,
+            "obs_low": None if agent.obs_low is None else agent.obs_low.tolist(),
+            "obs_high": None if agent.obs_high is None else agent.obs_high.tolist(), "seed": agent.seed,
+            "counters": {"epoch": agent.epoch, "step": agent.step, "n_decisions": agent.n_decisions,
+                         "decisions_at_new_mp": agent.decisions_at_new_mp, "fallback_steps": agent.fallback_steps},
+            "ddqn_actions": None if agent.ddqn is None else agent.ddqn.n_actions, "options": entries,
+            "library_table": lib.table(), "library_rows": rows}
+    (d / "mp_policy.json").write_text(json.dumps(meta, indent=1))
+    return {"n_mps": len(lib), "ddqn_actions": meta["ddqn_actions"]}
+
+
+def read_mp_policy_meta(directory: str | Path) -> dict:
+    path = Path(directory) / "mp_policy.json"
+    try:
+        meta = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise WeightsError(f"{path}: missing or corrupt ({type(exc).__name__}: {exc})") from None
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+        raise WeightsError(f"{path}: not an MP policy (format {meta.get('format') if isinstance(meta, dict) else None!r},"
+                           f" expected {FORMAT!r})")
+    return meta
+
+
+def load_mp_policy(directory: str | Path) -> HierarchicalAgent:
+    """A :class:`HierarchicalAgent` whose greedy ``act`` equals the saved agent's (it must not learn)."""
+    d = Path(directory)
+    meta = read_mp_policy_meta(d)
+    try:
+        config = config_from_dict(HierarchicalConfig, meta["config"], "config")
+        low = None if meta["obs_low"] is None else np.asarray(meta["obs_low"], dtype=np.float32)
+        high = None if meta["obs_high"] is None else np.asarray(meta["obs_high"], dtype=np.float32)
+        agent = HierarchicalAgent(int(meta["obs_dim"]), low, high, config, int(meta["seed"]))
+        weights = load_weights(d / "actors.pt")
+        mgr = agent.manager
+        load_acting_state(mgr.fallback, weights["fallback"], f"{d / 'actors.pt'}: fallback")
+        with np.load(d / "classifiers.npz", allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+        lib = MPLibrary(mgr.chain.feature_map, config.chain.classifier)
+        by_id: dict[int, Option] = {}
+        for e in meta["options"]:
+            lib.add(_option(e, weights, arrays, lib, low, high, by_id, d))
+            by_id[int(e["id"])] = lib[len(lib) - 1]
+        mgr.library = lib
+        if meta["ddqn_actions"] is not None:
+            mgr.ddqn = DDQN(agent.obs_dim, int(meta["ddqn_actions"]), config.manager.ddqn, low, high, seed=agent.seed + 3)
+            load_acting_state(mgr.ddqn, weights["ddqn"], f"{d / 'actors.pt'}: ddqn")
+            mgr.upper_buffer = mgr.ddqn.make_buffer(seed=agent.seed + 4)
+        c = meta["counters"]
+        agent.epoch, agent.step = int(c["epoch"]), int(c["step"])
+        agent.n_decisions, agent.fallback_steps = int(c["n_decisions"]), int(c["fallback_steps"])
+        agent.decisions_at_new_mp = c["decisions_at_new_mp"]
+    except WeightsError:
+        raise
+    except (KeyError, TypeError, ValueError, OSError) as exc:
+        raise WeightsError(f"{d}: corrupt MP policy ({type(exc).__name__}: {exc})") from None
+    return agent
+
+
+def _option(e: dict, weights: dict, arrays: dict, lib: MPLibrary, low, high, by_id: dict, d: Path) -> Option:
+    oid = int(e["id"])
+    pi = e["policy_init"]
+    policy = DDPG(int(pi["obs_dim"]), int(pi["act_dim"]), config_from_dict(DDPGConfig, pi["config"], "ddpg"), low, high,
+                  seed=int(pi["seed"]))
+    load_acting_state(policy, weights[f"mp_{oid}"], f"{d / 'actors.pt'}: mp_{oid}")
+    policy.n_updates = int(e["ddpg_updates"])
+    clf = InitiationClassifier(lib.feature_map, lib.classifier_config)
+    prefix = f"mp_{oid}__"
+    clf.load_state_dict({k[len(prefix):]: v for k, v in arrays.items() if k.startswith(prefix)})
+    parent = by_id.get(int(e["parent_id"])) if e["parent_id"] is not None else None
+    o = Option(id=oid, classifier=clf, policy=policy, buffer=ReplayBuffer(1, policy.obs_dim, policy.act_dim),
+               termination=TerminationKind(e["termination"]), parent=parent, timeout_steps=int(e["timeout_steps"]),
+               created=CreationInfo(**e["created"]), phase=Phase(e["phase"]), name=e["name"],
+               max_samples=int(e["max_samples"]))
+    o.stats = OptionStats(**e["stats"])
+    o.n_policy_steps = int(e["n_policy_steps"])
+    return o
+
+
+__all__ = ["FILES", "FORMAT", "load_mp_policy", "read_mp_policy_meta", "save_mp_policy"]

@@ -1,0 +1,68 @@
+"""Weight files of a policy artefact (``hmp.experiments.policy``): what acting needs, nothing to resume.
+
+A file holds a flat mapping of names to plain state dicts (tensors), written atomically with
+``torch.save`` and read with ``weights_only=True`` (no pickled code is ever run). :func:`acting_state`
+keeps of a :class:`~hmp.rl.DDPG` only its online actor (with BatchNorm's running statistics, which
+greedy acting uses) and of a :class:`~hmp.rl.DDQN` only its online Q-network: no critic, no target
+networks, no optimiser state, no replay memory.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import torch
+
+
+class WeightsError(ValueError):
+    """A weight file that is missing, truncated or not what the policy's manifest says."""
+
+
+def save_weights(weights: dict[str, dict[str, torch.Tensor]], path: str | os.PathLike) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            torch.save({k: {n: t.detach().clone() for n, t in sd.items()} for k, sd in weights.items()}, f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def load_weights(path: str | os.PathLike) -> dict[str, dict[str, torch.Tensor]]:
+    path = Path(path)
+    if not path.is_file():
+        raise WeightsError(f"{path}: weight file not found")
+    try:
+        out = torch.load(path, weights_only=True, map_location="cpu")
+    except Exception as exc:  # truncated zip, foreign file, ...
+        raise WeightsError(f"{path}: corrupt weight file ({type(exc).__name__}: {exc})") from None
+    if not isinstance(out, dict) or not all(isinstance(v, dict) for v in out.values()):
+        raise WeightsError(f"{path}: not an hmp weight file (expected a mapping of state dicts)")
+    return out
+
+
+def acting_state(learner) -> dict[str, torch.Tensor]:
+    """The state dict acting needs: a DDPG's online actor, a DDQN's online Q-network."""
+    net = learner.actor if hasattr(learner, "actor") else learner.q_net
+    return net.state_dict()
+
+
+def load_acting_state(learner, state: dict[str, torch.Tensor], where: str) -> None:
+    """Put :func:`acting_state` back into a learner built with the same sizes; WeightsError if it does not fit."""
+    net = learner.actor if hasattr(learner, "actor") else learner.q_net
+    try:
+        net.load_state_dict(state)
+    except (RuntimeError, KeyError, TypeError) as exc:
+        raise WeightsError(f"{where}: the weights do not fit the network ({str(exc).splitlines()[0]})") from None
+
+
+__all__ = ["WeightsError", "acting_state", "load_acting_state", "load_weights", "save_weights"]
