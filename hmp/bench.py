@@ -344,14 +344,17 @@ def rss_mb() -> float:
         return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def reset_soak(resets: int = 10_000, warmup: int = 500, steps_per_reset: int = 3, seed: int = 0) -> dict:
+def reset_soak(resets: int = 10_000, warmup: int = 500, steps_per_reset: int = 3, seed: int = 0,
+               background: str | None = None) -> dict:
     """Memory growth over many resets (each followed by a few random steps), every subtask present and
-    moving, after ``warmup`` resets: an episode must leave nothing behind (issue: determinism)."""
+    moving, after ``warmup`` resets: an episode must leave nothing behind (issue: determinism). With
+    ``background`` also whether one episode (every vehicle's pose for 100 steps of a 5 m/s host) is the
+    same after all those resets as before them (``same_traffic``)."""
     import numpy as np
 
     from hmp.env import IntersectionEnv
 
-    env = IntersectionEnv(presence=1.0, move_probability=1.0)
+    env = IntersectionEnv(presence=1.0, move_probability=1.0, background=background)
     rng = np.random.default_rng(seed)
 
     def run(n: int, first: int) -> None:
@@ -360,14 +363,26 @@ def reset_soak(resets: int = 10_000, warmup: int = 500, steps_per_reset: int = 3
             for _ in range(steps_per_reset):
                 env.step(rng.uniform(-1.0, 1.0, 1).astype(np.float32))
 
+    def traffic() -> list:
+        obs, _ = env.reset(seed=seed + 12345)
+        out = []
+        for _ in range(100):
+            obs, _, term, trunc, _ = env.step([float(np.clip((5.0 - obs[3]) / 0.5, -1.0, 1.0))])
+            out.append(sorted((p["vid"], p["x_m"], p["y_m"], p["v_mps"]) for p in env.vehicle_poses()))
+            if term or trunc:
+                break
+        return out
+
     try:
+        first = traffic() if background else None
         run(warmup, seed * 10**7)
         before = rss_mb()
         t0 = time.perf_counter()
         run(resets, seed * 10**7 + warmup)
         seconds = time.perf_counter() - t0
         after = rss_mb()
+        same = None if first is None else traffic() == first
     finally:
         env.close()
     return {"resets": resets, "warmup": warmup, "rss_before_mb": before, "rss_after_mb": after,
-            "growth_mb": after - before, "seconds": seconds}
+            "growth_mb": after - before, "seconds": seconds, "background": env.background, "same_traffic": same}

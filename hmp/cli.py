@@ -178,14 +178,23 @@ def bench_calibrate(episodes: int = typer.Option(400, min=10, help="Episodes per
 
 @bench_app.command("soak")
 def bench_soak(resets: int = typer.Option(10_000, min=10, help="Resets to time after the warm-up."),
-               warmup: int = typer.Option(500, min=0, help="Resets before the first reading.")):
+               warmup: int = typer.Option(500, min=0, help="Resets before the first reading."),
+               background: Optional[str] = typer.Option(None, help="With SUMO's own background traffic (light, "
+                                                                   "dense): also check that one episode's traffic "
+                                                                   "is the same after all the resets.")):
     """Memory growth over many resets (3 random steps each, every subtask present and moving)."""
     from hmp.bench import machine_line, reset_soak
 
-    r = reset_soak(resets, warmup)
+    try:
+        r = reset_soak(resets, warmup, background=background)
+    except _user_errors() as exc:
+        fail(str(exc))
     typer.echo(f"{resets} resets after {warmup} warm-up: RSS {r['rss_before_mb']:.1f} -> {r['rss_after_mb']:.1f} MB, "
                f"growth {r['growth_mb']:.1f} MB ({r['seconds']:.0f} s, {1e3 * r['seconds'] / resets:.1f} ms per reset "
-               f"with its 3 steps)")
+               f"with its 3 steps), background {r['background']}")
+    if r["same_traffic"] is not None:
+        typer.echo(f"the same seed's episode before and after them, every vehicle's pose for 100 steps: "
+                   f"{'identical' if r['same_traffic'] else 'DIFFERENT'}")
     typer.echo(f"machine: {machine_line()}")
 
 

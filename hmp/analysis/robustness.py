@@ -14,7 +14,7 @@ import pandas as pd
 from .table import METHOD_LABELS, METHOD_ORDER, mean_ci
 
 DENSITY_ORDER = ("none", "light", "dense")
-ROWS = {"goal": "Goal", "collision": "Collision", "background_collision": "of which with background traffic",
+ROWS = {"goal": "Goal", "collision": "Collision", "background_collision": "Collision with background traffic",
         "timeout": "Time-out", "mean_speed_mps": "Mean speed (m/s)", "return": "Mean return"}
 
 
@@ -76,8 +76,8 @@ def robustness_markdown(t: pd.DataFrame, provenance: str = "") -> str:
     lines += ["", "Each run's policy (`<run>/policy/`) drives the run's own evaluation epochs (the same seeds as "
               "Table II) greedily; `none` reproduces Table II's evaluation, `light` and `dense` add the scenario "
               "file's background flows, which SUMO drives itself (docs/scenario.md#background-traffic). "
-              "\"of which with background traffic\": the share of episodes that ended in a collision with a "
-              "SUMO-driven vehicle."]
+              "\"Collision with background traffic\": the share of episodes that ended in a collision with a "
+              "SUMO-driven vehicle (part of \"Collision\")."]
     if provenance:
         lines += ["", provenance]
     return "\n".join(lines) + "\n"

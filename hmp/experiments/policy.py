@@ -152,13 +152,20 @@ class ActingPolicy(Agent):
 
 
 def load_policy(directory: str | Path, env=None) -> ActingPolicy:
-    """Load and check a policy directory; ``env`` binds a reference driver that reads the env (privileged)."""
+    """Load and check a policy directory; ``env`` binds a reference driver that reads the env (privileged).
+    Loading a network policy sets torch to one thread, as the runs that trained it ran."""
     from hmp.baselines import CheckpointError, FlatDDPG, TabularQ
     from hmp.rl.weights import WeightsError
 
     directory = Path(directory)
     manifest = verify(directory)
     kind = manifest.get("kind")
+    if kind in ("mps", "ddpg"):
+        import torch
+
+        # runs act on one thread (DESIGN §8); more threads round matrix products differently, and a
+        # trajectory that differs in the last bit of one action is another trajectory
+        torch.set_num_threads(1)
     try:
         if kind == "mps":
             from hmp.hrl.policy import load_mp_policy
@@ -199,7 +206,7 @@ def run_source(run_dir: Path, checkpoint: Path | None, next_epoch: int, finished
 def export_run(run_dir: str | Path) -> dict:
     """``<run>/policy/`` from the run's latest checkpoint (``<run>/checkpoints/LATEST``); returns the manifest."""
     from .rundir import Checkpoints
-    from .runner import _load_checkpoint
+    from .rundir import load_checkpoint
 
     run_dir = Path(run_dir)
     cfg_file = run_dir / "config.json"
@@ -211,7 +218,7 @@ def export_run(run_dir: str | Path) -> dict:
         raise PolicyError(f"{run_dir}: no checkpoint to export (checkpoints/LATEST is missing)")
     from .methods import make_agent_class
 
-    agent, next_epoch = _load_checkpoint(make_agent_class(method), latest)
+    agent, next_epoch = load_checkpoint(make_agent_class(method), latest)
     return save_policy(agent, method, run_dir / POLICY_DIR,
                        run_source(run_dir, latest, next_epoch, (run_dir / "DONE").is_file()))
 

@@ -9,7 +9,10 @@
     <run>/probes.csv           one row per stage-end probe episode (hmp.experiments.probes), probe_timing.csv
     <run>/episodes/*.npz       recorded episodes (hmp.replay format) for replay and Fig. 6: evaluation epochs
                                as <method>_seed<S>_epoch<E>.npz, probes as <method>_probe_<stage>_<task>_<k>.npz
+    <run>/policy/              the finished run's trained agent, acting only (hmp.experiments.policy), written
+                               before DONE; `hmp policy export` makes it from checkpoints/LATEST
     <run>/DONE                 written when the last epoch is done
+    <run>/robustness/          the policy's evaluation under background traffic (hmp.experiments.robustness)
 
 A checkpoint directory is complete before LATEST names it, so a run killed at any moment resumes from
 the last complete one; metrics rows after that checkpoint are dropped and re-run (no gaps, no duplicates).
@@ -129,3 +132,26 @@ class Checkpoints:
             if old.name != name:
                 shutil.rmtree(old, ignore_errors=True)
         return final
+
+
+CORRUPT_ADVICE = ("the run cannot continue from it: start it again with --force (`hmp train`, `hmp reproduce`), "
+                  "or put an intact copy of that checkpoint in its place")
+
+
+def load_checkpoint(cls, latest: Path):
+    """``(agent, next_epoch)`` from a checkpoint directory. A damaged one raises ``CheckpointError``
+    naming the file (or the agent's directory) and saying what to do (:data:`CORRUPT_ADVICE`)."""
+    from hmp.baselines import CheckpointError
+
+    try:
+        next_epoch = int(json.loads((latest / "runner.json").read_text())["next_epoch"])
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise CheckpointError(f"{latest / 'runner.json'}: corrupt checkpoint ({type(exc).__name__}: {exc}); "
+                              f"{CORRUPT_ADVICE}") from None
+    try:
+        return cls.load(latest / "agent"), next_epoch
+    except CheckpointError as exc:
+        raise CheckpointError(f"{exc}; {CORRUPT_ADVICE}") from None
+    except Exception as exc:  # whatever a truncated or foreign file makes torch/json/numpy raise
+        raise CheckpointError(f"{latest / 'agent'}: corrupt checkpoint ({type(exc).__name__}: {exc}); "
+                              f"{CORRUPT_ADVICE}") from None

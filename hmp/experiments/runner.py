@@ -23,7 +23,8 @@ from hmp.paths import repo_relative
 from .methods import make_agent
 from .probes import probe_columns, run_probes
 from .profile import Profile
-from .rundir import Checkpoints, MetricsWriter, RunDirError, atomic_write_text, code_version, truncate_metrics
+from .rundir import (Checkpoints, MetricsWriter, RunDirError, atomic_write_text, code_version, load_checkpoint,
+                     truncate_metrics)
 from .tensorboard_log import RunLog
 
 SUBTASKS = ("lane_change", "left_turn", "u_turn")
@@ -107,7 +108,7 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
         if resume:
             latest = ckpts.latest()
             if latest is not None:
-                loaded, start = _load_checkpoint(type(agent), latest)
+                loaded, start = load_checkpoint(type(agent), latest)
                 if not reference:  # a fixed rule acts the same fresh (the privileged one needs its env)
                     agent = loaded
             for f in ("metrics.csv", "probes.csv", "probe_timing.csv"):
@@ -201,29 +202,6 @@ def _agent_config(agent) -> dict | None:
 
     cfg = getattr(agent, "config", None)
     return config_to_dict(cfg) if dataclasses.is_dataclass(cfg) else None
-
-
-CORRUPT_ADVICE = ("the run cannot continue from it: start it again with --force (`hmp train`, `hmp reproduce`), "
-                  "or put an intact copy of that checkpoint in its place")
-
-
-def _load_checkpoint(cls, latest: Path):
-    """``(agent, next_epoch)`` from a checkpoint directory. A damaged one raises ``CheckpointError``
-    naming the file (or the agent's directory) and saying what to do (:data:`CORRUPT_ADVICE`)."""
-    from hmp.baselines import CheckpointError
-
-    try:
-        next_epoch = int(json.loads((latest / "runner.json").read_text())["next_epoch"])
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise CheckpointError(f"{latest / 'runner.json'}: corrupt checkpoint ({type(exc).__name__}: {exc}); "
-                              f"{CORRUPT_ADVICE}") from None
-    try:
-        return cls.load(latest / "agent"), next_epoch
-    except CheckpointError as exc:
-        raise CheckpointError(f"{exc}; {CORRUPT_ADVICE}") from None
-    except Exception as exc:  # whatever a truncated or foreign file makes torch/json/numpy raise
-        raise CheckpointError(f"{latest / 'agent'}: corrupt checkpoint ({type(exc).__name__}: {exc}); "
-                              f"{CORRUPT_ADVICE}") from None
 
 
 def _recorder():

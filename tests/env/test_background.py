@@ -55,11 +55,11 @@ def test_background_env_passes_the_checker(make_env):
     check_env(env.unwrapped, skip_render_check=True)
 
 
-def test_same_seed_same_traffic_after_many_resets_and_in_a_fresh_process(make_env, tmp_path):
+def test_same_seed_same_traffic_after_other_resets_and_in_a_fresh_process(make_env, tmp_path):
     env = make_env(presence=1.0, move_probability=1.0, background="dense")
     first_obs, first = _traffic(env, 11)
     assert any(vid.startswith("bg") for vid, _, _ in first[-1]), "dense traffic has background vehicles"
-    for seed in range(150):
+    for seed in range(30):  # tests/env/test_history.py runs 300 episodes before the one it compares
         env.reset(seed=seed)
         env.step([1.0])
     again_obs, again = _traffic(env, 11)
@@ -155,3 +155,26 @@ def test_privileged_state_lists_background_vehicles_with_their_lanes(make_env):
     for o in bg:  # its pose lies on the path of its lanes (rear axle at s_m)
         px, py = o.path.point_at(o.s_m + env.config.bridge.geometry.rear_to_centre_m)
         assert np.hypot(px - o.x_m, py - o.y_m) < 1.5
+
+
+def test_priority_traffic_brakes_for_a_host_that_takes_the_junction_without_right_of_way(make_env, scenario):
+    """N-S is the major road: the oncoming traffic has the right of way over the host's left turn, yet
+    SUMO's drivers brake for a host already in their way (docs/scenario.md#background-traffic), so a
+    traffic-blind host gets through; what background traffic asks of a policy is mostly perception
+    and following, not yielding to save itself."""
+    from hmp.reference import BlindCruise
+
+    sc = _with_background(scenario, "oncoming", (("N2C", "C2S"), {"vehs_per_hour": 900}))
+    env = make_env(scenario=sc, presence=0.0, background="oncoming")
+    blind, stopped_for_host = BlindCruise(), False
+    for seed in range(4):
+        obs, _ = env.reset(seed=seed)
+        while True:
+            obs, _, term, trunc, info = env.step(blind.act(obs))
+            if abs(obs[0]) < 11.0 and abs(obs[1]) < 11.0:  # the host is in the junction
+                stopped_for_host |= any(v < 1.0 and abs(x) < 6.0 and -5.0 < y < 25.0 for x, y, _, v, _ in
+                                        env.bridge.background_states(30.0).values())
+            if term or trunc:
+                break
+        assert info["goal"], (seed, info["collided_with"])
+    assert stopped_for_host

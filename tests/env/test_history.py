@@ -3,7 +3,7 @@
 The speed profile of a scripted vehicle was once cached per (path, speed rounded to 1 mm/s) and computed at
 the speed of the first episode that filled the key, so a later episode whose speed rounded the same got a
 profile up to 0.5 mm/s off, and its trajectory depended on the episodes before it. These tests pick such
-a colliding episode on purpose."""
+a colliding episode on purpose. With SUMO's own background traffic on, the same holds for every vehicle."""
 
 import json
 import subprocess
@@ -11,6 +11,7 @@ import sys
 import textwrap
 
 import numpy as np
+import pytest
 
 HISTORY = 300  # episodes run before the one compared
 
@@ -30,8 +31,9 @@ def _speeds(env) -> dict[str, float]:
     return {n: d["speed_mps"] for n, d in env.episode_spec["subtasks"].items()}
 
 
-def test_an_episode_after_hundreds_of_others_equals_it_in_a_fresh_process(make_env, tmp_path):
-    env = make_env(presence=1.0, move_probability=1.0)
+@pytest.mark.parametrize("background", ["none", "dense"])
+def test_an_episode_after_hundreds_of_others_equals_it_in_a_fresh_process(make_env, tmp_path, background):
+    env = make_env(presence=1.0, move_probability=1.0, background=background)
     seen: dict[tuple[str, float], float] = {}
     for seed in range(HISTORY):
         env.reset(seed=seed)
@@ -49,7 +51,7 @@ def test_an_episode_after_hundreds_of_others_equals_it_in_a_fresh_process(make_e
         sys.path.insert(0, {json.dumps(str(__import__('pathlib').Path(__file__).parent))})
         from test_history import _trajectory
         from hmp.env import IntersectionEnv
-        env = IntersectionEnv(presence=1.0, move_probability=1.0)
+        env = IntersectionEnv(presence=1.0, move_probability=1.0, background={background!r})
         np.save({json.dumps(str(out))}, _trajectory(env, {target}))
         env.close()
     """)

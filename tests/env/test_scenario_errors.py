@@ -105,3 +105,37 @@ def test_v0_position_trigger_shorthand_still_reads(tmp_path):
     trig = {s.name: s.vehicle.trigger for s in sc.subtasks}
     assert trig["lane_change"] is None and isinstance(trig["left_turn"], PositionTrigger)
     assert trig["left_turn"].at.lane == "S2C_1" and trig["left_turn"].at.pos_m == 150.0
+
+
+def _bg(raw, density="dense", **flow):
+    raw["background"]["densities"][density][0].update(flow)
+
+
+@pytest.mark.parametrize("mutate, field, message", [
+    (lambda r: r["background"]["vtypes"]["krauss"].update(car_follow_model="Gipps"),
+     r"background\.vtypes\.krauss\.car_follow_model", r"'Gipps': choose one of \['Krauss', 'IDM'\]"),
+    (lambda r: _bg(r, probability_per_s=0.1), r"background\.densities\.dense\[0\]", "exactly one rate"),
+    (lambda r: _bg(r, vtype="truck"), r"background\.densities\.dense\[0\]\.vtype", "unknown vtype 'truck'"),
+    (lambda r: _bg(r, vehs_per_hour=-5), r"background\.densities\.dense\[0\]\.vehs_per_hour", "outside"),
+    (lambda r: r["background"]["densities"].update(none=r["background"]["densities"]["light"]),
+     r"background\.densities\.none", "takes no flows"),
+    (lambda r: r["background"].update(warmup=10), r"background", r"unknown key\(s\) \['warmup'\]"),
+])
+def test_bad_background_section(tmp_path, mutate, field, message):
+    f = _write(tmp_path, mutate)
+    with pytest.raises(ScenarioError, match=rf"scenario\.yaml: {field}: .*{message}"):
+        load_scenario(f)
+
+
+def test_background_routes_are_checked_against_the_network(tmp_path):
+    f = _write(tmp_path, lambda r: _bg(r, route=["N2C", "C2X"]))
+    with pytest.raises(ScenarioError, match=r"background\.densities\.dense\[0\]\.route: edge 'C2X' does not exist"):
+        IntersectionEnv(scenario=f)
+    f = _write(tmp_path, lambda r: _bg(r, route=["N2C", "C2N"]))  # a U-turn: no connection in the network
+    with pytest.raises(ScenarioError, match=r"\.route: no connection from edge 'N2C' to 'C2N'"):
+        IntersectionEnv(scenario=f)
+
+
+def test_unknown_density_names_the_ones_there_are():
+    with pytest.raises(ScenarioError, match=r"no density 'rush_hour'; this scenario has \['dense', 'light', 'none'\]"):
+        IntersectionEnv(background="rush_hour")

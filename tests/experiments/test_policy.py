@@ -13,7 +13,7 @@ from hmp.experiments import load_profile, run_one
 from hmp.experiments.methods import make_agent_class
 from hmp.experiments.policy import ActingPolicy, PolicyError, export_run, load_policy, verify
 from hmp.experiments.rundir import Checkpoints
-from hmp.experiments.runner import _load_checkpoint
+from hmp.experiments.rundir import load_checkpoint
 
 from typer.testing import CliRunner
 
@@ -74,7 +74,7 @@ def test_the_policy_acts_as_the_trained_agent_and_refuses_to_learn(runs, method,
     run = runs[method]
     env = make_env(presence=1.0, move_probability=1.0)
     policy = load_policy(run / "policy", env)
-    trained, _ = _load_checkpoint(make_agent_class(method), Checkpoints(run).latest())
+    trained, _ = load_checkpoint(make_agent_class(method), Checkpoints(run).latest())
     trained = trained.bind(env) if hasattr(trained, "bind") else trained
     n = 0
     for seed in (3, 4):
