@@ -11,9 +11,9 @@ import numpy as np
 from hmp.hrl.interface import Agent
 from hmp.config import config_from_dict, config_to_dict
 from hmp.rl import DDPG, DDPG_EPSILON, DDPGConfig, EpsilonConfig
-from hmp.rl.weights import acting_state, load_acting_state, load_weights, save_weights
+from hmp.rl.weights import acting_state, atomic_torch_save, load_acting_state, load_weights, save_weights
 
-from .common import CheckpointError, atomic_torch_save, load_torch
+from .common import CheckpointError, load_torch
 
 
 @dataclass(frozen=True)

@@ -20,13 +20,13 @@ class WeightsError(ValueError):
     """A weight file that is missing, truncated or not what the policy's manifest says."""
 
 
-def save_weights(weights: dict[str, dict[str, torch.Tensor]], path: str | os.PathLike) -> Path:
+def atomic_torch_save(obj, path: str | os.PathLike) -> None:
+    """``torch.save`` to a temporary file in the same directory, fsync, then rename over ``path``."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as f:
-            torch.save({k: {n: t.detach().clone() for n, t in sd.items()} for k, sd in weights.items()}, f)
+            torch.save(obj, f)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
@@ -34,6 +34,12 @@ def save_weights(weights: dict[str, dict[str, torch.Tensor]], path: str | os.Pat
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def save_weights(weights: dict[str, dict[str, torch.Tensor]], path: str | os.PathLike) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_torch_save({k: {n: t.detach().clone() for n, t in sd.items()} for k, sd in weights.items()}, path)
     return path
 
 
@@ -65,4 +71,4 @@ def load_acting_state(learner, state: dict[str, torch.Tensor], where: str) -> No
         raise WeightsError(f"{where}: the weights do not fit the network ({str(exc).splitlines()[0]})") from None
 
 
-__all__ = ["WeightsError", "acting_state", "load_acting_state", "load_weights", "save_weights"]
+__all__ = ["WeightsError", "acting_state", "atomic_torch_save", "load_acting_state", "load_weights", "save_weights"]
