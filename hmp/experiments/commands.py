@@ -134,11 +134,14 @@ def evaluate(run: Optional[Path] = typer.Option(None, "--run", help="A run direc
                                                                       "epochs (default: all of the profile's)."),
              record: int = typer.Option(1, min=0, help="With --background: episodes saved for `hmp replay`.")):
     """Evaluation: greedy, no learning; the epochs Table II is computed from. A learner is evaluated from its
-    run (--run); a reference driver runs the same evaluation epochs from scratch (--method, --out). With
-    --background, a finished run's policy drives the same evaluation epochs in SUMO's own traffic
-    (robustness; `hmp table` adds it to robustness.md)."""
+    run (--run); a reference driver runs the same evaluation epochs from scratch (--method, --out). A
+    finished run's policy drives its evaluation epochs again into RUN/robustness/ (metrics.csv is not
+    touched): with --background in SUMO's own traffic (`hmp table` adds it to robustness.md), without it
+    under none, which reproduces the run's own evaluation."""
     if (run is None) == (method is None):
         fail("give either --run DIR (a learner's run) or --method NAME --out DIR (a reference driver)")
+    if run is not None and background is None and (run / "DONE").is_file():
+        background = "none"  # a finished run (e.g. a committed one): its policy drives the evaluation epochs again
     if background is not None:
         if run is None:
             fail("--background evaluates a finished run: give --run DIR")

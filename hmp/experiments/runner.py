@@ -107,6 +107,11 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
         start = eval_start if reference else 0
         if resume:
             latest = ckpts.latest()
+            if latest is None and (run_dir / "DONE").is_file() and not reference:
+                # a finished run without its checkpoints (a clone: they are not committed); resuming from
+                # epoch 0 would drop every row of its metrics
+                raise RunDirError(f"{run_dir}: finished, and its checkpoints are not here, so it cannot continue; "
+                                  "`hmp eval --run RUN` evaluates its policy instead")
             if latest is not None:
                 loaded, start = load_checkpoint(type(agent), latest)
                 if not reference:  # a fixed rule acts the same fresh (the privileged one needs its env)

@@ -166,3 +166,25 @@ def test_mps_list_reads_a_policy_on_a_clone_without_checkpoints(runs, tmp_path):
     assert with_ckpt.exit_code == 0 and from_policy.exit_code == 0, from_policy.output
     assert with_ckpt.stdout.splitlines()[1:] == from_policy.stdout.splitlines()[1:]
     one_error_line(cli.invoke(app, ["mps", "list", str(runs["ddpg"] / "policy")]), "not an MP agent's")
+
+
+def test_a_finished_run_on_a_clone_evaluates_from_its_policy_and_never_restarts(runs, tmp_path):
+    """A committed run has no checkpoints: `hmp eval --run` drives its policy, `hmp test --run` refuses
+    (resuming from epoch 0 would have dropped every row of metrics.csv)."""
+    import shutil
+
+    from cli_helpers import snapshot
+
+    run = tmp_path / "clone"
+    shutil.copytree(runs["ddpg"], run, ignore=shutil.ignore_patterns("checkpoints"))
+    kept = snapshot(run)
+    one_error_line(cli.invoke(app, ["test", "--run", str(run)]), "checkpoints are not here")
+    assert snapshot(run) == kept
+    r = cli.invoke(app, ["eval", "--run", str(run)])
+    assert r.exit_code == 0, r.output
+    assert "robustness none: 3 episodes" in r.stdout
+    ev = pd.read_csv(run / "metrics.csv", keep_default_na=False)
+    ev = ev[ev["stage"] == "eval"].reset_index(drop=True)
+    none = pd.read_csv(run / "robustness" / "none.csv", keep_default_na=False)
+    pd.testing.assert_frame_equal(none[list(ev.columns)], ev)
+    assert {k: v for k, v in snapshot(run).items() if not k.startswith("robustness")} == kept
