@@ -126,6 +126,21 @@ def write_robustness(runs: list[Path], out: Path, provenance: str) -> bool:
     return True
 
 
+def _check_densities(runs: list[Path], densities: list[str]) -> None:
+    """Every density exists in every scenario the runs used (before any process starts)."""
+    import json
+
+    from hmp.env import load_scenario
+    from hmp.paths import resolve_stored
+
+    if not densities:
+        fail("--background: name at least one density, e.g. none,light,dense")
+    for stored in sorted({json.loads((r / "config.json").read_text())["scenario"] for r in runs}):
+        sc = load_scenario(resolve_stored(stored))
+        for d in densities:
+            sc.background_density(d)
+
+
 def robustness(runs_root: Path = typer.Argument(..., help="Folder holding finished run directories (searched recursively)."),
                background: str = typer.Option("none,light,dense", help="Comma-separated densities."),
                jobs: int = typer.Option(os.cpu_count() or 1, min=1, help="Parallel evaluations (one process each)."),
@@ -142,6 +157,7 @@ def robustness(runs_root: Path = typer.Argument(..., help="Folder holding finish
     densities = [d.strip() for d in background.split(",") if d.strip()]
     try:
         runs = _runs([runs_root], finished_only=True)
+        _check_densities(runs, densities)
         t0 = time.time()
         typer.echo(f"robustness: {len(runs)} finished runs x {densities}, {jobs} job(s)", err=True)
 

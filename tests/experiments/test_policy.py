@@ -188,3 +188,10 @@ def test_a_finished_run_on_a_clone_evaluates_from_its_policy_and_never_restarts(
     none = pd.read_csv(run / "robustness" / "none.csv", keep_default_na=False)
     pd.testing.assert_frame_equal(none[list(ev.columns)], ev)
     assert {k: v for k, v in snapshot(run).items() if not k.startswith("robustness")} == kept
+
+
+def test_hmp_robustness_refuses_an_unknown_density_or_folder_in_one_line(runs, tmp_path):
+    root = runs["ddpg"].parent.parent
+    one_error_line(cli.invoke(app, ["robustness", str(root), "--background", "none,rush_hour"]), "no density 'rush_hour'")
+    one_error_line(cli.invoke(app, ["robustness", str(tmp_path / "nowhere")]), "no such directory")
+    assert not any(r.joinpath("robustness").exists() for r in runs.values())
