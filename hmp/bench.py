@@ -22,26 +22,30 @@ def machine_line() -> str:
     return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, {platform.system()}"
 
 
-def env_throughput(steps: int = 50_000, seed: int = 0, presence: float = 1.0) -> dict:
-    """Env steps/s with uniform random actions, all subtasks present, resets included, one process."""
+def env_throughput(steps: int = 50_000, seed: int = 0, presence: float = 1.0, background: str | None = None) -> dict:
+    """Env steps/s with uniform random actions, all subtasks present, resets included, one process;
+    ``background``: a density of SUMO's own traffic (its warm-up is part of each reset)."""
     import numpy as np
 
     from hmp.env import IntersectionEnv
 
-    env = IntersectionEnv(presence=presence)
+    env = IntersectionEnv(presence=presence, background=background)
     rng = np.random.default_rng(seed)
     actions = rng.uniform(-1.0, 1.0, (steps, 1)).astype(np.float32)
     env.reset(seed=seed)
-    episodes = 0
+    episodes, n_background = 0, 0
     t0 = time.perf_counter()
     for a in actions:
         _, _, term, trunc, _ = env.step(a)
         if term or trunc:
             env.reset()
             episodes += 1
+        if env.bridge.background is not None:
+            n_background += len(env.bridge.background.ids)
     dt = time.perf_counter() - t0
     env.close()
-    return {"steps": steps, "episodes": episodes, "seconds": dt, "steps_per_s": steps / dt}
+    return {"steps": steps, "episodes": episodes, "seconds": dt, "steps_per_s": steps / dt,
+            "background": env.background, "mean_background_vehicles": n_background / steps}
 
 
 def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: int = 5) -> dict:
@@ -340,14 +344,17 @@ def rss_mb() -> float:
         return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def reset_soak(resets: int = 10_000, warmup: int = 500, steps_per_reset: int = 3, seed: int = 0) -> dict:
+def reset_soak(resets: int = 10_000, warmup: int = 500, steps_per_reset: int = 3, seed: int = 0,
+               background: str | None = None) -> dict:
     """Memory growth over many resets (each followed by a few random steps), every subtask present and
-    moving, after ``warmup`` resets: an episode must leave nothing behind (issue: determinism)."""
+    moving, after ``warmup`` resets: an episode must leave nothing behind (issue: determinism). With
+    ``background`` also whether one episode (every vehicle's pose for 100 steps of a 5 m/s host) is the
+    same after all those resets as before them (``same_traffic``)."""
     import numpy as np
 
     from hmp.env import IntersectionEnv
 
-    env = IntersectionEnv(presence=1.0, move_probability=1.0)
+    env = IntersectionEnv(presence=1.0, move_probability=1.0, background=background)
     rng = np.random.default_rng(seed)
 
     def run(n: int, first: int) -> None:
@@ -356,14 +363,26 @@ def reset_soak(resets: int = 10_000, warmup: int = 500, steps_per_reset: int = 3
             for _ in range(steps_per_reset):
                 env.step(rng.uniform(-1.0, 1.0, 1).astype(np.float32))
 
+    def traffic() -> list:
+        obs, _ = env.reset(seed=seed + 12345)
+        out = []
+        for _ in range(100):
+            obs, _, term, trunc, _ = env.step([float(np.clip((5.0 - obs[3]) / 0.5, -1.0, 1.0))])
+            out.append(sorted((p["vid"], p["x_m"], p["y_m"], p["v_mps"]) for p in env.vehicle_poses()))
+            if term or trunc:
+                break
+        return out
+
     try:
+        first = traffic() if background else None
         run(warmup, seed * 10**7)
         before = rss_mb()
         t0 = time.perf_counter()
         run(resets, seed * 10**7 + warmup)
         seconds = time.perf_counter() - t0
         after = rss_mb()
+        same = None if first is None else traffic() == first
     finally:
         env.close()
     return {"resets": resets, "warmup": warmup, "rss_before_mb": before, "rss_after_mb": after,
-            "growth_mb": after - before, "seconds": seconds}
+            "growth_mb": after - before, "seconds": seconds, "background": env.background, "same_traffic": same}

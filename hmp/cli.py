@@ -61,6 +61,11 @@ app.command()(_exp.table)
 app.command()(_exp.figures)
 app.add_typer(_exp.mps_app, name="mps")
 
+from hmp.experiments import artefact_commands as _art  # noqa: E402
+
+app.add_typer(_art.policy_app, name="policy")
+app.command()(_art.robustness)
+
 from hmp.replay.cli import replay_command as _replay  # noqa: E402
 
 app.command("replay")(_replay)
@@ -68,13 +73,23 @@ app.command("replay")(_replay)
 
 @bench_app.command("env")
 def bench_env(steps: int = typer.Option(50_000, min=100, help="Env steps to time."),
-              seed: int = typer.Option(0)):
-    """Env steps/s with random actions and all three subtasks present (one core)."""
+              seed: int = typer.Option(0),
+              background: Optional[str] = typer.Option(None, help="Also time this density of SUMO's own background "
+                                                                  "traffic (light, dense), after the figure without.")):
+    """Env steps/s with random actions and all three subtasks present (one core); with --background the
+    same with SUMO's own traffic, printed beside the figure without it."""
     from hmp.bench import env_throughput, machine_line
 
-    r = env_throughput(steps, seed)
-    typer.echo(f"env throughput: {r['steps_per_s']:,.0f} steps/s ({r['steps']} steps, {r['episodes']} resets, "
-               f"{r['seconds']:.2f} s), all three subtasks present, random actions")
+    try:
+        runs = [env_throughput(steps, seed)] + ([env_throughput(steps, seed, background=background)]
+                                                if background not in (None, "none") else [])
+    except _user_errors() as exc:
+        fail(str(exc))
+    for r in runs:
+        bg = ("no background traffic" if r["background"] == "none" else
+              f"background {r['background']} (mean {r['mean_background_vehicles']:.1f} SUMO vehicles)")
+        typer.echo(f"env throughput: {r['steps_per_s']:,.0f} steps/s ({r['steps']} steps, {r['episodes']} resets, "
+                   f"{r['seconds']:.2f} s), all three subtasks present, random actions, {bg}")
     typer.echo(f"machine: {machine_line()}")
 
 
@@ -163,14 +178,23 @@ def bench_calibrate(episodes: int = typer.Option(400, min=10, help="Episodes per
 
 @bench_app.command("soak")
 def bench_soak(resets: int = typer.Option(10_000, min=10, help="Resets to time after the warm-up."),
-               warmup: int = typer.Option(500, min=0, help="Resets before the first reading.")):
+               warmup: int = typer.Option(500, min=0, help="Resets before the first reading."),
+               background: Optional[str] = typer.Option(None, help="With SUMO's own background traffic (light, "
+                                                                   "dense): also check that one episode's traffic "
+                                                                   "is the same after all the resets.")):
     """Memory growth over many resets (3 random steps each, every subtask present and moving)."""
     from hmp.bench import machine_line, reset_soak
 
-    r = reset_soak(resets, warmup)
+    try:
+        r = reset_soak(resets, warmup, background=background)
+    except _user_errors() as exc:
+        fail(str(exc))
     typer.echo(f"{resets} resets after {warmup} warm-up: RSS {r['rss_before_mb']:.1f} -> {r['rss_after_mb']:.1f} MB, "
                f"growth {r['growth_mb']:.1f} MB ({r['seconds']:.0f} s, {1e3 * r['seconds'] / resets:.1f} ms per reset "
-               f"with its 3 steps)")
+               f"with its 3 steps), background {r['background']}")
+    if r["same_traffic"] is not None:
+        typer.echo(f"the same seed's episode before and after them, every vehicle's pose for 100 steps: "
+                   f"{'identical' if r['same_traffic'] else 'DIFFERENT'}")
     typer.echo(f"machine: {machine_line()}")
 
 

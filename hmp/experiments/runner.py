@@ -23,7 +23,8 @@ from hmp.paths import repo_relative
 from .methods import make_agent
 from .probes import probe_columns, run_probes
 from .profile import Profile
-from .rundir import Checkpoints, MetricsWriter, RunDirError, atomic_write_text, code_version, truncate_metrics
+from .rundir import (Checkpoints, MetricsWriter, RunDirError, atomic_write_text, code_version, load_checkpoint,
+                     truncate_metrics)
 from .tensorboard_log import RunLog
 
 SUBTASKS = ("lane_change", "left_turn", "u_turn")
@@ -106,8 +107,13 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
         start = eval_start if reference else 0
         if resume:
             latest = ckpts.latest()
+            if latest is None and (run_dir / "DONE").is_file() and not reference:
+                # a finished run without its checkpoints (a clone: they are not committed); resuming from
+                # epoch 0 would drop every row of its metrics
+                raise RunDirError(f"{run_dir}: finished, and its checkpoints are not here, so it cannot continue; "
+                                  "`hmp eval --run RUN` evaluates its policy instead")
             if latest is not None:
-                loaded, start = _load_checkpoint(type(agent), latest)
+                loaded, start = load_checkpoint(type(agent), latest)
                 if not reference:  # a fixed rule acts the same fresh (the privileged one needs its env)
                     agent = loaded
             for f in ("metrics.csv", "probes.csv", "probe_timing.csv"):
@@ -179,6 +185,7 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
             describe = getattr(agent, "describe_library", None)
             if callable(describe):  # the MP library without weights, readable from a fresh clone
                 atomic_write_text(run_dir / "mp_library.json", json.dumps(describe(), indent=1, default=_plain))
+            _write_final_policy(agent, method, run_dir, ckpts)
             atomic_write_text(run_dir / "DONE", time.strftime("%Y-%m-%dT%H:%M:%S"))
         return run_dir
     finally:
@@ -188,10 +195,19 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
 
 
 def _plain(o):
-    """JSON for NumPy scalars and NaN-free floats in a library description."""
+    """JSON for NumPy scalars in a library description."""
     if isinstance(o, np.generic):
         return o.item()
     raise TypeError(f"not JSON-serialisable: {type(o).__name__}")
+
+
+def _write_final_policy(agent, method: str, run_dir: Path, ckpts: Checkpoints) -> None:
+    """``<run>/policy/`` (hmp.experiments.policy): the finished run's agent, acting only."""
+    from .policy import POLICY_DIR, run_source, save_policy
+
+    latest = ckpts.latest()
+    next_epoch = None if latest is None else int(json.loads((latest / "runner.json").read_text())["next_epoch"])
+    save_policy(agent, method, run_dir / POLICY_DIR, run_source(run_dir, latest, next_epoch, True))
 
 
 def _agent_config(agent) -> dict | None:
@@ -204,29 +220,6 @@ def _agent_config(agent) -> dict | None:
     return config_to_dict(cfg) if dataclasses.is_dataclass(cfg) else None
 
 
-CORRUPT_ADVICE = ("the run cannot continue from it: start it again with --force (`hmp train`, `hmp reproduce`), "
-                  "or put an intact copy of that checkpoint in its place")
-
-
-def _load_checkpoint(cls, latest: Path):
-    """``(agent, next_epoch)`` from a checkpoint directory. A damaged one raises ``CheckpointError``
-    naming the file (or the agent's directory) and saying what to do (:data:`CORRUPT_ADVICE`)."""
-    from hmp.baselines import CheckpointError
-
-    try:
-        next_epoch = int(json.loads((latest / "runner.json").read_text())["next_epoch"])
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise CheckpointError(f"{latest / 'runner.json'}: corrupt checkpoint ({type(exc).__name__}: {exc}); "
-                              f"{CORRUPT_ADVICE}") from None
-    try:
-        return cls.load(latest / "agent"), next_epoch
-    except CheckpointError as exc:
-        raise CheckpointError(f"{exc}; {CORRUPT_ADVICE}") from None
-    except Exception as exc:  # whatever a truncated or foreign file makes torch/json/numpy raise
-        raise CheckpointError(f"{latest / 'agent'}: corrupt checkpoint ({type(exc).__name__}: {exc}); "
-                              f"{CORRUPT_ADVICE}") from None
-
-
 def _recorder():
     try:
         from hmp.replay import EpisodeRecorder
@@ -236,7 +229,7 @@ def _recorder():
 
 
 def _run_epoch(env, agent, env_seed: int, learn: bool, recorder, method: str, record_path: Path,
-               log: RunLog | None = None) -> dict:
+               log: RunLog | None = None, last_info: dict | None = None) -> dict:
     obs, info = env.reset(seed=env_seed)
     if recorder is not None:
         recorder.start(env, env_seed, method)
@@ -258,6 +251,8 @@ def _run_epoch(env, agent, env_seed: int, learn: bool, recorder, method: str, re
         if terminated or truncated:
             break
     ep = agent.end_episode()
+    if last_info is not None:  # the caller reads more of the last step's info than the row holds
+        last_info.update(info)
     if log is not None:
         log.episode_end(ep)
     if recorder is not None:

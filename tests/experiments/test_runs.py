@@ -145,7 +145,8 @@ def test_a_finished_mp_run_keeps_its_library_description_and_mps_list_reads_it(t
     run = run_one("mps", 0, tiny, tmp_path / "r")
     desc = json.loads((run / "mp_library.json").read_text())
     assert desc["format"] == "hmp.mplibrary-description/1" and desc["n_mps"] == len(desc["mps"])
-    shutil.rmtree(run / "checkpoints")  # as committed: no weights
+    shutil.rmtree(run / "checkpoints")  # as committed, and without its policy: the description alone
+    shutil.rmtree(run / "policy")
     r = _cli("mps", "list", str(run))
     assert r.returncode == 0 and f"{desc['n_mps']} MP(s)" in r.stdout and "mp_library.json" in r.stdout
     if desc["mps"]:
