@@ -31,6 +31,12 @@ VARIANTS: dict[str, dict] = {
     "current": {},  # hmp's defaults when the pilot was written (2026-12-15)
     # novelty MPs run while their situation lasts, with a K that spans it, and grow before a new one starts
     "situation": {"manager": {"novelty_termination": "situation", "novelty_k_steps": 400, "grow_radius": 1.0}},
+    # ... a new MP rests the novelty test 30 episodes (it grows first), a wider growth radius, and every
+    # layer learns every 4 env steps (flat DDPG's rate) or every 8 (hmp's default)
+    "situation-rest-grow-4": {"manager": {"novelty_termination": "situation", "novelty_k_steps": 400, "grow_radius": 2.0,
+                                          "novelty_cooldown_episodes": 30}, "update_every_steps": 4},
+    "situation-rest-grow-8": {"manager": {"novelty_termination": "situation", "novelty_k_steps": 400, "grow_radius": 2.0,
+                                          "novelty_cooldown_episodes": 30}},
     # ... and the classifiers see the host's position at 30 m per unit instead of 10 m
     "situation-coarse": {"manager": {"novelty_termination": "situation", "novelty_k_steps": 400, "grow_radius": 1.0},
                          "chain": {"features": {"pos_scale_m": 30.0}}},
