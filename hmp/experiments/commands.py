@@ -246,15 +246,35 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
     if not drivers.empty:
         drivers.to_csv(out / "drivers.csv", index=False)
         (out / "drivers.md").write_text(drivers_markdown(drivers, prov))
+    _write_zone_usage(runs, out, prov)
     _write_retention(runs, metrics, out, prov)
     from .artefact_commands import write_robustness
 
     write_robustness(runs, out, prov)
     _write_figures(metrics, runs, out)
-    console.print(f"wrote {out / 'table2.md'}, {out / 'table2.csv'}, durations, drivers, retention, reuse, robustness "
+    console.print(f"wrote {out / 'table2.md'}, {out / 'table2.csv'}, durations, drivers, zones, retention, reuse, robustness "
                   "and figures")
     typer.echo((out / "table2.md").read_text())
 
+
+
+def _write_zone_usage(runs, out: Path, prov: str) -> None:
+    """zones.md/csv (which MP drove which share of each zone's steps in the recorded evaluation episodes,
+    with each MP's creation stage from the run's ``mp_library.json``) and fig_route_mps.png."""
+    from hmp.analysis.drivers import figure_route_drivers, zone_usage, zone_usage_markdown
+
+    z = zone_usage(runs)
+    if z.empty:
+        return
+    library = {}
+    for r in runs:
+        cfg = json.loads((r / "config.json").read_text())
+        f = r / "mp_library.json"
+        if cfg["method"] == "mps" and f.is_file():
+            library[int(cfg["seed"])] = {int(m["id"]): m for m in json.loads(f.read_text())["mps"]}
+    z.to_csv(out / "zones.csv", index=False)
+    (out / "zones.md").write_text(zone_usage_markdown(z, library, prov))
+    figure_route_drivers(runs, out / "fig_route_mps.png")
 
 
 def _write_retention(runs, metrics, out: Path, prov: str) -> None:

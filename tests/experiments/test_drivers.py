@@ -39,3 +39,28 @@ def test_driver_shares_count_fallback_steps_and_those_with_a_vehicle(tmp_path):
     assert f"| {a} | goal | 10 | 60% | 5 | 100% | fallback |" in md
     assert "Collisions: 1 of 2 episodes; the fallback drove the colliding step in 0 of them." in md
     assert "the fallback drove 57% of 14 steps, and 78% of the 9 steps with a real vehicle nearest" in md
+
+
+def test_zone_usage_splits_each_zone_by_driver_and_names_an_mps_stage(tmp_path):
+    from hmp.analysis.drivers import zone_bounds, zone_usage, zone_usage_markdown
+
+    scenario = "experiments/scenarios/intersection-v1.yaml"
+    bounds = zone_bounds(scenario)
+    assert [z for z, _ in bounds] == ["lane_change", "left_turn", "u_turn"]  # route order
+    ends = [e for _, e in bounds]
+    assert ends == sorted(ends) and ends[0] > 0
+    # three steps inside the first zone (MP 0, MP 0, fallback), two inside the second (MP 3), one past the last
+    progress = [ends[0] - 2, ends[0] - 1, ends[0] - 0.5, ends[0] + 0.5, ends[1] - 0.1, ends[2] + 1]
+    ep = episode([0, 0, -1, 3, 3, 3], [""] * 6)
+    ep.scenario_file = scenario
+    ep.info["progress_m"] = np.asarray(progress)
+    run = tmp_path / "mps" / "seed4"
+    (run / "episodes").mkdir(parents=True)
+    (run / "config.json").write_text(json.dumps({"method": "mps", "seed": 4}))
+    ep.save(run / "episodes" / "mps_seed4_epoch02700.npz")
+    z = zone_usage([run])
+    got = {(r.zone, r.driver): (r.steps, round(r.share, 3)) for r in z.itertuples()}
+    assert got == {("lane_change", "MP 0"): (2, 0.667), ("lane_change", "fallback"): (1, 0.333),
+                   ("left_turn", "MP 3"): (2, 1.0), ("after_zones", "MP 3"): (1, 1.0)}
+    md = zone_usage_markdown(z, {4: {0: {"kind": "chain", "stage": "stage1_lane_change"}}})
+    assert "| 4 | lane_change | 3 | MP 0 (chain, stage1_lane_change) 67%, fallback 33% |" in md
