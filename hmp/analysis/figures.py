@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from .table import METHOD_LABELS  # noqa: E402
+from .table import METHOD_LABELS, seeds_label  # noqa: E402
 
 COLORS = {"mps": "tab:red", "ddpg": "tab:blue", "qlearning": "tab:green"}
 OFFLINE_TITLES = {"stage0_empty": "(a) constant speed, empty road", "stage1_lane_change": "(b) other vehicles change lanes",
@@ -120,7 +120,7 @@ def figure_retention(ret: pd.DataFrame, path: Path) -> Path:
                     ax.text(j, i, f"{100 * grid[i, j]:.0f}", ha="center", va="center", fontsize=8)
         ax.set_xticks(range(len(probes)), probes, rotation=30, fontsize=7)
         ax.set_yticks(range(len(stages)), stages, fontsize=7)
-        ax.set_title(f"{METHOD_LABELS.get(method, method)} ({int(r['seeds'].max())} seeds)", fontsize=9)
+        ax.set_title(f"{METHOD_LABELS.get(method, method)} ({seeds_label(int(r['seeds'].max()))})", fontsize=9)
     fig.colorbar(im, ax=axes[0].tolist(), shrink=0.8, label="goal %")
     fig.suptitle("Retention: probe goal rate after each learning stage (greedy, no learning)", fontsize=10)
     fig.savefig(path, dpi=120, bbox_inches="tight")

@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 from .figures import ema
-from .table import METHOD_LABELS, METHOD_ORDER, mean_ci
+from .table import METHOD_LABELS, METHOD_ORDER, mean_ci, seeds_label
 
 __all__ = ["forgetting", "load_probes", "retention", "retention_markdown", "reuse", "reuse_markdown",
            "subtask_stages"]
@@ -120,7 +120,7 @@ def retention_markdown(ret: pd.DataFrame, forg: pd.DataFrame, provenance: str = 
     probes = list(dict.fromkeys(ret["probe"]))
     for method in _methods(ret):
         r = ret[ret["method"] == method]
-        lines += [f"### {METHOD_LABELS.get(method, method)} ({int(r['seeds'].max())} seeds)", "",
+        lines += [f"### {METHOD_LABELS.get(method, method)} ({seeds_label(int(r['seeds'].max()))})", "",
                   "| after stage | " + " | ".join(probes) + " |", "|---" * (len(probes) + 1) + "|"]
         for stage in dict.fromkeys(r["after_stage"]):
             cells = []
@@ -187,7 +187,7 @@ def reuse(metrics: pd.DataFrame, test_stage: str = "test", reference: str = "mps
 def reuse_markdown(r: pd.DataFrame, provenance: str = "") -> str:
     methods = _methods(r)
     seeds = {m: int(r[(r["method"] == m) & (r["quantity"] == "goal_first50")]["seeds"].iloc[0]) for m in methods}
-    head = "| | " + " | ".join(f"{METHOD_LABELS.get(m, m)} ({seeds[m]} seeds)" for m in methods) + " |"
+    head = "| | " + " | ".join(f"{METHOD_LABELS.get(m, m)} ({seeds_label(seeds[m])})" for m in methods) + " |"
     lines = ["## Reuse at the start of the test stage (mean [95% bootstrap CI] over seeds)", "", head,
              "|---" * (len(methods) + 1) + "|"]
 

@@ -25,6 +25,11 @@ PAPER_TABLE2 = {  # He et al., ITSC 2022, Table II (3 runs, 200 evaluation epoch
 }
 
 
+def seeds_label(n: int) -> str:
+    """``"1 seed"``, ``"5 seeds"``: the count in a column head."""
+    return f"{n} seed{'' if n == 1 else 's'}"
+
+
 class NoRunsError(FileNotFoundError):
     pass
 
@@ -117,7 +122,7 @@ def to_markdown(t: pd.DataFrame, provenance: str = "") -> str:
         return s + (f" (paper {_pct(r['paper'])})" if with_paper and not np.isnan(r["paper"]) else "")
 
     seeds = {m: int(t[t["method"] == m]["seeds"].iloc[0]) for m in methods}
-    head = "| | " + " | ".join(f"{METHOD_LABELS.get(m, m)} ({seeds[m]} seed{'s' if seeds[m] != 1 else ''})"
+    head = "| | " + " | ".join(f"{METHOD_LABELS.get(m, m)} ({seeds_label(seeds[m])})"
                                for m in methods) + " |"
     sep = "|---" * (len(methods) + 1) + "|"
     lines = ["## Table II: success rates in evaluation (cumulative; mean [95% bootstrap CI] over seeds)", "",

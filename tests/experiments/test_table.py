@@ -46,3 +46,9 @@ def test_rates_speed_and_goal_steps_per_seed_then_over_seeds():
     assert "Privileged yielding (reference) (1 seed)" in md.splitlines()[2]  # reference column last
     assert md.splitlines()[2].index("DDPG") < md.splitlines()[2].index("Privileged")
     assert "| Mean speed (m/s) | 3.00 [" in md and "| Steps to the goal (0.1 s), goal episodes | 460 [" in md
+
+
+def test_seeds_label_counts_one_seed_and_many():
+    from hmp.analysis.table import seeds_label
+
+    assert (seeds_label(1), seeds_label(3)) == ("1 seed", "3 seeds")
