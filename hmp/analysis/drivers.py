@@ -147,7 +147,7 @@ def figure_route_drivers(runs: list[Path], path: Path, max_runs: int = 5) -> Pat
     mp_runs = [r for r in runs if json.loads((r / "config.json").read_text())["method"] == "mps"][:max_runs]
     if not mp_runs:
         return None
-    fig, axes = plt.subplots(1, len(mp_runs), figsize=(3.6 * len(mp_runs), 3.8), squeeze=False)
+    fig, axes = plt.subplots(1, len(mp_runs), figsize=(max(5.0, 3.6 * len(mp_runs)), 3.8), squeeze=False)
     cmap = plt.get_cmap("tab20")
     for ax, r in zip(axes[0], mp_runs):
         seen = set()
