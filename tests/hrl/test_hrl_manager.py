@@ -121,3 +121,25 @@ def test_switching_on_a_vehicle_creates_a_new_mp_unchanged_creates_none(plain_ag
     S = new.positives.data
     assert new.classifier.predict(S).mean() > 0.9
     assert not any(agent.library[i].classifier.predict(S).mean() > 0.5 for i in range(n0))
+
+
+def test_grow_before_create_gives_nearby_uncovered_states_to_the_novelty_mp():
+    """Uncovered states that reach the goal within K become a novelty MP's positives when they lie within
+    grow_radius of its positives (feature units), and only then."""
+    for radius, expect_growth in ((1e6, True), (1e-6, False)):
+        cfg = toy_config()
+        mgr = MPManager(dataclasses.replace(cfg.manager, grow_radius=radius, grow_min_new=1), cfg.chain, seed=0)
+        mgr.add_mp(fitted_option(mgr, -5, 35))  # the empty road, everywhere
+        nov = mgr.chain.new_option(TerminationKind.COVERED, None, CreationInfo(0, 0, "test", "novelty"))
+        nov.positives.add(road_traj(0.0, 10.0, n=100, vehicle=True).obs)
+        mgr.chain.initialise(nov, None, 0)
+        mgr.add_mp(nov)
+        traj = road_traj(20.0, 30.0, n=60, vehicle=True)  # the vehicle, further along the road
+        traj.goal[-1] = True
+        before = len(nov.positives)
+        grown = mgr._grow(traj, 0, 0)
+        if expect_growth:
+            assert set(grown) == {nov.id} and 0 < grown[nov.id] <= mgr.chain.k_of(nov)
+            assert len(nov.positives) == before + grown[nov.id]
+        else:
+            assert grown == {} and len(nov.positives) == before
