@@ -8,10 +8,24 @@ save and load theirs with them; ``hmp.experiments`` applies a profile's ``agents
 from __future__ import annotations
 
 import dataclasses
+import os
 import typing
 from typing import Any
 
-__all__ = ["config_to_dict", "config_from_dict", "config_replace", "yaml_problem"]
+import numpy as np
+
+__all__ = ["config_to_dict", "config_from_dict", "config_replace", "json_default", "yaml_problem"]
+
+
+def json_default(o: Any) -> Any:
+    """``json.dumps(..., default=json_default)``: NumPy scalars and arrays as Python values, paths as text."""
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, os.PathLike):
+        return os.fspath(o)
+    raise TypeError(f"{type(o).__name__} is not JSON serialisable")
 
 
 def config_to_dict(cfg: Any) -> dict:

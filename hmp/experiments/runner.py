@@ -18,6 +18,7 @@ from typing import Callable
 
 import numpy as np
 
+from hmp.config import json_default
 from hmp.paths import repo_relative
 
 from .methods import make_agent
@@ -184,7 +185,7 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
         if end == profile.total_epochs:
             describe = getattr(agent, "describe_library", None)
             if callable(describe):  # the MP library without weights, readable from a fresh clone
-                atomic_write_text(run_dir / "mp_library.json", json.dumps(describe(), indent=1, default=_plain))
+                atomic_write_text(run_dir / "mp_library.json", json.dumps(describe(), indent=1, default=json_default))
             _write_final_policy(agent, method, run_dir, ckpts)
             atomic_write_text(run_dir / "DONE", time.strftime("%Y-%m-%dT%H:%M:%S"))
         return run_dir
@@ -192,13 +193,6 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
         if log is not None:
             log.close()
         env.close()
-
-
-def _plain(o):
-    """JSON for NumPy scalars in a library description."""
-    if isinstance(o, np.generic):
-        return o.item()
-    raise TypeError(f"not JSON-serialisable: {type(o).__name__}")
 
 
 def _write_final_policy(agent, method: str, run_dir: Path, ckpts: Checkpoints) -> None:

@@ -51,6 +51,7 @@ from typing import Any
 
 import numpy as np
 
+from hmp.config import json_default
 from hmp.paths import resolve_stored
 
 FORMAT = "hmp-episode"
@@ -194,7 +195,7 @@ class EpisodeRecord:
         self.validate()
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        arrays = {"meta": np.array(json.dumps(self._meta(), default=_json_default)),
+        arrays = {"meta": np.array(json.dumps(self._meta(), default=json_default)),
                   "poses": np.asarray(self.poses, dtype=np.float64),
                   "actions": np.asarray(self.actions, dtype=np.float64),
                   "rewards": np.asarray(self.rewards, dtype=np.float64),
@@ -290,18 +291,8 @@ def _why(exc: BaseException) -> str:
     return text.splitlines()[0] if text else type(exc).__name__
 
 
-def _json_default(o: Any) -> Any:
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, os.PathLike):
-        return os.fspath(o)
-    raise TypeError(f"{type(o).__name__} is not JSON serialisable")
-
-
 def _json_roundtrip(o: Any) -> Any:
-    return json.loads(json.dumps(o, default=_json_default))
+    return json.loads(json.dumps(o, default=json_default))
 
 
 __all__ = ["EpisodeFileError", "EpisodeRecord", "FORMAT", "POSE_FIELDS", "VERSION", "file_sha256"]
