@@ -40,6 +40,14 @@ VARIANTS: dict[str, dict] = {
     # ... and the classifiers see the host's position at 30 m per unit instead of 10 m
     "situation-coarse": {"manager": {"novelty_termination": "situation", "novelty_k_steps": 400, "grow_radius": 1.0},
                          "chain": {"features": {"pos_scale_m": 30.0}}},
+    # Protect what is learned (2026-12-15, after the v1 sweep): an MP's replay memory holds only its own
+    # executions (share_transitions off), so later stages' fallback data cannot retrain it ...
+    "own-data": {"share_transitions": False},
+    # ... and the library keeps room for the later subtasks: after each new MP the novelty test rests 80
+    # episodes (at most about 3 new MPs in a 250-epoch stage), and uncovered states near a novelty MP's
+    # positives grow it instead of starting another
+    "own-data-rest-grow": {"share_transitions": False,
+                           "manager": {"novelty_cooldown_episodes": 80, "grow_radius": 2.0}},
 }
 
 

@@ -12,6 +12,7 @@ fallback drives them is, there, a flat DDPG.
 from __future__ import annotations
 
 import json
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -26,15 +27,36 @@ COLUMNS = ["method", "seed", "episode", "outcome", "steps", "fallback_steps", "v
            "last_driver"]
 
 
+def _mp_runs(runs: list[Path]) -> list[tuple[Path, dict]]:
+    """``(run, config)`` of the ``mps`` runs among ``runs``, in their order."""
+    out = []
+    for r in runs:
+        cfg = json.loads((r / "config.json").read_text())
+        if cfg["method"] == "mps":
+            out.append((r, cfg))
+    return out
+
+
+@lru_cache(maxsize=256)
+def _load(path: Path, mtime_ns: int, size: int) -> EpisodeRecord:
+    """One recorded episode, cached by path, modification time and size (``hmp table`` reads each one for
+    the drivers, the zones and the route figure; a rewritten file is read again)."""
+    return EpisodeRecord.load(path)
+
+
+def _eval_episodes(run: Path) -> list[tuple[Path, EpisodeRecord]]:
+    out = []
+    for f in eval_episode_files(run):
+        st = f.stat()
+        out.append((f, _load(f, st.st_mtime_ns, st.st_size)))
+    return out
+
+
 def driver_shares(runs: list[Path]) -> pd.DataFrame:
     """One row per recorded episode of the ``mps`` runs among ``runs`` (columns: :data:`COLUMNS`)."""
     rows = []
-    for r in runs:
-        cfg = json.loads((r / "config.json").read_text())
-        if cfg["method"] != "mps":
-            continue
-        for f in eval_episode_files(r):
-            ep = EpisodeRecord.load(f)
+    for r, cfg in _mp_runs(runs):
+        for f, ep in _eval_episodes(r):
             mp = np.asarray(ep.mp)
             fallback = mp == -1
             nearest = ep.info.get("nearest")
@@ -91,13 +113,9 @@ def zone_usage(runs: list[Path]) -> pd.DataFrame:
     """Per ``mps`` run and zone of the route: which driver (``MP <id>`` or ``fallback``) drove which share
     of the zone's steps, over the run's recorded evaluation episodes (columns :data:`ZONE_COLUMNS`)."""
     rows, bounds_of = [], {}
-    for r in runs:
-        cfg = json.loads((r / "config.json").read_text())
-        if cfg["method"] != "mps":
-            continue
+    for r, cfg in _mp_runs(runs):
         counts: dict[tuple[str, str], int] = {}
-        for f in eval_episode_files(r):
-            ep = EpisodeRecord.load(f)
+        for _, ep in _eval_episodes(r):
             if ep.scenario_file not in bounds_of:
                 bounds_of[ep.scenario_file] = zone_bounds(ep.scenario_file)
             bounds = bounds_of[ep.scenario_file]
@@ -144,15 +162,14 @@ def figure_route_drivers(runs: list[Path], path: Path, max_runs: int = 5) -> Pat
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    mp_runs = [r for r in runs if json.loads((r / "config.json").read_text())["method"] == "mps"][:max_runs]
+    mp_runs = _mp_runs(runs)[:max_runs]
     if not mp_runs:
         return None
     fig, axes = plt.subplots(1, len(mp_runs), figsize=(max(5.0, 3.6 * len(mp_runs)), 3.8), squeeze=False)
     cmap = plt.get_cmap("tab20")
-    for ax, r in zip(axes[0], mp_runs):
+    for ax, (r, cfg) in zip(axes[0], mp_runs):
         seen = set()
-        for f in eval_episode_files(r):
-            ep = EpisodeRecord.load(f)
+        for _, ep in _eval_episodes(r):
             xy = ep.pose("host", ("x_m", "y_m"))[1:]
             mp = np.asarray(ep.mp)
             for m in np.unique(mp):
@@ -160,7 +177,6 @@ def figure_route_drivers(runs: list[Path], path: Path, max_runs: int = 5) -> Pat
                 label = None if m in seen else ("fallback" if m == -1 else f"MP {int(m)}")
                 seen.add(m)
                 ax.scatter(xy[sel, 0], xy[sel, 1], s=2, color="0.6" if m == -1 else cmap(int(m) % 20), label=label)
-        cfg = json.loads((r / "config.json").read_text())
         ax.set(title=f"MPs, seed {cfg['seed']}", xlabel="x (m)", ylabel="y (m)", aspect="equal")
         ax.legend(fontsize=6, markerscale=4, loc="lower left")
     fig.suptitle("Who drives the route in evaluation (recorded episodes)", fontsize=10)

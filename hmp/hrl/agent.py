@@ -51,7 +51,7 @@ import torch
 from hmp.hrl.interface import Agent
 from hmp.hrl.library import MPLibrary, load_option, save_option
 from hmp.hrl.manager import ManagerConfig, MPManager
-from hmp.config import config_from_dict, config_to_dict
+from hmp.config import config_from_dict, config_to_dict, json_default
 from hmp.options.chain import ChainConfig, TrajectoryRecorder
 from hmp.options.option import Phase
 from hmp.rl import DDQN, EpsilonConfig
@@ -435,7 +435,7 @@ class HierarchicalAgent(Agent):
             "manager": mgr.state(),
             "gathering": gathering,
         }
-        (d / "agent.json").write_text(json.dumps(meta, indent=2, default=_json_default))
+        (d / "agent.json").write_text(json.dumps(meta, indent=2, default=json_default))
 
     def save_checkpoint(self, directory: str | Path) -> None:
         self.save(directory, include_buffers=True)
@@ -481,12 +481,3 @@ class HierarchicalAgent(Agent):
         agent.rng.bit_generator.state = meta["rng_state"]
         return agent
 
-
-def _json_default(o):
-    if isinstance(o, (np.integer,)):
-        return int(o)
-    if isinstance(o, (np.floating,)):
-        return float(o)
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(f"not JSON-serialisable: {type(o).__name__}")
