@@ -58,6 +58,11 @@ def durations_markdown(d: pd.DataFrame, seeds: int = 5, jobs: int = 2, provenanc
     lines += ["", f"Mean run-minutes per seed: {terms} = {est['per_seed_min']:.1f}. {seeds} seeds: "
               f"{est['run_min']:.0f} run-minutes; on {jobs} parallel jobs about {est['sweep_min']:.0f} minutes "
               f"= {est['sweep_min'] / 60:.2f} hours (if the jobs stay busy)."]
+    if len(d) and d["probe_min"].sum() > 0:
+        per_method = d.groupby("method")[["probe_min", "wall_min"]].sum()
+        shares = ", ".join(f"{k} {100 * r.probe_min / r.wall_min:.1f}%" for k, r in per_method.iterrows() if r.probe_min > 0)
+        lines.append(f"Probes over all {len(d)} runs: {d['probe_min'].sum():.1f} of {d['wall_min'].sum():.0f} "
+                     f"run-minutes ({100 * d['probe_min'].sum() / d['wall_min'].sum():.1f}%); by method: {shares}.")
     if provenance:
         lines += ["", provenance]
     return "\n".join(lines) + "\n"

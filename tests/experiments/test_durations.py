@@ -39,3 +39,13 @@ def test_probe_time_counts_in_the_run_and_its_share_is_shown(tmp_path):
     assert row.wall_min == 10.0 and row.probe_min == 1.0 and row.probe_share == pytest.approx(0.1)
     assert row.ms_per_step == pytest.approx(1800.0)  # epochs only
     assert "| ddpg seed 0 | 1 | 10.0 min | 300 | 1800.00 | 1.0 min | 10.0% |" in durations_markdown(run_durations([run]))
+
+
+def test_probe_time_over_all_runs_is_summed(tmp_path):
+    a = fake_run(tmp_path, "ddpg", 0, [540.0], [300])
+    b = fake_run(tmp_path, "qlearning", 0, [240.0], [300])
+    for run, probe_s in ((a, 60.0), (b, 60.0)):
+        pd.DataFrame({"after_epoch": [0], "after_stage": ["stage0_empty"], "episodes": [200],
+                      "wall_s": [probe_s]}).to_csv(run / "probe_timing.csv", index=False)
+    md = durations_markdown(run_durations([a, b]))  # 10 + 5 run-minutes, 2 of them probes
+    assert "Probes over all 2 runs: 2.0 of 15 run-minutes (13.3%); by method: ddpg 10.0%, qlearning 20.0%." in md
