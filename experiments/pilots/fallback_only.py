@@ -1,0 +1,113 @@
+"""Do the MPs help the agent that owns them? A finished MP run's final policy (``RUN/policy/``) drives the
+probe tasks (the empty road and each subtask alone, its vehicle present and moving; the probes' own seeds,
+never an evaluation epoch's) twice: as trained, and with every MP masked out, so that its fallback DDPG
+drives every step. Where the MPs drive better than their own fallback, the first row is higher.
+
+Usage (repository root, with the venv)::
+
+    python experiments/pilots/fallback_only.py RUN [RUN ...] [--episodes 50] [--out FILE.csv]
+
+Prints one row per run, mode and task (goal %, collision %, mean speed, MP share of the steps) and the
+mean over runs; ``--out`` keeps the episode rows.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from hmp.experiments.probes import EMPTY, probe_seed, probe_tasks
+
+MODES = ("as_trained", "fallback_only")
+
+
+def _force_fallback(agent) -> None:
+    """Every decision finds no MP available: the fallback drives (the agent's own rule for that case)."""
+    lib = agent.library
+    evaluate = lib.evaluate
+
+    def no_mp(obs):
+        inside, avail, covered = evaluate(obs)
+        return inside, np.zeros_like(avail), covered
+
+    lib.evaluate = no_mp
+
+
+def drive(run: Path, episodes: int) -> pd.DataFrame:
+    import torch
+
+    torch.set_num_threads(1)
+    from hmp.env import EnvConfig, IntersectionEnv
+    from hmp.experiments.policy import load_policy
+    from hmp.experiments.profile import Profile
+    from hmp.experiments.runner import _run_epoch
+    from hmp.paths import resolve_stored
+
+    cfg = json.loads((run / "config.json").read_text())
+    if cfg["method"] != "mps":
+        raise SystemExit(f"{run}: an MP run is needed, this one is {cfg['method']}")
+    prof = Profile.from_dict(cfg["profile"])
+    env = IntersectionEnv(scenario=resolve_stored(cfg["scenario"]), config=EnvConfig(max_steps=prof.max_steps))
+    rows = []
+    try:
+        names = list(env.unwrapped.subtask_names)
+        for mode in MODES:
+            policy = load_policy(run / "policy", env)
+            policy.set_stage("probe")
+            if mode == "fallback_only":
+                _force_fallback(policy.agent)
+            for k, task in enumerate(probe_tasks(names)):
+                env.unwrapped.set_stage({n: float(n == task) for n in names}, {n: 1.0 for n in names})
+                for ep in range(episodes):
+                    mp_steps = [0]
+                    act = policy.agent.act
+
+                    def counting_act(obs, explore=False, _act=act, _n=mp_steps):
+                        a = _act(obs, explore)
+                        _n[0] += int(policy.agent.metrics()["current_mp"] != -1)
+                        return a
+
+                    policy.agent.act = counting_act
+                    row = _run_epoch(env, policy, probe_seed(k, ep), False, None, "mps", None)
+                    policy.agent.act = act
+                    rows.append({"run": str(run), "seed": int(cfg["seed"]), "mode": mode, "task": task, "episode": ep,
+                                 "goal": row["goal"], "collision": row["collision"], "steps": row["steps"],
+                                 "mean_speed_mps": row["mean_speed_mps"], "mp_steps": mp_steps[0]})
+    finally:
+        env.close()
+    return pd.DataFrame(rows)
+
+
+def summarise(d: pd.DataFrame) -> str:
+    g = d.groupby(["seed", "mode", "task"], sort=False)
+    t = pd.DataFrame({"goal %": 100 * g["goal"].mean(), "collision %": 100 * g["collision"].mean(),
+                      "speed m/s": g["mean_speed_mps"].mean(),
+                      "MP share %": 100 * g["mp_steps"].sum() / g["steps"].sum()}).round(1)
+    mean = d.groupby(["mode", "task"], sort=False)["goal"].mean().unstack("task") * 100
+    order = [EMPTY] + [c for c in mean.columns if c != EMPTY]
+    return (t.to_string() + "\n\ngoal % over all runs (each task " + f"{d.groupby(['seed', 'mode', 'task']).size().iloc[0]}"
+            + " episodes per run):\n" + mean[order].round(1).to_string())
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("runs", nargs="+", type=Path)
+    ap.add_argument("--episodes", type=int, default=50)
+    ap.add_argument("--out", type=Path)
+    args = ap.parse_args(argv)
+    for r in args.runs:
+        if not (r / "policy" / "policy.json").is_file():
+            raise SystemExit(f"{r}: no policy/ (a finished run keeps one)")
+    d = pd.concat([drive(r, args.episodes) for r in args.runs], ignore_index=True)
+    if args.out:
+        d.to_csv(args.out, index=False)
+    print(summarise(d))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
