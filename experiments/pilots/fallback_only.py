@@ -46,7 +46,7 @@ def drive(run: Path, episodes: int) -> pd.DataFrame:
     from hmp.experiments.policy import load_policy
     from hmp.experiments.profile import Profile
     from hmp.experiments.runner import _run_epoch
-    from hmp.paths import resolve_stored
+    from hmp.paths import repo_relative, resolve_stored
 
     cfg = json.loads((run / "config.json").read_text())
     if cfg["method"] != "mps":
@@ -75,7 +75,7 @@ def drive(run: Path, episodes: int) -> pd.DataFrame:
                     policy.agent.act = counting_act
                     row = _run_epoch(env, policy, probe_seed(k, ep), False, None, "mps", None)
                     policy.agent.act = act
-                    rows.append({"run": str(run), "seed": int(cfg["seed"]), "mode": mode, "task": task, "episode": ep,
+                    rows.append({"run": repo_relative(run), "seed": int(cfg["seed"]), "mode": mode, "task": task, "episode": ep,
                                  "goal": row["goal"], "collision": row["collision"], "steps": row["steps"],
                                  "mean_speed_mps": row["mean_speed_mps"], "mp_steps": mp_steps[0]})
     finally:
