@@ -113,7 +113,8 @@ def _pct(x: float) -> str:
     return "–" if np.isnan(x) else f"{100 * x:.0f}%"
 
 
-def to_markdown(t: pd.DataFrame, provenance: str = "") -> str:
+def to_markdown(t: pd.DataFrame, provenance: str = "", per_seed: pd.DataFrame | None = None) -> str:
+    """Table II as markdown; with ``per_seed`` (:func:`per_seed_rates`) also each seed's goal rate."""
     methods = [m for m in METHOD_ORDER if m in set(t["method"])] + sorted(set(t["method"]) - set(METHOD_ORDER))
 
     def cell(method, row, with_paper=True, fmt=_pct):
@@ -143,6 +144,11 @@ def to_markdown(t: pd.DataFrame, provenance: str = "") -> str:
                                                        for m in methods) + " |")
         lines.append("| Steps to the goal (0.1 s), goal episodes | " + " | ".join(
             cell(m, "goal_steps", False, lambda x: num(x, 0)) for m in methods) + " |")
+    if per_seed is not None and len(per_seed):
+        by = {m: g.sort_values("seed") for m, g in per_seed.groupby("method")}
+        lines.append("| Goal per seed (seed: rate) | " + " | ".join(
+            ", ".join(f"{int(r.seed)}: {100 * r.goal:.0f}%" for r in by[m].itertuples()) if m in by else "–"
+            for m in methods) + " |")
     refs = [m for m in methods if m in ("blind", "privileged")]
     if refs:
         lines += ["", "The reference columns are not learners; they drive the same evaluation epochs (seeds) and bracket "

@@ -223,7 +223,7 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
     only rebuilt the tables."""
     from hmp.analysis.drivers import driver_shares, drivers_markdown
     from hmp.analysis.durations import durations_markdown, run_durations
-    from hmp.analysis.table import find_runs, load_metrics, table2, to_markdown
+    from hmp.analysis.table import find_runs, load_metrics, per_seed_rates, table2, to_markdown
     from hmp.bench import machine_line
 
     out.mkdir(parents=True, exist_ok=True)
@@ -231,13 +231,15 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
     metrics = load_metrics(runs)
     t = table2(metrics)
     t.to_csv(out / "table2.csv", index=False)
+    per_seed = per_seed_rates(metrics)
+    per_seed.to_csv(out / "table2_seeds.csv", index=False)
     versions = sorted({json.loads((r / "config.json").read_text())["code_version"] for r in runs})
     where = repo_relative(runs_root)  # no path of this machine in files that may be committed
     made_by = f"`hmp reproduce --profile {profile}`" if elapsed_s is not None else f"`hmp table {where}`"
     prov = (f"Produced by {made_by} from {len(runs)} finished runs under `{where}`, code version(s) {', '.join(versions)}, "
             f"on {time.strftime('%Y-%m-%d')}; machine: {machine_line()}"
             + _sweep_note(elapsed_s, jobs, executor, ran, kept))
-    (out / "table2.md").write_text(to_markdown(t, prov))
+    (out / "table2.md").write_text(to_markdown(t, prov, per_seed))
     d = run_durations(runs)
     if not d.empty:
         d.to_csv(out / "durations.csv", index=False)

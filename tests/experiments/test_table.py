@@ -46,6 +46,9 @@ def test_rates_speed_and_goal_steps_per_seed_then_over_seeds():
     assert "Privileged yielding (reference) (1 seed)" in md.splitlines()[2]  # reference column last
     assert md.splitlines()[2].index("DDPG") < md.splitlines()[2].index("Privileged")
     assert "| Mean speed (m/s) | 3.00 [" in md and "| Steps to the goal (0.1 s), goal episodes | 460 [" in md
+    assert "Goal per seed" not in md
+    md = to_markdown(full, per_seed=rates)
+    assert "| Goal per seed (seed: rate) | 0: 75%, 1: 25% | 0: 100% |" in md
 
 
 def test_seeds_label_counts_one_seed_and_many():
