@@ -21,7 +21,8 @@ import pandas as pd
 from hmp.experiments.rundir import eval_episode_files
 from hmp.replay.episode import EpisodeRecord
 
-__all__ = ["driver_shares", "drivers_markdown", "figure_route_drivers", "zone_bounds", "zone_usage", "zone_usage_markdown"]
+__all__ = ["driver_shares", "drivers_markdown", "figure_route_drivers", "library_summary", "library_markdown",
+           "zone_bounds", "zone_usage", "zone_usage_markdown"]
 
 COLUMNS = ["method", "seed", "episode", "outcome", "steps", "fallback_steps", "vehicle_steps", "fallback_vehicle_steps",
            "last_driver"]
@@ -184,3 +185,39 @@ def figure_route_drivers(runs: list[Path], path: Path, max_runs: int = 5) -> Pat
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+LIBRARY_COLUMNS = ["seed", "n_mps", "max_mps", "full_at_epoch", "by_stage"]
+
+
+def library_summary(runs: list[Path]) -> pd.DataFrame:
+    """Per ``mps`` run with an ``mp_library.json``: its MPs, the cap (``max_mps``), the epoch at which the
+    library was full (NaN: never) and how many MPs each stage created, by kind (columns
+    :data:`LIBRARY_COLUMNS`; ``by_stage`` as ``"stage: n kind, ..."``)."""
+    rows = []
+    for r, cfg in _mp_runs(runs):
+        f = r / "mp_library.json"
+        if not f.is_file():
+            continue
+        desc = json.loads(f.read_text())
+        cap = int(cfg.get("agent_config", {}).get("manager", {}).get("max_mps", 0)) or None
+        added = [e for e in desc.get("events", []) if e.get("event") == "added"]
+        full = next((e["epoch"] for k, e in enumerate(added, 1) if cap is not None and k >= cap), np.nan)
+        counts: dict[tuple[str, str], int] = {}
+        for m in desc["mps"]:
+            key = (str(m.get("stage", "")), str(m.get("kind", "")))
+            counts[key] = counts.get(key, 0) + 1
+        by_stage = ", ".join(f"{st}: {n} {kind}" for (st, kind), n in counts.items())
+        rows.append({"seed": int(cfg["seed"]), "n_mps": len(desc["mps"]), "max_mps": cap, "full_at_epoch": full,
+                     "by_stage": by_stage})
+    return pd.DataFrame(rows, columns=LIBRARY_COLUMNS).sort_values("seed", ignore_index=True)
+
+
+def library_markdown(lib: pd.DataFrame) -> str:
+    lines = ["## The MP libraries at the end of each run (`mp_library.json`)", "",
+             "| seed | MPs | cap | library full at epoch | MPs created, by stage and kind |", "|---|---|---|---|---|"]
+    for r in lib.itertuples():
+        full = "never" if pd.isna(r.full_at_epoch) else f"{int(r.full_at_epoch)}"
+        cap = "–" if pd.isna(r.max_mps) else f"{int(r.max_mps)}"
+        lines.append(f"| {r.seed} | {r.n_mps} | {cap} | {full} | {r.by_stage} |")
+    return "\n".join(lines) + "\n"

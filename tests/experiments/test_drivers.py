@@ -64,3 +64,31 @@ def test_zone_usage_splits_each_zone_by_driver_and_names_an_mps_stage(tmp_path):
                    ("left_turn", "MP 3"): (2, 1.0), ("after_zones", "MP 3"): (1, 1.0)}
     md = zone_usage_markdown(z, {4: {0: {"kind": "chain", "stage": "stage1_lane_change"}}})
     assert "| 4 | lane_change | 3 | MP 0 (chain, stage1_lane_change) 67%, fallback 33% |" in md
+
+
+def test_library_summary_counts_mps_by_stage_and_finds_when_the_cap_was_reached(tmp_path):
+    from hmp.analysis.drivers import library_markdown, library_summary
+
+    def run(seed, cap, mps, added_epochs):
+        d = tmp_path / "mps" / f"seed{seed}"
+        d.mkdir(parents=True)
+        (d / "config.json").write_text(json.dumps({"method": "mps", "seed": seed,
+                                                   "agent_config": {"manager": {"max_mps": cap}}}))
+        (d / "mp_library.json").write_text(json.dumps({
+            "mps": [{"id": i, "stage": st, "kind": k} for i, (st, k) in enumerate(mps)],
+            "events": [{"event": "started", "epoch": 0}]
+                      + [{"event": "added", "mp": i, "epoch": e} for i, e in enumerate(added_epochs)]}))
+        return d
+
+    full = run(0, 3, [("s0", "chain"), ("s1", "novelty"), ("s1", "novelty")], [5, 40, 77])
+    room = run(1, 4, [("s0", "chain"), ("s2", "novelty")], [6, 90])
+    ddpg = tmp_path / "ddpg" / "seed0"
+    ddpg.mkdir(parents=True)
+    (ddpg / "config.json").write_text(json.dumps({"method": "ddpg", "seed": 0}))
+    lib = library_summary([room, ddpg, full]).set_index("seed")
+    assert list(lib.index) == [0, 1]  # MP runs only, by seed
+    assert lib.loc[0, "n_mps"] == 3 and lib.loc[0, "full_at_epoch"] == 77  # the third add fills a cap of 3
+    assert np.isnan(lib.loc[1, "full_at_epoch"]) and lib.loc[1, "max_mps"] == 4
+    assert lib.loc[0, "by_stage"] == "s0: 1 chain, s1: 2 novelty"
+    md = library_markdown(lib.reset_index())
+    assert "| 0 | 3 | 3 | 77 | s0: 1 chain, s1: 2 novelty |" in md and "| 1 | 2 | 4 | never |" in md
