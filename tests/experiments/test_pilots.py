@@ -33,3 +33,16 @@ def test_each_variant_builds_a_config(name):
 def test_a_misspelt_key_is_caught():
     with pytest.raises(ValueError, match="share_transition"):
         config_replace(HierarchicalConfig(), {"share_transition": False}, "variant")
+
+
+def test_fallback_only_masks_every_mp_of_a_committed_run():
+    spec = importlib.util.spec_from_file_location("fallback_only", PILOT.parent / "fallback_only.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    run = PILOT.parents[2] / "experiments" / "results" / "runs" / "mps" / "seed0"
+    d = mod.drive(run, episodes=1)
+    assert len(d) == 8 and set(d["mode"]) == {"as_trained", "fallback_only"}
+    assert (d[d["mode"] == "fallback_only"]["mp_steps"] == 0).all()
+    as_trained = d[d["mode"] == "as_trained"].set_index("task")
+    assert as_trained.loc["empty", "mp_steps"] > 0.9 * as_trained.loc["empty", "steps"]  # the chain drives the empty road
+    assert d["run"].iloc[0] == "experiments/results/runs/mps/seed0"  # no path of this machine
