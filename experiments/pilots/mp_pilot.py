@@ -48,6 +48,9 @@ VARIANTS: dict[str, dict] = {
     # positives grow it instead of starting another
     "own-data-rest-grow": {"share_transitions": False,
                            "manager": {"novelty_cooldown_episodes": 80, "grow_radius": 2.0}},
+    # ... with every layer learning every 4 env steps, as flat DDPG does (are the MPs under-trained?)
+    "own-data-rest-grow-4": {"share_transitions": False, "update_every_steps": 4,
+                             "manager": {"novelty_cooldown_episodes": 80, "grow_radius": 2.0}},
 }
 
 
