@@ -51,6 +51,10 @@ VARIANTS: dict[str, dict] = {
     # ... with every layer learning every 4 env steps, as flat DDPG does (are the MPs under-trained?)
     "own-data-rest-grow-4": {"share_transitions": False, "update_every_steps": 4,
                              "manager": {"novelty_cooldown_episodes": 80, "grow_radius": 2.0}},
+    # The small library, with MPs that learn from all the data: each MP's DDPG samples the fallback's
+    # memory of every step (is it the MPs' narrow data that makes them drive worse than the fallback?)
+    "rest-grow-all-data": {"mp_replay": "fallback",
+                           "manager": {"novelty_cooldown_episodes": 80, "grow_radius": 2.0}},
 }
 
 

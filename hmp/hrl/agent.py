@@ -16,7 +16,8 @@ Learning (:meth:`HierarchicalAgent.observe`), every env step:
 * intra-option DDPGs learn off-policy: the transition goes to the running MP's replay memory and (with
   ``share_transitions``) to that of every MP whose initiation set contains ``s``; each of at most
   ``max_mp_updates_per_step`` of them (running MP first) takes ``mp_updates_per_step`` DDPG steps once
-  its memory holds a batch. The intra-option reward is the env reward (eqs. 9-13); ``terminated`` is
+  its memory holds a batch (``mp_replay="fallback"``, an experiment: it samples the fallback's memory of
+  every step instead). The intra-option reward is the env reward (eqs. 9-13); ``terminated`` is
   the env's (collision, goal): an MP's value bootstraps through its termination set;
 * the DDQN takes ``ddqn_updates_per_step`` steps on SMDP transitions ``(s0, o, R, s', terminated, k,
   mask(s'))`` with ``R = sum_{i<k} gamma^i r_i``, one per finished MP run (eqs. 6-8; the target
@@ -79,6 +80,10 @@ class HierarchicalConfig:
     max_mp_updates_per_step: int = 2
     ddqn_updates_per_step: int = 1
     share_transitions: bool = True
+    # Where an MP's DDPG samples its batches: "own" (its replay memory: its executions, and with
+    # share_transitions every transition inside its set) or "fallback" (the fallback's memory of every
+    # step; an experiment: an MP then learns from as much data as the fallback does)
+    mp_replay: str = "own"
     interrupt_on_novel: bool = True
     # Learn every N env steps (all layers). Not in the paper. 8, not flat DDPG's 4: the MP agent trains
     # a fallback, MPs and a DDQN; at 4 its full run took 48 min against DDPG's 34 and the sweep 3.5 h,
@@ -91,6 +96,8 @@ class HierarchicalConfig:
             raise ValueError("HierarchicalConfig.fallback_update_mode must be 'always' or 'uncovered'")
         if self.update_every_steps < 1:
             raise ValueError("HierarchicalConfig.update_every_steps must be >= 1")
+        if self.mp_replay not in ("own", "fallback"):
+            raise ValueError("HierarchicalConfig.mp_replay must be 'own' or 'fallback'")
 
 
 class HierarchicalAgent(Agent):
@@ -285,9 +292,10 @@ class HierarchicalAgent(Agent):
         for j in receivers[: cfg.max_mp_updates_per_step] if learn_now else ():
             o = self.library[j]
             bs = o.policy.config.batch_size
-            if len(o.buffer) >= bs:
+            memory = mgr.fallback_buffer if cfg.mp_replay == "fallback" else o.buffer
+            if len(memory) >= bs:
                 for _ in range(cfg.mp_updates_per_step):
-                    o.policy.update(o.buffer.sample(bs))
+                    o.policy.update(memory.sample(bs))
         if learn_now and self.ddqn is not None and len(mgr.upper_buffer) >= max(self.ddqn.config.learning_starts, 1):
             for _ in range(cfg.ddqn_updates_per_step):
                 m = self.ddqn.update(mgr.upper_buffer.sample(self.ddqn.config.batch_size))

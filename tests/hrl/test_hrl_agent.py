@@ -1,6 +1,7 @@
 import numpy as np
+import pytest
 
-from hmp.hrl import FALLBACK, Agent, HierarchicalAgent, run_episode
+from hmp.hrl import FALLBACK, Agent, HierarchicalAgent, HierarchicalConfig, run_episode
 from hmp.hrl.quick import toy_config
 from hmp.options import PointMassRoadEnv
 
@@ -69,3 +70,38 @@ def test_same_seed_same_trajectory():
         return [run_episode(env, agent, seed=ep)["return"] for ep in range(5)]
 
     assert returns(3) == returns(3)
+
+
+def test_mp_replay_fallback_makes_the_mps_sample_the_fallbacks_memory(plain_agent_dir):
+    import dataclasses
+
+    def samples(mp_replay):
+        agent = HierarchicalAgent.load(plain_agent_dir)
+        agent.config = dataclasses.replace(agent.config, mp_replay=mp_replay)
+        counts = {"fallback": 0, "own": 0}
+
+        def counting(buf, key):
+            sample = buf.sample
+
+            def wrapped(n):
+                counts[key] += 1
+                return sample(n)
+            buf.sample = wrapped
+
+        counting(agent.manager.fallback_buffer, "fallback")
+        for o in agent.library:
+            counting(o.buffer, "own")
+        updates = sum(o.policy.n_updates for o in agent.library)
+        run_episode(PointMassRoadEnv(), agent, seed=3)
+        return counts, sum(o.policy.n_updates for o in agent.library) - updates
+
+    own, own_updates = samples("own")
+    fb, fb_updates = samples("fallback")
+    assert own["own"] == own_updates > 0  # each MP update draws one batch from the MP's memory
+    assert fb["own"] == 0 and fb_updates > 0  # ... or from the fallback's
+    assert fb["fallback"] >= fb_updates  # the fallback's own updates come on top
+
+
+def test_mp_replay_must_be_own_or_fallback():
+    with pytest.raises(ValueError, match="mp_replay"):
+        HierarchicalConfig(mp_replay="shared")
