@@ -22,7 +22,7 @@ from hmp.experiments.rundir import eval_episode_files
 from hmp.replay.episode import EpisodeRecord
 
 __all__ = ["driver_shares", "drivers_markdown", "figure_route_drivers", "library_summary", "library_markdown",
-           "zone_bounds", "zone_usage", "zone_usage_markdown"]
+           "mp_libraries", "zone_bounds", "zone_usage", "zone_usage_markdown"]
 
 COLUMNS = ["method", "seed", "episode", "outcome", "steps", "fallback_steps", "vehicle_steps", "fallback_vehicle_steps",
            "last_driver"]
@@ -190,16 +190,23 @@ def figure_route_drivers(runs: list[Path], path: Path, max_runs: int = 5) -> Pat
 LIBRARY_COLUMNS = ["seed", "n_mps", "max_mps", "full_at_epoch", "by_stage"]
 
 
-def library_summary(runs: list[Path]) -> pd.DataFrame:
-    """Per ``mps`` run with an ``mp_library.json``: its MPs, the cap (``max_mps``), the epoch at which the
-    library was full (NaN: never) and how many MPs each stage created, by kind (columns
-    :data:`LIBRARY_COLUMNS`; ``by_stage`` as ``"stage: n kind, ..."``)."""
-    rows = []
+def mp_libraries(runs: list[Path]) -> list[tuple[dict, dict]]:
+    """``(config, library description)`` of each ``mps`` run among ``runs`` that has an ``mp_library.json``
+    (the library without weights that a finished run writes)."""
+    out = []
     for r, cfg in _mp_runs(runs):
         f = r / "mp_library.json"
-        if not f.is_file():
-            continue
-        desc = json.loads(f.read_text())
+        if f.is_file():
+            out.append((cfg, json.loads(f.read_text())))
+    return out
+
+
+def library_summary(libraries: list[tuple[dict, dict]]) -> pd.DataFrame:
+    """Per run of ``libraries`` (:func:`mp_libraries`): its MPs, the cap (``max_mps``), the epoch at which
+    the library was full (NaN: never) and how many MPs each stage created, by kind (columns
+    :data:`LIBRARY_COLUMNS`; ``by_stage`` as ``"stage: n kind, ..."``)."""
+    rows = []
+    for cfg, desc in libraries:
         cap = int(cfg.get("agent_config", {}).get("manager", {}).get("max_mps", 0)) or None
         added = [e for e in desc.get("events", []) if e.get("event") == "added"]
         full = next((e["epoch"] for k, e in enumerate(added, 1) if cap is not None and k >= cap), np.nan)

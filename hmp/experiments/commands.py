@@ -263,20 +263,16 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
 def _write_zone_usage(runs, out: Path, prov: str) -> None:
     """zones.md/csv (which MP drove which share of each zone's steps in the recorded evaluation episodes,
     with each MP's creation stage from the run's ``mp_library.json``) and fig_route_mps.png."""
-    from hmp.analysis.drivers import (figure_route_drivers, library_markdown, library_summary, zone_usage,
-                                      zone_usage_markdown)
+    from hmp.analysis.drivers import (figure_route_drivers, library_markdown, library_summary, mp_libraries,
+                                      zone_usage, zone_usage_markdown)
 
     z = zone_usage(runs)
     if z.empty:
         return
-    library = {}
-    for r in runs:
-        cfg = json.loads((r / "config.json").read_text())
-        f = r / "mp_library.json"
-        if cfg["method"] == "mps" and f.is_file():
-            library[int(cfg["seed"])] = {int(m["id"]): m for m in json.loads(f.read_text())["mps"]}
+    libraries = mp_libraries(runs)
+    library = {int(cfg["seed"]): {int(m["id"]): m for m in desc["mps"]} for cfg, desc in libraries}
     z.to_csv(out / "zones.csv", index=False)
-    lib = library_summary(runs)
+    lib = library_summary(libraries)
     if not lib.empty:
         lib.to_csv(out / "libraries.csv", index=False)
     (out / "zones.md").write_text(zone_usage_markdown(z, library) + ("" if lib.empty else "\n" + library_markdown(lib))

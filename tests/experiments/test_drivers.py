@@ -67,7 +67,7 @@ def test_zone_usage_splits_each_zone_by_driver_and_names_an_mps_stage(tmp_path):
 
 
 def test_library_summary_counts_mps_by_stage_and_finds_when_the_cap_was_reached(tmp_path):
-    from hmp.analysis.drivers import library_markdown, library_summary
+    from hmp.analysis.drivers import library_markdown, library_summary, mp_libraries
 
     def run(seed, cap, mps, added_epochs):
         d = tmp_path / "mps" / f"seed{seed}"
@@ -85,7 +85,7 @@ def test_library_summary_counts_mps_by_stage_and_finds_when_the_cap_was_reached(
     ddpg = tmp_path / "ddpg" / "seed0"
     ddpg.mkdir(parents=True)
     (ddpg / "config.json").write_text(json.dumps({"method": "ddpg", "seed": 0}))
-    lib = library_summary([room, ddpg, full]).set_index("seed")
+    lib = library_summary(mp_libraries([room, ddpg, full])).set_index("seed")
     assert list(lib.index) == [0, 1]  # MP runs only, by seed
     assert lib.loc[0, "n_mps"] == 3 and lib.loc[0, "full_at_epoch"] == 77  # the third add fills a cap of 3
     assert np.isnan(lib.loc[1, "full_at_epoch"]) and lib.loc[1, "max_mps"] == 4
