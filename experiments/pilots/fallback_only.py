@@ -38,6 +38,21 @@ def _force_fallback(agent) -> None:
     lib.evaluate = no_mp
 
 
+def _count_mp_steps(agent) -> list[int]:
+    """Make ``agent.act`` count the steps an MP (not the fallback) drives; returns the counter (a list of
+    one int, reset by the caller)."""
+    counter = [0]
+    act = agent.act
+
+    def counting_act(obs, explore=False):
+        action = act(obs, explore)
+        counter[0] += int(agent.metrics()["current_mp"] != -1)
+        return action
+
+    agent.act = counting_act
+    return counter
+
+
 def drive(run: Path, episodes: int) -> pd.DataFrame:
     import torch
 
@@ -61,20 +76,12 @@ def drive(run: Path, episodes: int) -> pd.DataFrame:
             policy.set_stage("probe")
             if mode == "fallback_only":
                 _force_fallback(policy.agent)
+            mp_steps = _count_mp_steps(policy.agent)
             for k, task in enumerate(probe_tasks(names)):
                 env.unwrapped.set_stage({n: float(n == task) for n in names}, {n: 1.0 for n in names})
                 for ep in range(episodes):
-                    mp_steps = [0]
-                    act = policy.agent.act
-
-                    def counting_act(obs, explore=False, _act=act, _n=mp_steps):
-                        a = _act(obs, explore)
-                        _n[0] += int(policy.agent.metrics()["current_mp"] != -1)
-                        return a
-
-                    policy.agent.act = counting_act
+                    mp_steps[0] = 0
                     row = _run_epoch(env, policy, probe_seed(k, ep), False, None, "mps", None)
-                    policy.agent.act = act
                     rows.append({"run": repo_relative(run), "seed": int(cfg["seed"]), "mode": mode, "task": task, "episode": ep,
                                  "goal": row["goal"], "collision": row["collision"], "steps": row["steps"],
                                  "mean_speed_mps": row["mean_speed_mps"], "mp_steps": mp_steps[0]})
