@@ -77,7 +77,13 @@ def test_every_committed_finished_v1_run_commits_its_policy(done):
 
 @pytest.mark.parametrize("path", POLICIES, ids=lambda p: str(p.parent.parent.relative_to(REPO_ROOT)))
 def test_every_committed_policy_loads_and_replays_its_runs_evaluation(path, make_env):
-    """The policy drives the run's first recorded evaluation episode again: the same action at every step."""
+    """The policy acts as recorded in the run's first recorded evaluation episode, at every step.
+
+    The env is driven by the recorded actions, and the policy's action must match to 1e-3 (of the action
+    range [-1, 1]): the runs were recorded on an Intel Xeon, and torch's float32 kernels on another CPU
+    round differently (on an AMD EPYC, over the 10 learned policies' five recorded episodes each, by at
+    most 5.2e-5, with every MP choice the same), a difference that would compound if the policy's own
+    action drove the env. On the recording CPU the actions are equal."""
     from hmp.env import EnvConfig
     from hmp.experiments.policy import load_policy
     from hmp.experiments.profile import Profile
@@ -97,7 +103,8 @@ def test_every_committed_policy_loads_and_replays_its_runs_evaluation(path, make
         a = policy.act(obs)
         assert a.shape == (1,) and -1.0 <= a[0] <= 1.0
         if rec is not None:
-            assert np.array_equal(a.astype(np.float64), rec.actions[k]), (episodes[0].name, k)
+            assert np.abs(a.astype(np.float64) - rec.actions[k]).max() <= 1e-3, (episodes[0].name, k, a, rec.actions[k])
+            a = rec.actions[k].astype(np.float32)
         obs, _, term, trunc, _ = env.step(a)
         if term or trunc:
             break
