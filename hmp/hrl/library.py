@@ -23,7 +23,7 @@ import numpy as np
 import torch
 
 from hmp.config import config_from_dict, config_to_dict
-from hmp.options.classifier import ClassifierConfig, InitiationClassifier
+from hmp.options.classifier import ClassifierConfig, DecisionStack, InitiationClassifier
 from hmp.options.features import FeatureMap
 from hmp.options.option import CreationInfo, Option, OptionStats, Phase, TerminationKind
 from hmp.rl import DDPG, DDPGConfig, ReplayBuffer
@@ -41,6 +41,7 @@ class MPLibrary:
         self.classifier_config = classifier_config
         self.options: list[Option] = []
         self._index: dict[int, int] = {}  # option id -> library index
+        self._stack: DecisionStack | None = None  # all initiation sets at once (rebuilt when one changes)
 
     # ------------------------------------------------------------------ container
     def add(self, option: Option) -> int:
@@ -74,8 +75,10 @@ class MPLibrary:
         if not self.options:
             return np.zeros(0, dtype=bool)
         f = self.feature_map.one(state)
-        return np.fromiter((o.classifier.contains_features(f) for o in self.options), dtype=bool,
-                           count=len(self.options))
+        key = tuple(o.classifier.version for o in self.options)
+        if self._stack is None or self._stack.key != key:
+            self._stack = DecisionStack([o.classifier for o in self.options])
+        return self._stack.decisions(f) >= 0.0
 
     def terminal_from_inside(self, i: int, inside: np.ndarray) -> bool:
         """Whether the state whose membership vector is ``inside`` is in option ``i``'s termination set

@@ -23,6 +23,8 @@ A state is inside when the decision value is ``>= 0``. Non-finite states are out
 
 from __future__ import annotations
 
+import itertools
+import math
 import warnings
 from dataclasses import asdict, dataclass
 
@@ -30,7 +32,9 @@ import numpy as np
 
 from hmp.options.features import FeatureMap
 
-__all__ = ["ClassifierConfig", "InitiationClassifier"]
+__all__ = ["ClassifierConfig", "InitiationClassifier", "DecisionStack"]
+
+_VERSIONS = itertools.count(1)  # one counter for all classifiers: a version names one set, once
 
 
 @dataclass(frozen=True)
@@ -65,7 +69,8 @@ class InitiationClassifier:
         config: SVM settings.
         seed: seeds the subsampling of large sample sets.
 
-    Attributes: ``mode`` (``"empty" | "ball" | "svm"``), ``n_fit_samples``, ``n_fits``.
+    Attributes: ``mode`` (``"empty" | "ball" | "svm"``), ``n_fit_samples``, ``n_fits``, ``version``
+    (changes whenever the set does, unique over all classifiers: what :class:`DecisionStack` caches by).
     """
 
     def __init__(self, feature_map: FeatureMap, config: ClassifierConfig = ClassifierConfig(), seed: int = 0):
@@ -79,6 +84,7 @@ class InitiationClassifier:
         self._coef = np.zeros(0)  # dual coefficients (svm)
         self._offset = 0.0  # OneClassSVM offset_ (svm)
         self._threshold = 0.0  # calibrated decision threshold (<= 0) (svm)
+        self.version = next(_VERSIONS)
 
     # ------------------------------------------------------------------ fitting
     @property
@@ -124,6 +130,7 @@ class InitiationClassifier:
         dec = self._decision(feats)
         q = float(np.quantile(dec, 1.0 - cfg.coverage)) if cfg.coverage > 0 else 0.0
         self._threshold = min(0.0, q)
+        self.version = next(_VERSIONS)
         return True
 
     def _set_balls(self, centres: np.ndarray) -> None:
@@ -132,6 +139,7 @@ class InitiationClassifier:
         self._coef = np.zeros(0)
         self._offset = 0.0
         self._threshold = 0.0
+        self.version = next(_VERSIONS)
 
     # ------------------------------------------------------------------ evaluation
     def _decision(self, feats: np.ndarray) -> np.ndarray:
@@ -204,6 +212,7 @@ class InitiationClassifier:
         self._threshold = float(np.asarray(d["threshold"]).item())
         self.n_fit_samples = int(np.asarray(d["n_fit_samples"]).item())
         self.n_fits = int(np.asarray(d["n_fits"]).item())
+        self.version = next(_VERSIONS)
         if "rng_state" in d:
             import ast
 
@@ -214,3 +223,47 @@ class InitiationClassifier:
 
     def __repr__(self) -> str:
         return f"InitiationClassifier(mode={self.mode}, n_support={self.n_support}, n_fit={self.n_fit_samples})"
+
+
+class DecisionStack:
+    """The decision values of several classifiers at one feature vector, in one pass (the per-step path
+    of an MP library: 20 separate :meth:`InitiationClassifier.decision_one` calls cost ~0.3 ms a step).
+
+    The support vectors of all classifiers are stacked once; per step the squared distances and the RBF
+    terms are computed for all of them in one NumPy call each, and each classifier's value is then
+    reduced from its own slice with the same operations as :meth:`~InitiationClassifier.decision_one`
+    (tested equal). ``key`` is the classifiers' versions: rebuild the stack when it no longer matches.
+    """
+
+    def __init__(self, classifiers: list[InitiationClassifier]) -> None:
+        self.key = tuple(c.version for c in classifiers)
+        dim = classifiers[0].feature_map.dim if classifiers else 0
+        self._parts: list[tuple[str, int, int, np.ndarray, float, float, float]] = []
+        svs, gammas, start = [], [], 0
+        for c in classifiers:
+            n = c.n_support if c.mode != "empty" else 0
+            self._parts.append((c.mode, start, start + n, c._coef, c._offset, c._threshold,
+                                c.config.ball_radius**2))
+            if n:
+                svs.append(c._sv)
+                gammas.append(np.full(n, -c.config.gamma))
+            start += n
+        self._sv = np.concatenate(svs) if svs else np.zeros((0, dim))
+        self._neg_gamma = np.concatenate(gammas) if gammas else np.zeros(0)
+
+    def decisions(self, feats: np.ndarray) -> np.ndarray:
+        """``(n_classifiers,)`` decision values of one feature vector ``(F,)`` (``-inf`` outside/empty)."""
+        diff = self._sv - feats
+        d2 = np.einsum("ij,ij->i", diff, diff)
+        rbf = np.exp(self._neg_gamma * d2)
+        out = [-math.inf] * len(self._parts)
+        for k, (mode, a, b, coef, offset, threshold, r2) in enumerate(self._parts):
+            if mode == "svm":
+                val = float(rbf[a:b] @ coef) - offset - threshold
+            elif mode == "ball":
+                val = r2 - float(d2[a:b].min())
+            else:
+                continue
+            if math.isfinite(val):
+                out[k] = val
+        return np.array(out)

@@ -70,3 +70,19 @@ def test_agent_save_load_acts_identically(plain_agent_dir, tmp_path):
                 break
         assert a1.end_episode()["mps_used"] == a2.end_episode()["mps_used"]
     assert a2.manager.chain.complete and a2.ddqn.n_actions == len(a2.library)
+
+
+def test_library_membership_is_each_sets_own_and_follows_a_refit(plain_agent_dir):
+    """``inside`` (one pass over all initiation sets) equals asking each set, before and after a refit."""
+    lib = MPLibrary.load(plain_agent_dir / "library")
+    S = probe_states(60, seed=4)
+
+    def each(s):
+        return [o.classifier.contains(s) for o in lib]
+
+    assert all(lib.inside(s).tolist() == each(s) for s in S)
+    assert any(lib.inside(s).any() for s in S)
+    before = [lib.inside(s).tolist() for s in S]
+    lib[0].classifier.fit(probe_states(50, seed=9)[:25] + np.float32(40.0))  # moves set 0 elsewhere
+    after = [lib.inside(s).tolist() for s in S]
+    assert after == [each(s) for s in S] and after != before

@@ -4,6 +4,7 @@ import numpy as np
 from sklearn.svm import OneClassSVM
 
 from hmp.options import ClassifierConfig, FeatureConfig, FeatureMap, InitiationClassifier
+from hmp.options.classifier import DecisionStack
 
 FM = FeatureMap(FeatureConfig(names=("host_x", "host_y", "other_lon", "other_lat")))
 
@@ -108,3 +109,36 @@ def test_single_state_is_fast():
         c.contains(s)
     per_call_us = (time.perf_counter() - t0) / len(S) * 1e6
     assert per_call_us < 500  # ~10-20 us on an idle core; generous for a loaded CI machine
+
+
+def test_decision_stack_equals_each_classifiers_own_value_and_follows_refits():
+    """The library's one-pass path gives every classifier's decision_one value exactly (svm with its
+    own gamma, ball, empty; a non-finite state is -inf everywhere) and is rebuilt when a set changes."""
+    svm_a = InitiationClassifier(FM, ClassifierConfig(gamma=0.7))
+    svm_a.fit(road_states(300))
+    svm_b = InitiationClassifier(FM, ClassifierConfig(gamma=2.0, nu=0.3))
+    svm_b.fit(road_states(200, 30, 90, seed=3))
+    ball = InitiationClassifier(FM)
+    ball.fit(road_states(1, 10, 11))
+    empty = InitiationClassifier(FM)
+    classifiers = [svm_a, ball, empty, svm_b]
+    assert [c.mode for c in classifiers] == ["svm", "ball", "empty", "svm"]
+    stack = DecisionStack(classifiers)
+    Q = road_states(200, -20, 110, seed=7)
+    Q[5, 0] = np.nan
+    for q in Q:
+        f = FM.one(q)
+        expected = [c.decision_one(f) for c in classifiers]
+        assert stack.decisions(f).tolist() == expected
+    assert stack.decisions(FM.one(Q[5])).tolist() == [-np.inf] * 4
+    inside = [(stack.decisions(FM.one(q)) >= 0).tolist() for q in Q]
+    assert any(row[0] for row in inside) and any(row[3] for row in inside) and not any(row[2] for row in inside)
+
+    key = stack.key
+    empty.fit(road_states(100, 0, 20, seed=9))
+    refitted = DecisionStack(classifiers).key
+    assert refitted != key  # a refit changes the key, so the library rebuilds
+    assert not empty.fit(np.zeros((0, 8)))  # a refit on nothing keeps the set ...
+    assert DecisionStack(classifiers).key == refitted  # ... and the key
+    f = FM.one(road_states(1, 10, 11)[0])
+    assert DecisionStack(classifiers).decisions(f)[2] == empty.decision_one(f) >= 0
