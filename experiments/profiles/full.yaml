@@ -8,6 +8,8 @@ methods: [mps, ddpg, qlearning, blind, privileged]
 checkpoint_every: 50          # epochs; also at every stage end
 record_eval_episodes: 5       # the first N evaluation epochs are saved for replay, Fig. 6 and drivers.md
 probe_episodes: 50            # greedy probes of each task (empty road, each subtask alone) after each learning stage
+probe_episodes_by_method:     # Q-learning learns at the env's cost (0.15 ms a step), so 50 probes cost 17-19% of
+  qlearning: 15               # its run (v1 sweep, durations.md); 15, the first 15 of the 50 seeds, keep them < 10%
 record_probe_episodes: 1      # ... of which the first of each subtask probe after stage 3 and after the test is saved
 stages:
   - {name: stage0_empty, epochs: 400, learn: true, presence: {lane_change: 0.0, left_turn: 0.0, u_turn: 0.0}}

@@ -6,3 +6,4 @@ epoch_scale: 0.03             # 400 -> 12, 1000 -> 30, 200 -> 6 epochs
 checkpoint_every: 10
 record_eval_episodes: 1
 probe_episodes: 3             # probes per task at each learning stage's end (full: 50)
+probe_episodes_by_method: {}  # the same 3 for every method (full: 15 for Q-learning)

@@ -7,3 +7,4 @@ record_eval_episodes: 1
 max_steps: 200               # untrained agents time out: keep each epoch short
 probe_episodes: 0             # tests/experiments/test_probes.py switches them on
 record_probe_episodes: 0
+probe_episodes_by_method: {}

@@ -3,7 +3,8 @@
 A profile lists the env id (``env``, default ``hmp/Intersection-v1``), the stages (name, epochs, whether
 the agent learns, subtask presence), seeds, methods, checkpoint interval, how many evaluation episodes
 to record, and the stage-end probes (``probe_episodes`` per task, ``record_probe_episodes`` saved;
-``hmp.experiments.probes``). ``extends: full`` plus ``epoch_scale``
+``hmp.experiments.probes``; ``probe_episodes_by_method`` gives a method its own count, e.g. Q-learning,
+whose learning costs nothing beside the env, so that probes stay a small share of every run). ``extends: full`` plus ``epoch_scale``
 derives a shorter profile from the paper's schedule; ``max_steps`` overrides the 1000-step episode cap.
 ``agents`` changes a method's settings from hmp's defaults, e.g. ``agents: {mps: {update_every_steps:
 4}}`` (keys are the fields of ``HierarchicalConfig``, ``FlatDDPGConfig`` or ``TabularQConfig``; a nested
@@ -55,6 +56,12 @@ class Profile:
     probe_episodes: int = 0  # per probe task at the end of each learning stage (hmp.experiments.probes); 0: none
     record_probe_episodes: int = 0  # of each subtask probe after the last two learning stages, saved for replay
     keep_stage_checkpoints: bool = False  # keep the checkpoint of every stage end (pilots reload them)
+    probe_episodes_by_method: dict[str, int] = field(default_factory=dict)  # method -> its own probe_episodes
+
+    def probes_for(self, method: str) -> int:
+        """Probe episodes per task for ``method``: its entry in ``probe_episodes_by_method``, else
+        ``probe_episodes``."""
+        return int(self.probe_episodes_by_method.get(method, self.probe_episodes))
 
     @property
     def total_epochs(self) -> int:
@@ -87,11 +94,13 @@ class Profile:
                    record_eval_episodes=int(d["record_eval_episodes"]), max_steps=int(d["max_steps"]),
                    agents=dict(d.get("agents") or {}), env=str(d.get("env", V0_ENV)),
                    probe_episodes=int(d.get("probe_episodes", 0)), record_probe_episodes=int(d.get("record_probe_episodes", 0)),
-                   keep_stage_checkpoints=bool(d.get("keep_stage_checkpoints", False)))
+                   keep_stage_checkpoints=bool(d.get("keep_stage_checkpoints", False)),
+                   probe_episodes_by_method={str(m): int(n) for m, n in (d.get("probe_episodes_by_method") or {}).items()})
 
 
 _KEYS = {"extends", "seeds", "methods", "checkpoint_every", "record_eval_episodes", "stages", "epoch_scale",
-         "max_steps", "agents", "env", "probe_episodes", "record_probe_episodes", "keep_stage_checkpoints"}
+         "max_steps", "agents", "env", "probe_episodes", "record_probe_episodes", "keep_stage_checkpoints",
+         "probe_episodes_by_method"}
 
 
 def available_profiles() -> list[str]:
@@ -135,6 +144,13 @@ def load_profile(name_or_path: str) -> Profile:
         probes = {k: int(merged.get(k, 0)) for k in ("probe_episodes", "record_probe_episodes")}
         if min(probes.values()) < 0:
             raise ProfileError(f"{path}: probe_episodes and record_probe_episodes must be >= 0, got {probes}")
+        by_method = merged.get("probe_episodes_by_method") or {}
+        if not isinstance(by_method, dict) or set(by_method) - set(METHODS):
+            raise ProfileError(f"{path}: probe_episodes_by_method: expected a mapping of method -> episodes "
+                               f"with methods from {list(METHODS)}, got {by_method!r}")
+        probes["probe_episodes_by_method"] = {str(m): int(n) for m, n in by_method.items()}
+        if any(n < 0 for n in probes["probe_episodes_by_method"].values()):
+            raise ProfileError(f"{path}: probe_episodes_by_method: episodes must be >= 0, got {by_method!r}")
         return Profile(name=path.stem, stages=stages, seeds=int(merged["seeds"]), methods=methods,
                        checkpoint_every=int(merged["checkpoint_every"]),
                        record_eval_episodes=int(merged.get("record_eval_episodes", 0)),

@@ -129,7 +129,8 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
         writer = MetricsWriter(run_dir / "metrics.csv", metric_columns(env.subtask_names))
         truncate_metrics(run_dir / "timing.csv", start)
         timing = MetricsWriter(run_dir / "timing.csv", ["epoch", "wall_s"])  # kept apart: metrics stay deterministic
-        probing = profile.probe_episodes > 0 and not reference
+        n_probe = profile.probes_for(method)
+        probing = n_probe > 0 and not reference
         if probing:
             probes = MetricsWriter(run_dir / "probes.csv", probe_columns(env.subtask_names))
             probe_timing = MetricsWriter(run_dir / "probe_timing.csv", ["after_epoch", "after_stage", "episodes", "wall_s"])
@@ -161,7 +162,7 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
             last_of_stage = stage_epoch == stage.epochs - 1
             if probing and last_of_stage and stage.learn:
                 t_probe = time.perf_counter()
-                rows = run_probes(env, agent, _run_epoch, profile.probe_episodes, stage.name, epoch,
+                rows = run_probes(env, agent, _run_epoch, n_probe, stage.name, epoch,
                                   profile.record_probe_episodes if stage.name in recorded_stages else 0,
                                   run_dir / "episodes", _recorder, method)
                 for r in rows:

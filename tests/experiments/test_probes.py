@@ -105,3 +105,18 @@ def test_hmp_table_writes_retention_forgetting_and_reuse(tmp_path, profiles):
     assert "Goal, first 50 test epochs" in (tmp_path / "out" / "reuse.md").read_text()
     assert (tmp_path / "out" / "fig_retention.png").stat().st_size > 10_000
     assert "probe share" in (tmp_path / "out" / "durations.md").read_text()
+
+
+def test_a_method_can_have_its_own_probe_count(tmp_path, profiles):
+    """probe_episodes_by_method: Q-learning probes 1 episode per task where the profile says 2; the same
+    probe episodes (the first seeds of each task), and the run's learning is untouched."""
+    plain, probed = profiles
+    own = dataclasses.replace(probed, probe_episodes_by_method={"qlearning": 1})
+    assert own.probes_for("qlearning") == 1 and own.probes_for("mps") == 2
+    one = run_one("qlearning", 3, own, tmp_path / "one")
+    two = run_one("qlearning", 3, probed, tmp_path / "two")
+    assert (one / "metrics.csv").read_bytes() == (two / "metrics.csv").read_bytes()
+    a, b = pd.read_csv(one / "probes.csv"), pd.read_csv(two / "probes.csv")
+    assert a.groupby(["after_stage", "probe"]).size().eq(1).all() and b.groupby(["after_stage", "probe"]).size().eq(2).all()
+    pd.testing.assert_frame_equal(a.reset_index(drop=True), b[b["episode"] == 0].reset_index(drop=True))
+    assert json.loads((one / "config.json").read_text())["profile"]["probe_episodes_by_method"] == {"qlearning": 1}

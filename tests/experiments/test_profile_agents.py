@@ -77,3 +77,14 @@ def test_cli_reports_a_bad_agents_entry_without_a_traceback(tmp_path):
                        capture_output=True, text=True, timeout=120)
     assert r.returncode != 0 and "unknown key(s) ['max_mps']" in r.stderr and "Traceback" not in r.stderr
     assert not (tmp_path / "r").exists()
+
+
+def test_probe_episodes_by_method_is_validated_and_inherited(tmp_path):
+    p = load_profile(_write(tmp_path, "extends: tiny\nprobe_episodes: 4\nprobe_episodes_by_method: {qlearning: 1}\n"))
+    assert (p.probes_for("qlearning"), p.probes_for("ddpg"), p.probes_for("mps")) == (1, 4, 4)
+    child = load_profile(_write(tmp_path, f"extends: {tmp_path / 'p.yaml'}\nseeds: 1\n", "child.yaml"))
+    assert child.probe_episodes_by_method == {"qlearning": 1}
+    assert load_profile("tiny").probe_episodes_by_method == {}
+    for bad, match in [("{qlerning: 1}", "qlerning"), ("{qlearning: -1}", ">= 0"), ("[1, 2]", "mapping")]:
+        with pytest.raises(ProfileError, match=match):
+            load_profile(_write(tmp_path, f"extends: tiny\nprobe_episodes_by_method: {bad}\n", "bad.yaml"))
