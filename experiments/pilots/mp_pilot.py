@@ -55,6 +55,11 @@ VARIANTS: dict[str, dict] = {
     # memory of every step (is it the MPs' narrow data that makes them drive worse than the fallback?)
     "rest-grow-all-data": {"mp_replay": "fallback",
                            "manager": {"novelty_cooldown_episodes": 80, "grow_radius": 2.0}},
+    # The small library, with MPs whose actors ascend the fallback's critic (learned from every step, and
+    # trained on every learning step): is it the MPs' own critics, learned from narrow data, that make
+    # them drive worse than the fallback? (2026-12-17)
+    "rest-grow-shared-critic": {"mp_critic": "fallback", "fallback_update_mode": "always",
+                                "manager": {"novelty_cooldown_episodes": 80, "grow_radius": 2.0}},
 }
 
 

@@ -17,7 +17,8 @@ Learning (:meth:`HierarchicalAgent.observe`), every env step:
   ``share_transitions``) to that of every MP whose initiation set contains ``s``; each of at most
   ``max_mp_updates_per_step`` of them (running MP first) takes ``mp_updates_per_step`` DDPG steps once
   its memory holds a batch (``mp_replay="fallback"``, an experiment: it samples the fallback's memory of
-  every step instead). The intra-option reward is the env reward (eqs. 9-13); ``terminated`` is
+  every step instead; ``mp_critic="fallback"``, another: it takes policy steps only, ascending the
+  fallback's critic). The intra-option reward is the env reward (eqs. 9-13); ``terminated`` is
   the env's (collision, goal): an MP's value bootstraps through its termination set;
 * the DDQN takes ``ddqn_updates_per_step`` steps on SMDP transitions ``(s0, o, R, s', terminated, k,
   mask(s'))`` with ``R = sum_{i<k} gamma^i r_i``, one per finished MP run (eqs. 6-8; the target
@@ -84,6 +85,9 @@ class HierarchicalConfig:
     # share_transitions every transition inside its set) or "fallback" (the fallback's memory of every
     # step; an experiment: an MP then learns from as much data as the fallback does)
     mp_replay: str = "own"
+    # Which critic an MP's actor ascends: "own" (its DDPG's, learned from its memory) or "fallback" (an
+    # experiment: the fallback's critic, learned from every step; the MP then takes policy steps only)
+    mp_critic: str = "own"
     interrupt_on_novel: bool = True
     # Learn every N env steps (all layers). Not in the paper. 8, not flat DDPG's 4: the MP agent trains
     # a fallback, MPs and a DDQN; at 4 its full run took 48 min against DDPG's 34 and the sweep 3.5 h,
@@ -98,6 +102,8 @@ class HierarchicalConfig:
             raise ValueError("HierarchicalConfig.update_every_steps must be >= 1")
         if self.mp_replay not in ("own", "fallback"):
             raise ValueError("HierarchicalConfig.mp_replay must be 'own' or 'fallback'")
+        if self.mp_critic not in ("own", "fallback"):
+            raise ValueError("HierarchicalConfig.mp_critic must be 'own' or 'fallback'")
 
 
 class HierarchicalAgent(Agent):
@@ -295,7 +301,10 @@ class HierarchicalAgent(Agent):
             memory = mgr.fallback_buffer if cfg.mp_replay == "fallback" else o.buffer
             if len(memory) >= bs:
                 for _ in range(cfg.mp_updates_per_step):
-                    o.policy.update(memory.sample(bs))
+                    if cfg.mp_critic == "fallback":
+                        o.policy.update_actor_against(memory.sample(bs), fb)
+                    else:
+                        o.policy.update(memory.sample(bs))
         if learn_now and self.ddqn is not None and len(mgr.upper_buffer) >= max(self.ddqn.config.learning_starts, 1):
             for _ in range(cfg.ddqn_updates_per_step):
                 m = self.ddqn.update(mgr.upper_buffer.sample(self.ddqn.config.batch_size))

@@ -233,21 +233,8 @@ class DDPG:
             nn.utils.clip_grad_norm_(self.critic.parameters(), cfg.max_grad_norm)
         self.critic_optimizer.step()
 
-        # Actor: ascend Q(s, pi(s)) (eq. 4); the critic is frozen for this pass (no weight grads).
-        self.actor.train()
-        critic_params = self._critic_params
-        for p in critic_params:
-            p.requires_grad_(False)
-        try:
-            actor_loss = -self.critic(obs, self.actor(obs)).mean()
-            self.actor_optimizer.zero_grad(set_to_none=True)
-            actor_loss.backward()
-        finally:
-            for p in critic_params:
-                p.requires_grad_(True)
-        if cfg.max_grad_norm is not None:
-            nn.utils.clip_grad_norm_(self.actor.parameters(), cfg.max_grad_norm)
-        self.actor_optimizer.step()
+        # Actor: ascend Q(s, pi(s)) (eq. 4).
+        actor_loss = self._actor_step(obs, self.critic, self._critic_params, obs)
 
         self._soft_critic(cfg.tau)
         self._soft_actor(cfg.tau)
@@ -257,6 +244,36 @@ class DDPG:
             "actor_loss": actor_loss.item(),
             "q_mean": q.detach().mean().item(),
         }
+
+    def _actor_step(self, obs: torch.Tensor, critic: nn.Module, critic_params: list, critic_obs: torch.Tensor
+                    ) -> torch.Tensor:
+        """One policy-gradient step ascending ``critic(critic_obs, pi(obs))``; the critic is frozen for
+        this pass (no weight grads)."""
+        self.actor.train()
+        for p in critic_params:
+            p.requires_grad_(False)
+        try:
+            actor_loss = -critic(critic_obs, self.actor(obs)).mean()
+            self.actor_optimizer.zero_grad(set_to_none=True)
+            actor_loss.backward()
+        finally:
+            for p in critic_params:
+                p.requires_grad_(True)
+        if self.config.max_grad_norm is not None:
+            nn.utils.clip_grad_norm_(self.actor.parameters(), self.config.max_grad_norm)
+        self.actor_optimizer.step()
+        return actor_loss
+
+    def update_actor_against(self, batch: Batch | TensorBatch, other: DDPG) -> dict[str, float]:
+        """A policy step only (eq. 4), ascending ``other``'s critic instead of this learner's own, then the
+        soft update of this actor's target. An experiment of the MP agent (``mp_critic="fallback"``): an
+        MP's actor improves on the fallback's value of every step instead of a critic learned from the
+        MP's own, narrow data. ``other``'s networks are not changed."""
+        b = as_tensors(batch)
+        actor_loss = self._actor_step(self._scale(b.obs), other.critic, other._critic_params, other._scale(b.obs))
+        self._soft_actor(self.config.tau)
+        self.n_updates += 1
+        return {"actor_loss": actor_loss.item()}
 
     def train_from(self, buffer: ReplayBuffer, n_updates: int = 1) -> dict[str, float] | None:
         """``n_updates`` updates on batches of ``config.batch_size`` sampled from ``buffer`` (its RNG),

@@ -105,3 +105,23 @@ def test_mp_replay_fallback_makes_the_mps_sample_the_fallbacks_memory(plain_agen
 def test_mp_replay_must_be_own_or_fallback():
     with pytest.raises(ValueError, match="mp_replay"):
         HierarchicalConfig(mp_replay="shared")
+
+
+def test_mp_critic_fallback_trains_the_mp_actors_on_the_fallbacks_critic_only(plain_agent_dir):
+    import dataclasses
+
+    import torch
+
+    agent = HierarchicalAgent.load(plain_agent_dir)
+    agent.config = dataclasses.replace(agent.config, mp_critic="fallback")
+    critics = [[p.clone() for p in o.policy.critic.parameters()] for o in agent.library]
+    actors = [[p.clone() for p in o.policy.actor.parameters()] for o in agent.library]
+    updates = sum(o.policy.n_updates for o in agent.library)
+    run_episode(PointMassRoadEnv(), agent, seed=3)
+    assert sum(o.policy.n_updates for o in agent.library) > updates
+    for o, c, a in zip(agent.library, critics, actors):
+        assert all(torch.equal(x, y) for x, y in zip(c, o.policy.critic.parameters()))  # own critic idle
+    assert any(not all(torch.equal(x, y) for x, y in zip(a, o.policy.actor.parameters()))
+               for o, a in zip(agent.library, actors))
+    with pytest.raises(ValueError, match="mp_critic"):
+        HierarchicalConfig(mp_critic="shared")

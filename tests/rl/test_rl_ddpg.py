@@ -146,3 +146,23 @@ def test_seed_makes_networks_identical_and_leaves_global_rng():
         assert torch.equal(x, y)
     c = DDPG(3, 1, SMALL, seed=8)
     assert not torch.equal(next(a.actor.parameters()), next(c.actor.parameters()))
+
+
+def test_update_actor_against_ascends_the_other_learners_critic_and_changes_nothing_else():
+    """The MP experiment mp_critic="fallback": a policy step on another learner's critic. The actor goes
+    to that critic's best action; its own critic, the other learner's networks and their grads stay."""
+    mp = DDPG(3, 1, DDPGConfig(actor_hidden=(32, 32), critic_hidden=(8, 8), actor_lr=1e-3), seed=2)
+    other = DDPG(3, 1, DDPGConfig(actor_hidden=(8, 8), critic_hidden=(8, 8)), seed=5)
+    other.critic = _PeakedCritic()
+    other._critic_params = list(other.critic.parameters())
+    own_critic = [p.clone() for p in mp.critic.parameters()]
+    other_state = {k: v.clone() for k, v in other.actor.state_dict().items()}
+    actor_target = [p.clone() for p in mp.actor_target.parameters()]
+    batch = _filled_buffer().sample(64)
+    losses = [mp.update_actor_against(batch, other)["actor_loss"] for _ in range(300)]
+    assert losses[-1] < 0.05 * losses[0] and mp.n_updates == 300
+    np.testing.assert_allclose(mp.act_batch(batch.obs), 0.5, atol=0.05)
+    assert all(torch.equal(a, b) for a, b in zip(own_critic, mp.critic.parameters()))
+    assert all(torch.equal(v, other.actor.state_dict()[k]) for k, v in other_state.items())
+    assert all(p.requires_grad and p.grad is None for p in other.critic.parameters())
+    assert not all(torch.equal(a, b) for a, b in zip(actor_target, mp.actor_target.parameters()))
