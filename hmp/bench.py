@@ -386,3 +386,62 @@ def reset_soak(resets: int = 10_000, warmup: int = 500, steps_per_reset: int = 3
         env.close()
     return {"resets": resets, "warmup": warmup, "rss_before_mb": before, "rss_after_mb": after,
             "growth_mb": after - before, "seconds": seconds, "background": env.background, "same_traffic": same}
+
+
+def mp_membership(run: str | Path, episodes: int = 6, rounds: int = 3) -> dict:
+    """The MP library's per-step membership test (every initiation set at one state) in a finished MP
+    run's policy, over the states of ``episodes`` greedy episodes on the run's evaluation setting: one
+    :meth:`InitiationClassifier.decision_one` per MP against the library's one pass
+    (:class:`~hmp.options.classifier.DecisionStack`), ``rounds`` times each, alternating; whether they
+    agree on every state; and the whole acting step (policy + env) while collecting the states."""
+    import json
+
+    import numpy as np
+
+    from hmp.env import EnvConfig, IntersectionEnv
+    from hmp.experiments.policy import load_policy
+    from hmp.experiments.profile import Profile
+    from hmp.paths import resolve_stored
+
+    run = Path(run)
+    if not (run / "config.json").is_file():
+        raise ValueError(f"{run}: not a run directory (no config.json)")
+    cfg = json.loads((run / "config.json").read_text())
+    prof = Profile.from_dict(cfg["profile"])
+    env = IntersectionEnv(scenario=resolve_stored(cfg["scenario"]), presence=prof.stages[-1].presence,
+                          config=EnvConfig(max_steps=prof.max_steps))
+    try:
+        policy = load_policy(run / "policy", env)
+        lib = policy.library
+        if lib is None or not len(lib):
+            raise ValueError(f"{run}: not an MP run with a library")
+        states = []
+        t0 = time.perf_counter()
+        for ep in range(episodes):
+            obs, _ = env.reset(seed=10_000 + ep)
+            done = False
+            while not done:
+                states.append(np.asarray(obs, dtype=np.float64))
+                obs, _, term, trunc, _ = env.step(policy.act(obs))
+                done = term or trunc
+            policy.end_episode()
+        acting_s = time.perf_counter() - t0
+    finally:
+        env.close()
+
+    def each(s):
+        f = lib.feature_map.one(s)
+        return np.fromiter((o.classifier.decision_one(f) >= 0.0 for o in lib), dtype=bool, count=len(lib))
+
+    per_mp, stacked, same = [], [], True
+    for _ in range(rounds):
+        t = time.perf_counter()
+        a = [each(s) for s in states]
+        per_mp.append((time.perf_counter() - t) / len(states) * 1e6)
+        t = time.perf_counter()
+        b = [lib.inside(s) for s in states]
+        stacked.append((time.perf_counter() - t) / len(states) * 1e6)
+        same = same and all(np.array_equal(x, y) for x, y in zip(a, b))
+    return {"mps": len(lib), "support_vectors": int(sum(o.classifier.n_support for o in lib)),
+            "states": len(states), "per_mp_us": per_mp, "stacked_us": stacked, "same": same,
+            "acting_ms_per_step": 1e3 * acting_s / len(states)}

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 from typing import Optional
 
 import typer
@@ -173,6 +174,28 @@ def bench_calibrate(episodes: int = typer.Option(400, min=10, help="Episodes per
         typer.echo(f"  [{'ok' if passed else 'FAIL'}] {label}")
     typer.echo(f"machine: {machine_line()}")
     if not ok:
+        raise typer.Exit(1)
+
+
+@bench_app.command("membership")
+def bench_membership(run: Path = typer.Argument(..., help="A finished MP run with its policy/ (e.g. "
+                                                          "experiments/results/runs/mps/seed1)."),
+                     episodes: int = typer.Option(6, min=1, help="Greedy episodes whose states are timed."),
+                     rounds: int = typer.Option(3, min=1, help="Timings of each path, alternating.")):
+    """The MP library's per-step membership test: one decision per MP against the one-pass stack."""
+    from hmp.bench import machine_line, mp_membership
+
+    try:
+        r = mp_membership(run, episodes, rounds)
+    except _user_errors() as exc:
+        fail(str(exc))
+    fmt = lambda xs: ", ".join(f"{x:.0f}" for x in xs)  # noqa: E731
+    typer.echo(f"{r['mps']} MPs, {r['support_vectors']} support vectors, {r['states']} states: one decision per MP "
+               f"{fmt(r['per_mp_us'])} us/state; one pass {fmt(r['stacked_us'])} us/state; "
+               f"{'the same sets at every state' if r['same'] else 'DIFFERENT sets'}; acting step "
+               f"(policy + env) {r['acting_ms_per_step']:.2f} ms")
+    typer.echo(f"machine: {machine_line()}")
+    if not r["same"]:
         raise typer.Exit(1)
 
 

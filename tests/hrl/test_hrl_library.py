@@ -86,3 +86,21 @@ def test_library_membership_is_each_sets_own_and_follows_a_refit(plain_agent_dir
     lib[0].classifier.fit(probe_states(50, seed=9)[:25] + np.float32(40.0))  # moves set 0 elsewhere
     after = [lib.inside(s).tolist() for s in S]
     assert after == [each(s) for s in S] and after != before
+
+
+def test_bench_membership_times_both_paths_on_a_committed_run_and_refuses_other_runs(tmp_path):
+    from typer.testing import CliRunner
+
+    from cli_helpers import one_error_line
+    from hmp.bench import mp_membership
+    from hmp.cli import app
+    from hmp.paths import REPO_ROOT
+
+    runs = REPO_ROOT / "experiments" / "results" / "runs"
+    r = mp_membership(runs / "mps" / "seed1", episodes=1, rounds=1)
+    assert r["same"] and r["mps"] == 20 and r["states"] > 50
+    assert r["per_mp_us"][0] > 0 and r["stacked_us"][0] > 0 and r["acting_ms_per_step"] > 0
+    cli = CliRunner()
+    one_error_line(cli.invoke(app, ["bench", "membership", str(runs / "ddpg" / "seed1"), "--episodes", "1"]),
+                   "not an MP run")
+    one_error_line(cli.invoke(app, ["bench", "membership", str(tmp_path)]), "not a run directory")
