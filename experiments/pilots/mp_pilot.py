@@ -60,6 +60,11 @@ VARIANTS: dict[str, dict] = {
     # them drive worse than the fallback? (2026-12-17)
     "rest-grow-shared-critic": {"mp_critic": "fallback", "fallback_update_mode": "always",
                                 "manager": {"novelty_cooldown_episodes": 80, "grow_radius": 2.0}},
+    # ... learning every 4 env steps, flat DDPG's rate (the shared critic then learns as often as DDPG's)
+    "rest-grow-shared-critic-4": {"mp_critic": "fallback", "fallback_update_mode": "always", "update_every_steps": 4,
+                                  "manager": {"novelty_cooldown_episodes": 80, "grow_radius": 2.0}},
+    # ... and the shared critic alone, with hmp's default library (no rest, no growth): which of the two helps?
+    "shared-critic": {"mp_critic": "fallback", "fallback_update_mode": "always"},
 }
 
 
