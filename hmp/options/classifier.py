@@ -86,6 +86,12 @@ class InitiationClassifier:
         self._threshold = 0.0  # calibrated decision threshold (<= 0) (svm)
         self.version = next(_VERSIONS)
 
+    def __setstate__(self, state: dict) -> None:
+        """A copy or an unpickled classifier takes a version of this process's counter (another
+        process's versions could collide with this one's)."""
+        self.__dict__.update(state)
+        self.version = next(_VERSIONS)
+
     # ------------------------------------------------------------------ fitting
     @property
     def fitted(self) -> bool:

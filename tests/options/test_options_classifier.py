@@ -142,3 +142,15 @@ def test_decision_stack_equals_each_classifiers_own_value_and_follows_refits():
     assert DecisionStack(classifiers).key == refitted  # ... and the key
     f = FM.one(road_states(1, 10, 11)[0])
     assert DecisionStack(classifiers).decisions(f)[2] == empty.decision_one(f) >= 0
+
+
+def test_a_copied_or_unpickled_classifier_gets_a_fresh_version_and_the_same_set():
+    import copy
+    import pickle
+
+    c = InitiationClassifier(FM)
+    c.fit(road_states(200))
+    Q = road_states(50, -10, 60, seed=5)
+    for other in (copy.deepcopy(c), pickle.loads(pickle.dumps(c))):
+        assert other.version != c.version
+        np.testing.assert_array_equal(other.decision_function(Q), c.decision_function(Q))
