@@ -398,18 +398,13 @@ def mp_membership(run: str | Path, episodes: int = 6, rounds: int = 3) -> dict:
 
     import numpy as np
 
-    from hmp.env import EnvConfig, IntersectionEnv
     from hmp.experiments.policy import load_policy
-    from hmp.experiments.profile import Profile
-    from hmp.paths import resolve_stored
+    from hmp.experiments.rundir import eval_env
 
     run = Path(run)
     if not (run / "config.json").is_file():
         raise ValueError(f"{run}: not a run directory (no config.json)")
-    cfg = json.loads((run / "config.json").read_text())
-    prof = Profile.from_dict(cfg["profile"])
-    env = IntersectionEnv(scenario=resolve_stored(cfg["scenario"]), presence=prof.stages[-1].presence,
-                          config=EnvConfig(max_steps=prof.max_steps))
+    env = eval_env(json.loads((run / "config.json").read_text()))
     try:
         policy = load_policy(run / "policy", env)
         lib = policy.library

@@ -61,12 +61,10 @@ def evaluate_run(run_dir: str | Path, density: str, episodes: int | None = None,
 
     torch.set_num_threads(1)
     from hmp.bench import machine_line
-    from hmp.env import EnvConfig, IntersectionEnv
-    from hmp.paths import resolve_stored
 
     from .policy import POLICY_DIR, export_run, load_policy, verify
     from .profile import Profile
-    from .rundir import code_version
+    from .rundir import code_version, eval_env
     from .runner import _recorder, _run_epoch, epoch_seed
 
     run_dir = Path(run_dir)
@@ -84,8 +82,7 @@ def evaluate_run(run_dir: str | Path, density: str, episodes: int | None = None,
     out = result_path(run_dir, density)
     if out.exists() and not force:
         raise RunDirError(f"{out}: exists; use --force to evaluate again")
-    env = IntersectionEnv(scenario=resolve_stored(cfg["scenario"]), presence=stage.presence,
-                          config=EnvConfig(max_steps=prof.max_steps), background=density)
+    env = eval_env(cfg, background=density)
     try:
         if not (run_dir / POLICY_DIR / "policy.json").is_file():
             export_run(run_dir)

@@ -39,6 +39,19 @@ def eval_episode_files(run_dir: Path) -> list[Path]:
     return sorted(Path(run_dir, "episodes").glob("*_seed*_epoch*.npz"))
 
 
+def eval_env(cfg: dict, background: str | None = None):
+    """The env of a run's evaluation stage, from its ``config.json`` (``cfg``): its scenario, the last
+    stage's presence and the profile's episode cap; ``background``: SUMO's own traffic, if any."""
+    from hmp.env import EnvConfig, IntersectionEnv
+    from hmp.paths import resolve_stored
+
+    from .profile import Profile
+
+    prof = Profile.from_dict(cfg["profile"])
+    return IntersectionEnv(scenario=resolve_stored(cfg["scenario"]), presence=prof.stages[-1].presence,
+                           config=EnvConfig(max_steps=prof.max_steps), background=background)
+
+
 def code_version() -> str:
     root = Path(__file__).resolve().parents[2]
     try:
