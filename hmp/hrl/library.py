@@ -84,14 +84,12 @@ class MPLibrary:
         """Whether the state whose membership vector is ``inside`` is in option ``i``'s termination set
         (the goal excluded: that is an event, not a state test)."""
         o = self.options[i]
+        in_parent = False
         if o.termination is TerminationKind.PARENT:
             j = self._index.get(o.parent.id)
-            return bool(inside[j]) if j is not None else False
-        if o.termination is TerminationKind.COVERED:
-            return bool(inside.any() and (inside.sum() - int(inside[i])) > 0)
-        if o.termination is TerminationKind.SITUATION:
-            return bool(not inside[i] and inside.any())
-        return False
+            in_parent = j is not None and bool(inside[j])
+        in_others = bool(inside.sum() - int(inside[i]) > 0)
+        return bool(o.termination.ends(bool(inside[i]), in_parent, in_others))
 
     def evaluate(self, state: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
         """``(inside, available, covered)`` for one state: membership per option, the mask of options

@@ -258,21 +258,19 @@ class SkillChain:
         """``(T,)`` bool: states in ``option``'s termination set (the goal is handled by the caller)."""
         if matrix is None:
             matrix = initiation_matrix(options, states)
-        if option.termination is TerminationKind.GOAL:
-            return np.zeros(len(states), dtype=bool)
-        if option.termination is TerminationKind.PARENT:
-            idx = [j for j, o in enumerate(options) if o is option.parent]
-            if not idx:  # parent not executable (should not happen): its set is empty
-                return np.zeros(len(states), dtype=bool)
-            return matrix[:, idx[0]].copy()
+        none = np.zeros(len(states), dtype=bool)
+        parent = [j for j, o in enumerate(options) if option.parent is not None and o is option.parent]
+        in_parent = matrix[:, parent[0]].copy() if parent else none  # a parent not executable: empty set
         others = [j for j, o in enumerate(options) if o is not option]
-        in_others = matrix[:, others].any(axis=1) if others else np.zeros(len(states), dtype=bool)
-        if option.termination is TerminationKind.SITUATION and option.executable:
-            own = [j for j, o in enumerate(options) if o is option]
-            if own:
-                return in_others & ~matrix[:, own[0]]
-            return in_others & ~option.classifier.predict(states)
-        return in_others
+        in_others = matrix[:, others].any(axis=1) if others else none
+        own = [j for j, o in enumerate(options) if o is option]
+        if own:
+            in_own = matrix[:, own[0]]
+        elif option.termination is TerminationKind.SITUATION and option.executable:
+            in_own = option.classifier.predict(states)
+        else:
+            in_own = none
+        return option.termination.ends(in_own, in_parent, in_others)
 
     def gather(self, traj: Trajectory, options: Sequence[Option]) -> dict:
         """Label ``traj`` for the gathering option; store its samples and positive transitions.

@@ -50,6 +50,21 @@ class TerminationKind(str, Enum):
     COVERED = "covered"
     SITUATION = "situation"
 
+    def ends(self, in_own, in_parent, in_others):
+        """The termination rule, the one place it is written (the goal excluded: an event, not a state).
+
+        Arguments are membership of the state(s): in the option's own initiation set, in its parent's,
+        and in any *other* executable option's; bools or equal-shape bool arrays (one per state). Returns
+        whether each state is in ``beta`` (module docstring).
+        """
+        if self is TerminationKind.PARENT:
+            return in_parent
+        if self is TerminationKind.COVERED:
+            return in_others
+        if self is TerminationKind.SITUATION:
+            return in_others & ~in_own if isinstance(in_others, np.ndarray) else in_others and not in_own
+        return np.zeros_like(in_others) if isinstance(in_others, np.ndarray) else False
+
 
 @dataclass(frozen=True)
 class CreationInfo:
@@ -182,13 +197,12 @@ class Option:
         """``s in beta``: the goal, or the parent's / another executable option's initiation set."""
         if goal:
             return True
-        if self.termination is TerminationKind.PARENT:
-            return self.parent.initiation(state)
-        if self.termination is TerminationKind.COVERED:
-            return any(o is not self and o.initiation(state) for o in others)
-        if self.termination is TerminationKind.SITUATION:
-            return not self.initiation(state) and any(o is not self and o.initiation(state) for o in others)
-        return False
+        kind = self.termination
+        in_parent = kind is TerminationKind.PARENT and bool(self.parent.initiation(state))
+        in_own = kind is TerminationKind.SITUATION and bool(self.initiation(state))
+        in_others = kind in (TerminationKind.COVERED, TerminationKind.SITUATION) and any(
+            o is not self and o.initiation(state) for o in others)
+        return bool(kind.ends(in_own, in_parent, in_others))
 
     def can_start(self, state: np.ndarray, others: Sequence[Option] = ()) -> bool:
         """Available in ``s``: ``s in I`` and ``s not in beta`` (an option never starts where it ends)."""
