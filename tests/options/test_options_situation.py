@@ -45,3 +45,19 @@ def test_stage_end_checkpoints_marked_keep_survive_pruning(tmp_path):
     ck.save(500, save, {})
     assert sorted(p.name for p in ck.dir.glob("ckpt-*")) == ["ckpt-000400", "ckpt-000500"]
     assert ck.latest().name == "ckpt-000500"
+
+
+def test_the_termination_rule_is_one_truth_table_for_states_and_batches():
+    """``TerminationKind.ends`` over every (own, parent, others) membership, as bools and as one batch."""
+    rows = [(o, p, x) for o in (False, True) for p in (False, True) for x in (False, True)]
+    expected = {
+        TerminationKind.GOAL: lambda o, p, x: False,  # only the goal event ends it
+        TerminationKind.PARENT: lambda o, p, x: p,
+        TerminationKind.COVERED: lambda o, p, x: x,
+        TerminationKind.SITUATION: lambda o, p, x: x and not o,
+    }
+    own, parent, others = (np.array(c) for c in zip(*rows))
+    for kind, rule in expected.items():
+        want = [rule(*r) for r in rows]
+        assert [bool(kind.ends(*r)) for r in rows] == want, kind
+        assert kind.ends(own, parent, others).tolist() == want, kind
