@@ -65,6 +65,14 @@ VARIANTS: dict[str, dict] = {
                                   "manager": {"novelty_cooldown_episodes": 80, "grow_radius": 2.0}},
     # ... and the shared critic alone, with hmp's default library (no rest, no growth): which of the two helps?
     "shared-critic": {"mp_critic": "fallback", "fallback_update_mode": "always"},
+    # The best so far (rest-grow-shared-critic-4), and a running MP hands over when it leaves its own
+    # initiation set for a state another MP covers: in its pilots (seeds 0-1) the MPs drove the left-turn
+    # probe worse than their own fallback (70% against 100%; fallback_only.py, probe seeds), and an MP
+    # whose termination set is not reached drives on through situations other MPs were made for
+    # (2026-12-17)
+    "rsc4-handover": {"mp_critic": "fallback", "fallback_update_mode": "always", "update_every_steps": 4,
+                      "interrupt_outside_own": True,
+                      "manager": {"novelty_cooldown_episodes": 80, "grow_radius": 2.0}},
 }
 
 

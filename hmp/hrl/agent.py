@@ -5,7 +5,10 @@ layer picks one among the MPs *available* in the state (``s in I`` and ``s not i
 are masked out of the DDQN's argmax). When no MP is available the manager's *fallback* (the global
 DDPG) drives until one is. An MP runs until its termination set, its timeout, the goal or the
 episode's end; with ``interrupt_on_novel`` also when the state becomes uncovered (a new situation:
-the fallback, which learns from every step, takes over and the MP manager sees the novelty).
+the fallback, which learns from every step, takes over and the MP manager sees the novelty); with
+``interrupt_outside_own`` (an experiment, off by default) also when it has left its own initiation set
+for a state that another MP covers (a hand-over: the DDQN chooses again there, so an MP learned for one
+situation does not drive on through another's).
 
 Learning (:meth:`HierarchicalAgent.observe`), every env step:
 
@@ -89,6 +92,7 @@ class HierarchicalConfig:
     # experiment: the fallback's critic, learned from every step; the MP then takes policy steps only)
     mp_critic: str = "own"
     interrupt_on_novel: bool = True
+    interrupt_outside_own: bool = False  # module docstring ("hand-over"); an experiment of issue 12
     # Learn every N env steps (all layers). Not in the paper. 8, not flat DDPG's 4: the MP agent trains
     # a fallback, MPs and a DDQN; at 4 its full run took 48 min against DDPG's 34 and the sweep 3.5 h,
     # at 8 27 min and 2.6 h, with the evaluation goal 78% -> 75% over 5 seeds (experiments/results/).
@@ -246,6 +250,8 @@ class HierarchicalAgent(Agent):
             return "timeout"
         if self.config.interrupt_on_novel and not covered:
             return "novel"
+        if self.config.interrupt_outside_own and covered and not inside[self._cur]:
+            return "handover"
         return None
 
     def _advance_unobserved(self, obs: np.ndarray) -> None:
@@ -343,9 +349,9 @@ class HierarchicalAgent(Agent):
         elif reason == "timeout" or (reason == "episode_end" and terminated and not goal):
             success = False
             self._ep["timeouts"] += int(reason == "timeout")
-        else:  # truncated episode, or interrupted by a novel state: no label
+        else:  # truncated episode, or interrupted (a novel state, a hand-over): no label
             success = None
-            self._ep["interrupts"] += int(reason == "novel")
+            self._ep["interrupts"] += int(reason in ("novel", "handover"))
         if success is not None:
             self.manager.record_execution(option, np.asarray(self._exec_states), success, self.epoch, self.step)
 

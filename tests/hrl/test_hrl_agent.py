@@ -1,3 +1,5 @@
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -125,3 +127,22 @@ def test_mp_critic_fallback_trains_the_mp_actors_on_the_fallbacks_critic_only(pl
                for o, a in zip(agent.library, actors))
     with pytest.raises(ValueError, match="mp_critic"):
         HierarchicalConfig(mp_critic="shared")
+
+
+def test_interrupt_outside_own_hands_over_only_where_another_mp_covers(plain_agent_dir):
+    agent = HierarchicalAgent.load(plain_agent_dir)
+    n = len(agent.library)
+    assert n >= 2 and agent.library[0].termination.value == "goal"  # MP 0 ends only at the goal
+    agent._cur, agent._k = 0, 0
+    s = np.zeros(agent.obs_dim, dtype=np.float32)
+
+    def reason(own: bool, other: bool, handover: bool):
+        inside = np.array([own, other] + [False] * (n - 2))
+        agent._evaluate = lambda obs: (inside, inside.copy(), bool(inside.any()))
+        agent.config = dataclasses.replace(agent.config, interrupt_outside_own=handover)
+        return agent._end_reason(s, goal=False, done=False)
+
+    assert reason(own=False, other=True, handover=True) == "handover"  # left its set, another MP is there
+    assert reason(own=False, other=True, handover=False) is None  # off: it drives on (the default)
+    assert reason(own=True, other=True, handover=True) is None  # still inside its own set
+    assert reason(own=False, other=False, handover=True) == "novel"  # nobody covers it: the fallback's
