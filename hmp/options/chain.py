@@ -259,7 +259,7 @@ class SkillChain:
         if matrix is None:
             matrix = initiation_matrix(options, states)
         none = np.zeros(len(states), dtype=bool)
-        parent = [j for j, o in enumerate(options) if option.parent is not None and o is option.parent]
+        parent = [j for j, o in enumerate(options) if o is option.parent]
         in_parent = matrix[:, parent[0]].copy() if parent else none  # a parent not executable: empty set
         others = [j for j, o in enumerate(options) if o is not option]
         in_others = matrix[:, others].any(axis=1) if others else none

@@ -62,8 +62,8 @@ class TerminationKind(str, Enum):
         if self is TerminationKind.COVERED:
             return in_others
         if self is TerminationKind.SITUATION:
-            return in_others & ~in_own if isinstance(in_others, np.ndarray) else in_others and not in_own
-        return np.zeros_like(in_others) if isinstance(in_others, np.ndarray) else False
+            return np.logical_and(in_others, np.logical_not(in_own))
+        return np.zeros_like(in_others)
 
 
 @dataclass(frozen=True)
