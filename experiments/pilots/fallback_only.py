@@ -57,17 +57,15 @@ def drive(run: Path, episodes: int) -> pd.DataFrame:
     import torch
 
     torch.set_num_threads(1)
-    from hmp.env import EnvConfig, IntersectionEnv
     from hmp.experiments.policy import load_policy
-    from hmp.experiments.profile import Profile
+    from hmp.experiments.rundir import eval_env
     from hmp.experiments.runner import _run_epoch
-    from hmp.paths import repo_relative, resolve_stored
+    from hmp.paths import repo_relative
 
     cfg = json.loads((run / "config.json").read_text())
     if cfg["method"] != "mps":
         raise SystemExit(f"{run}: an MP run is needed, this one is {cfg['method']}")
-    prof = Profile.from_dict(cfg["profile"])
-    env = IntersectionEnv(scenario=resolve_stored(cfg["scenario"]), config=EnvConfig(max_steps=prof.max_steps))
+    env = eval_env(cfg)  # the run's scenario and episode cap; each probe task sets its own presence below
     rows = []
     try:
         names = list(env.unwrapped.subtask_names)
