@@ -21,7 +21,8 @@ Learning (:meth:`HierarchicalAgent.observe`), every env step:
   ``max_mp_updates_per_step`` of them (running MP first) takes ``mp_updates_per_step`` DDPG steps once
   its memory holds a batch (``mp_replay="fallback"``, an experiment: it samples the fallback's memory of
   every step instead; ``mp_critic="fallback"``, another: it takes policy steps only, ascending the
-  fallback's critic). The intra-option reward is the env reward (eqs. 9-13); ``terminated`` is
+  fallback's critic; ``mp_learning``, another: an MP learns only during the stage it was created in, or
+  only until its initiation period ends, and is frozen after). The intra-option reward is the env reward (eqs. 9-13); ``terminated`` is
   the env's (collision, goal): an MP's value bootstraps through its termination set;
 * the DDQN takes ``ddqn_updates_per_step`` steps on SMDP transitions ``(s0, o, R, s', terminated, k,
   mask(s'))`` with ``R = sum_{i<k} gamma^i r_i``, one per finished MP run (eqs. 6-8; the target
@@ -91,6 +92,11 @@ class HierarchicalConfig:
     # Which critic an MP's actor ascends: "own" (its DDPG's, learned from its memory) or "fallback" (an
     # experiment: the fallback's critic, learned from every step; the MP then takes policy steps only)
     mp_critic: str = "own"
+    # When an MP's policy learns: "always" (every step it receives), "own_stage" (only during the experiment
+    # stage it was created in; it is frozen after) or "until_trained" (only until its initiation period
+    # ends, Phase.TRAINED, as deep skill chaining freezes the classifier). An experiment of issue 12 (does
+    # freezing keep what an MP learned for its situation through the test stage?)
+    mp_learning: str = "always"
     interrupt_on_novel: bool = True
     interrupt_outside_own: bool = False  # module docstring ("hand-over"); an experiment of issue 12
     # Learn every N env steps (all layers). Not in the paper. 8, not flat DDPG's 4: the MP agent trains
@@ -108,6 +114,8 @@ class HierarchicalConfig:
             raise ValueError("HierarchicalConfig.mp_replay must be 'own' or 'fallback'")
         if self.mp_critic not in ("own", "fallback"):
             raise ValueError("HierarchicalConfig.mp_critic must be 'own' or 'fallback'")
+        if self.mp_learning not in ("always", "own_stage", "until_trained"):
+            raise ValueError("HierarchicalConfig.mp_learning must be 'always', 'own_stage' or 'until_trained'")
 
 
 class HierarchicalAgent(Agent):
@@ -301,7 +309,8 @@ class HierarchicalAgent(Agent):
             for _ in range(cfg.fallback_updates_per_step):
                 m = fb.update(mgr.fallback_buffer.sample(fb.config.batch_size))
                 metrics.update({f"fallback_{k}": v for k, v in m.items()})  # critic_loss, actor_loss, q_mean
-        for j in receivers[: cfg.max_mp_updates_per_step] if learn_now else ():
+        learners = [j for j in receivers if self._mp_learns(self.library[j])] if learn_now else []
+        for j in learners[: cfg.max_mp_updates_per_step]:
             o = self.library[j]
             bs = o.policy.config.batch_size
             memory = mgr.fallback_buffer if cfg.mp_replay == "fallback" else o.buffer
@@ -332,6 +341,15 @@ class HierarchicalAgent(Agent):
             self._rec.truncated = truncated and not terminated
             self._finish_episode()
         return metrics
+
+    def _mp_learns(self, option) -> bool:
+        """Whether ``option``'s policy takes gradient steps now (``HierarchicalConfig.mp_learning``)."""
+        rule = self.config.mp_learning
+        if rule == "own_stage":
+            return option.created.stage == self.manager.stage
+        if rule == "until_trained":
+            return option.phase is not Phase.TRAINED
+        return True
 
     def _close_option(self, next_obs, terminated: bool, truncated: bool, goal: bool, reason: str) -> None:
         idx = self._cur

@@ -129,6 +129,33 @@ def test_mp_critic_fallback_trains_the_mp_actors_on_the_fallbacks_critic_only(pl
         HierarchicalConfig(mp_critic="shared")
 
 
+def test_mp_learning_freezes_mps_outside_their_own_stage_or_once_trained(plain_agent_dir):
+    from hmp.options.option import Phase
+
+    def updated(rule, stage=None, trained=()):
+        """Which MPs' policies took gradient steps in one learning episode under ``rule``."""
+        agent = HierarchicalAgent.load(plain_agent_dir)
+        agent.config = dataclasses.replace(agent.config, mp_learning=rule)
+        for j, o in enumerate(agent.library):
+            o.created = dataclasses.replace(o.created, stage=f"stage{j}")
+            o.phase = Phase.TRAINED if j in trained else Phase.TRAINING
+        if stage is not None:
+            agent.set_stage(stage)
+        before = [o.policy.n_updates for o in agent.library]
+        run_episode(PointMassRoadEnv(), agent, seed=3)
+        return {j for j, (o, n) in enumerate(zip(agent.library, before)) if o.policy.n_updates > n}
+
+    always = updated("always", stage="elsewhere")
+    assert len(always) >= 2  # the episode trains more than one MP when nothing is frozen
+    j = min(always)
+    assert updated("own_stage", stage="elsewhere") == set()  # no MP was created in this stage
+    assert updated("own_stage", stage=f"stage{j}") == {j}  # only the one made in it learns
+    frozen = updated("until_trained", trained=always - {j})
+    assert j in frozen and not frozen & (always - {j})  # TRAINED MPs are frozen, the TRAINING one learns
+    with pytest.raises(ValueError, match="mp_learning"):
+        HierarchicalConfig(mp_learning="sometimes")
+
+
 def test_interrupt_outside_own_hands_over_only_where_another_mp_covers(plain_agent_dir):
     agent = HierarchicalAgent.load(plain_agent_dir)
     n = len(agent.library)
