@@ -73,6 +73,13 @@ VARIANTS: dict[str, dict] = {
     "rsc4-handover": {"mp_critic": "fallback", "fallback_update_mode": "always", "update_every_steps": 4,
                       "interrupt_outside_own": True,
                       "manager": {"novelty_cooldown_episodes": 80, "grow_radius": 2.0}},
+    # The best so far, and an MP's policy learns only in the stage it was created in, frozen after: with the
+    # MPs' policies frozen, erasure_pilot.py's rerun of the test stage kept the left turn and the U-turn at
+    # 100% where the run lost 33-43 points; here they freeze at their stage's end, not at the test's start,
+    # so the later subtasks' stages cannot erode them either (2026-12-17)
+    "rsc4-own-stage": {"mp_critic": "fallback", "fallback_update_mode": "always", "update_every_steps": 4,
+                       "mp_learning": "own_stage",
+                       "manager": {"novelty_cooldown_episodes": 80, "grow_radius": 2.0}},
 }
 
 
