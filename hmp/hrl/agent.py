@@ -22,8 +22,9 @@ Learning (:meth:`HierarchicalAgent.observe`), every env step:
   its memory holds a batch (``mp_replay="fallback"``, an experiment: it samples the fallback's memory of
   every step instead; ``mp_critic="fallback"``, another: it takes policy steps only, ascending the
   fallback's critic; ``mp_learning``, another: an MP learns only during the stage it was created in, or
-  only until its initiation period ends, and is frozen after). The intra-option reward is the env reward (eqs. 9-13); ``terminated`` is
-  the env's (collision, goal): an MP's value bootstraps through its termination set;
+  only until its initiation period ends, and is frozen after). The intra-option reward is the env
+  reward (eqs. 9-13); ``terminated`` is the env's (collision, goal): an MP's value bootstraps through
+  its termination set;
 * the DDQN takes ``ddqn_updates_per_step`` steps on SMDP transitions ``(s0, o, R, s', terminated, k,
   mask(s'))`` with ``R = sum_{i<k} gamma^i r_i``, one per finished MP run (eqs. 6-8; the target
   discounts by ``gamma**k``). Runs of the fallback are not DDQN transitions;

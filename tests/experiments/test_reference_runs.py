@@ -56,7 +56,8 @@ def test_profiles_name_their_env(tmp_path):
 
     sc = load_profile("mps-shared-critic")  # the pilots' best MP variant on v1: its settings must still load
     cfg = agent_config("mps", sc.agents["mps"])
-    assert sc.env == "hmp/Intersection-v1" and sc.methods == ("mps",) and len(sc.stages) == len(load_profile("full").stages)
+    assert sc.env == "hmp/Intersection-v1" and sc.methods == ("mps",)
+    assert len(sc.stages) == len(load_profile("full").stages)
     assert (cfg.mp_critic, cfg.update_every_steps, cfg.manager.grow_radius) == ("fallback", 4, 2.0)
     bad = tmp_path / "bad.yaml"
     bad.write_text("extends: full\nenv: hmp/Intersection-v9\n")
