@@ -14,7 +14,15 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["config_to_dict", "config_from_dict", "config_replace", "json_default", "yaml_problem"]
+__all__ = ["check_choice", "config_to_dict", "config_from_dict", "config_replace", "json_default", "yaml_problem"]
+
+
+def check_choice(cfg: Any, name: str, choices: tuple[str, ...]) -> None:
+    """Refuse a string setting outside ``choices``: ``ValueError("Cls.name must be 'a', 'b' or 'c'")``."""
+    if getattr(cfg, name) not in choices:
+        quoted = [f"'{c}'" for c in choices]
+        allowed = quoted[0] if len(quoted) == 1 else ", ".join(quoted[:-1]) + " or " + quoted[-1]
+        raise ValueError(f"{type(cfg).__name__}.{name} must be {allowed}")
 
 
 def json_default(o: Any) -> Any:

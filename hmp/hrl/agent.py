@@ -58,7 +58,7 @@ import torch
 from hmp.hrl.interface import Agent
 from hmp.hrl.library import MPLibrary, load_option, save_option
 from hmp.hrl.manager import ManagerConfig, MPManager
-from hmp.config import config_from_dict, config_to_dict, json_default
+from hmp.config import check_choice, config_from_dict, config_to_dict, json_default
 from hmp.options.chain import ChainConfig, TrajectoryRecorder
 from hmp.options.option import Phase
 from hmp.rl import DDQN, EpsilonConfig
@@ -107,16 +107,12 @@ class HierarchicalConfig:
 
 
     def __post_init__(self) -> None:
-        if self.fallback_update_mode not in ("always", "uncovered"):
-            raise ValueError("HierarchicalConfig.fallback_update_mode must be 'always' or 'uncovered'")
+        check_choice(self, "fallback_update_mode", ("always", "uncovered"))
         if self.update_every_steps < 1:
             raise ValueError("HierarchicalConfig.update_every_steps must be >= 1")
-        if self.mp_replay not in ("own", "fallback"):
-            raise ValueError("HierarchicalConfig.mp_replay must be 'own' or 'fallback'")
-        if self.mp_critic not in ("own", "fallback"):
-            raise ValueError("HierarchicalConfig.mp_critic must be 'own' or 'fallback'")
-        if self.mp_learning not in ("always", "own_stage", "until_trained"):
-            raise ValueError("HierarchicalConfig.mp_learning must be 'always', 'own_stage' or 'until_trained'")
+        check_choice(self, "mp_replay", ("own", "fallback"))
+        check_choice(self, "mp_critic", ("own", "fallback"))
+        check_choice(self, "mp_learning", ("always", "own_stage", "until_trained"))
 
 
 class HierarchicalAgent(Agent):

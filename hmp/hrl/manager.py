@@ -47,6 +47,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hmp.config import check_choice
 from hmp.hrl.library import MPLibrary
 from hmp.options.chain import ChainConfig, SkillChain, Trajectory, label_trajectory
 from hmp.options.option import CreationInfo, Option, TerminationKind, initiation_matrix
@@ -85,8 +86,7 @@ class ManagerConfig:
             raise ValueError("ManagerConfig.novelty_min_steps must be >= 1")
         if self.novelty_cooldown_episodes < 0:
             raise ValueError("ManagerConfig.novelty_cooldown_episodes must be >= 0")
-        if self.novelty_termination not in ("covered", "situation"):
-            raise ValueError("ManagerConfig.novelty_termination must be 'covered' or 'situation'")
+        check_choice(self, "novelty_termination", ("covered", "situation"))
         if self.novelty_k_steps is not None and self.novelty_k_steps < 1:
             raise ValueError("ManagerConfig.novelty_k_steps must be >= 1")
         if self.grow_radius is not None and not self.grow_radius > 0:

@@ -36,6 +36,18 @@ def test_config_replace_changes_only_the_named_keys():
         config_replace(base, {"manager": {"max_mp": 7}})
 
 
+def test_check_choice_names_the_field_and_every_allowed_value():
+    from hmp.config import check_choice
+    from hmp.hrl import HierarchicalConfig
+
+    cfg = HierarchicalConfig()
+    check_choice(cfg, "mp_critic", ("own", "fallback"))  # the default is allowed: no error
+    with pytest.raises(ValueError, match=r"^HierarchicalConfig\.mp_critic must be 'fallback'$"):
+        check_choice(cfg, "mp_critic", ("fallback",))
+    with pytest.raises(ValueError, match=r"^HierarchicalConfig\.mp_learning must be 'always', 'own_stage' or 'until_trained'$"):
+        HierarchicalConfig(mp_learning="sometimes")
+
+
 def test_agents_entry_is_validated_and_merged_through_extends(tmp_path):
     base = _write(tmp_path, "extends: tiny\nagents: {mps: {update_every_steps: 5}, ddpg: {train_every_steps: 2}}\n",
                   "base.yaml")
