@@ -27,6 +27,11 @@ from hmp.hrl import HierarchicalAgent, HierarchicalConfig
 
 HERE = Path(__file__).resolve().parent
 
+# rest-grow-shared-critic-4, the best variant (2026-12-17), which later variants extend; the profile
+# experiments/profiles/mps-shared-critic.yaml runs the same settings through the full schedule
+RSC4 = {"mp_critic": "fallback", "fallback_update_mode": "always", "update_every_steps": 4,
+        "manager": {"novelty_cooldown_episodes": 80, "grow_radius": 2.0}}
+
 VARIANTS: dict[str, dict] = {
     "current": {},  # hmp's defaults when the pilot was written (2026-12-15)
     # novelty MPs run while their situation lasts, with a K that spans it, and grow before a new one starts
@@ -61,8 +66,7 @@ VARIANTS: dict[str, dict] = {
     "rest-grow-shared-critic": {"mp_critic": "fallback", "fallback_update_mode": "always",
                                 "manager": {"novelty_cooldown_episodes": 80, "grow_radius": 2.0}},
     # ... learning every 4 env steps, flat DDPG's rate (the shared critic then learns as often as DDPG's)
-    "rest-grow-shared-critic-4": {"mp_critic": "fallback", "fallback_update_mode": "always", "update_every_steps": 4,
-                                  "manager": {"novelty_cooldown_episodes": 80, "grow_radius": 2.0}},
+    "rest-grow-shared-critic-4": RSC4,
     # ... and the shared critic alone, with hmp's default library (no rest, no growth): which of the two helps?
     "shared-critic": {"mp_critic": "fallback", "fallback_update_mode": "always"},
     # The best so far (rest-grow-shared-critic-4), and a running MP hands over when it leaves its own
@@ -70,16 +74,12 @@ VARIANTS: dict[str, dict] = {
     # probe worse than their own fallback (70% against 100%; fallback_only.py, probe seeds), and an MP
     # whose termination set is not reached drives on through situations other MPs were made for
     # (2026-12-17)
-    "rsc4-handover": {"mp_critic": "fallback", "fallback_update_mode": "always", "update_every_steps": 4,
-                      "interrupt_outside_own": True,
-                      "manager": {"novelty_cooldown_episodes": 80, "grow_radius": 2.0}},
+    "rsc4-handover": {**RSC4, "interrupt_outside_own": True},
     # The best so far, and an MP's policy learns only in the stage it was created in, frozen after: with the
     # MPs' policies frozen, erasure_pilot.py's rerun of the test stage kept the left turn and the U-turn at
     # 100% where the run lost 33-43 points; here they freeze at their stage's end, not at the test's start,
     # so the later subtasks' stages cannot erode them either (2026-12-17)
-    "rsc4-own-stage": {"mp_critic": "fallback", "fallback_update_mode": "always", "update_every_steps": 4,
-                       "mp_learning": "own_stage",
-                       "manager": {"novelty_cooldown_episodes": 80, "grow_radius": 2.0}},
+    "rsc4-own-stage": {**RSC4, "mp_learning": "own_stage"},
 }
 
 

@@ -30,6 +30,12 @@ def test_each_variant_builds_a_config(name):
         assert cfg.share_transitions is overrides["share_transitions"]
 
 
+def test_the_mps_shared_critic_profile_runs_the_best_pilot_variant():
+    from hmp.experiments import load_profile
+
+    assert load_profile("mps-shared-critic").agents["mps"] == _variants()["rest-grow-shared-critic-4"]
+
+
 def test_a_misspelt_key_is_caught():
     with pytest.raises(ValueError, match="share_transition"):
         config_replace(HierarchicalConfig(), {"share_transition": False}, "variant")
