@@ -80,6 +80,10 @@ VARIANTS: dict[str, dict] = {
     # 100% where the run lost 33-43 points; here they freeze at their stage's end, not at the test's start,
     # so the later subtasks' stages cannot erode them either (2026-12-17)
     "rsc4-own-stage": {**RSC4, "mp_learning": "own_stage"},
+    # The best so far, and the shared critic values the hierarchy, not the fallback: its target at s' takes
+    # the action of whoever drives there (the running MP, or the DDQN's greedy MP), so the MPs' actors ascend
+    # the value of the policy that actually drives three quarters of the steps (2026-12-17)
+    "rsc4-hier-critic": {**RSC4, "critic_next_action": "hierarchy"},
 }
 
 

@@ -16,6 +16,8 @@ Learning (:meth:`HierarchicalAgent.observe`), every env step:
   step (``fallback_update_mode="always"``) or, the default ``"uncovered"``, only on steps it drives or
   whose state no MP covers (where it will drive, and what a new MP will be copied from); once the
   chain covers the route this saves about a third of the per-step cost (3 x 400-300 updates -> 2);
+  its critic bootstraps from its own actor at ``s'`` or (``critic_next_action="hierarchy"``, an
+  experiment) from the driver the agent would have there, so that it values the hierarchy that drives;
 * intra-option DDPGs learn off-policy: the transition goes to the running MP's replay memory and (with
   ``share_transitions``) to that of every MP whose initiation set contains ``s``; each of at most
   ``max_mp_updates_per_step`` of them (running MP first) takes ``mp_updates_per_step`` DDPG steps once
@@ -98,6 +100,12 @@ class HierarchicalConfig:
     # ends, Phase.TRAINED, as deep skill chaining freezes the classifier). An experiment of issue 12 (does
     # freezing keep what an MP learned for its situation through the test stage?)
     mp_learning: str = "always"
+    # Whose action at s' the fallback's critic bootstraps from: "fallback" (its own actor's: the critic is
+    # the value of the fallback driving on) or "hierarchy" (an experiment of issue 12: the driver the
+    # agent would have at s', the running MP if it goes on, else the DDQN's greedy MP among those available
+    # there, else the fallback; with mp_critic="fallback" every MP then ascends the value of the whole
+    # hierarchy, which is what drives, instead of the value of a fallback that drives a quarter of it)
+    critic_next_action: str = "fallback"
     interrupt_on_novel: bool = True
     interrupt_outside_own: bool = False  # module docstring ("hand-over"); an experiment of issue 12
     # Learn every N env steps (all layers). Not in the paper. 8, not flat DDPG's 4: the MP agent trains
@@ -113,6 +121,7 @@ class HierarchicalConfig:
         check_choice(self, "mp_replay", ("own", "fallback"))
         check_choice(self, "mp_critic", ("own", "fallback"))
         check_choice(self, "mp_learning", ("always", "own_stage", "until_trained"))
+        check_choice(self, "critic_next_action", ("fallback", "hierarchy"))
 
 
 class HierarchicalAgent(Agent):
@@ -153,6 +162,8 @@ class HierarchicalAgent(Agent):
         self.n_decisions = 0  # exploring decisions of the DDQN (its epsilon counter)
         self.decisions_at_new_mp: int | None = None
         self.fallback_steps = 0  # exploring steps of the fallback (its epsilon counter)
+        # per row of the fallback's replay memory, the driver at its s' (critic_next_action="hierarchy")
+        self.fallback_next_driver = np.full(self.manager.fallback_buffer.capacity, FALLBACK, dtype=np.int64)
         self._reset_episode()
 
     @classmethod
@@ -289,7 +300,9 @@ class HierarchicalAgent(Agent):
         metrics: dict[str, float] = {}
 
         # 1) replay memories
+        row = mgr.fallback_buffer.pos
         mgr.fallback_buffer.add(obs, a, r, next_obs, terminated)
+        self.fallback_next_driver[row] = FALLBACK  # until step 3 knows who drives at next_obs
         receivers: list[int] = [] if self._cur == FALLBACK else [self._cur]
         if cfg.share_transitions and len(self.library):
             inside, _, _ = self._evaluate(obs)
@@ -304,7 +317,11 @@ class HierarchicalAgent(Agent):
                      or not self._evaluate(obs)[2])
         if learn_now and fb_learns and len(mgr.fallback_buffer) >= max(fb.config.learning_starts, fb.config.batch_size):
             for _ in range(cfg.fallback_updates_per_step):
-                m = fb.update(mgr.fallback_buffer.sample(fb.config.batch_size))
+                if cfg.critic_next_action == "hierarchy":
+                    batch, rows = mgr.fallback_buffer.sample_rows(fb.config.batch_size)
+                    m = fb.update(batch, self._hierarchy_next_action(batch, rows))
+                else:
+                    m = fb.update(mgr.fallback_buffer.sample(fb.config.batch_size))
                 metrics.update({f"fallback_{k}": v for k, v in m.items()})  # critic_loss, actor_loss, q_mean
         learners = [j for j in receivers if self._mp_learns(self.library[j])] if learn_now else []
         for j in learners[: cfg.max_mp_updates_per_step]:
@@ -332,12 +349,37 @@ class HierarchicalAgent(Agent):
         self._k += 1
         metrics["option"] = float(self._cur)
         reason = self._end_reason(next_obs, goal, done)
+        if cfg.critic_next_action == "hierarchy" and not terminated:
+            self.fallback_next_driver[row] = self._next_driver(next_obs, reason)
         if reason is not None:
             self._close_option(next_obs, terminated, truncated, goal, reason)
         if done:
             self._rec.truncated = truncated and not terminated
             self._finish_episode()
         return metrics
+
+    def _next_driver(self, next_obs: np.ndarray, reason: str | None) -> int:
+        """Who drives at ``next_obs`` when the agent acts greedily from there: the running option (an MP or
+        the fallback) if it goes on (``reason`` None), else the DDQN's best MP among those available, else
+        the fallback. Reads the DDQN's Q values, draws nothing."""
+        if reason is None:
+            return int(self._cur)
+        _, avail, _ = self._evaluate(next_obs)
+        if self.ddqn is None or not avail.any():
+            return FALLBACK
+        q = np.where(avail, self.ddqn.q_values(next_obs), -np.inf)
+        return int(np.argmax(q))
+
+    def _hierarchy_next_action(self, batch, rows: np.ndarray) -> torch.Tensor:
+        """``a'`` of each sampled row of the fallback's memory: the target actor of the driver stored for
+        its ``s'`` (:meth:`_next_driver`)."""
+        next_obs = torch.from_numpy(np.ascontiguousarray(batch.next_obs))
+        drivers = self.fallback_next_driver[rows]
+        action = self.manager.fallback.target_action(next_obs)
+        for d in np.unique(drivers[drivers != FALLBACK]):
+            sel = torch.from_numpy(drivers == d)
+            action[sel] = self.library[int(d)].policy.target_action(next_obs[sel])
+        return action
 
     def _mp_learns(self, option) -> bool:
         """Whether ``option``'s policy takes gradient steps now (``HierarchicalConfig.mp_learning``)."""
@@ -458,6 +500,8 @@ class HierarchicalAgent(Agent):
         gathering = save_option(g, d / "gathering", include_buffers) if g is not None else None
         if include_buffers:
             np.savez(d / "fallback_buffer.npz", **mgr.fallback_buffer.state_dict())
+            if self.config.critic_next_action == "hierarchy":
+                np.save(d / "fallback_next_driver.npy", self.fallback_next_driver[: len(mgr.fallback_buffer)])
             if mgr.upper_buffer is not None:
                 np.savez(d / "upper_buffer.npz", **mgr.upper_buffer.state_dict())
         meta = {
@@ -506,6 +550,13 @@ class HierarchicalAgent(Agent):
         if (d / "fallback_buffer.npz").exists():
             with np.load(d / "fallback_buffer.npz") as z:
                 mgr.fallback_buffer.load_state_dict({k: z[k] for k in z.files})
+        if (d / "fallback_next_driver.npy").exists():
+            drivers = np.load(d / "fallback_next_driver.npy")
+            if drivers.shape != (len(mgr.fallback_buffer),) or drivers.min(initial=0) < FALLBACK \
+                    or drivers.max(initial=0) >= len(lib):
+                raise ValueError(f"{d / 'fallback_next_driver.npy'}: does not match the fallback's replay memory "
+                                 f"({len(mgr.fallback_buffer)} rows) and library ({len(lib)} MPs)")
+            agent.fallback_next_driver[: len(drivers)] = drivers
         mgr.load_state(meta["manager"])
         if meta.get("gathering") is not None:
             by_id = {o.id: o for o in lib}

@@ -202,18 +202,29 @@ class DDPG:
 
     # ------------------------------------------------------------------ learning
     @torch.no_grad()
-    def compute_targets(self, batch: Batch | TensorBatch) -> torch.Tensor:
-        """Eq. 2 with SMDP duration: ``y = r + gamma**k * (1 - terminated) * Q'(s', pi'(s'))``, ``(B,)``."""
+    def target_action(self, next_obs: torch.Tensor) -> torch.Tensor:
+        """``pi'(s')`` of raw ``(B, obs_dim)`` observations: the target actor, eval mode."""
+        self.actor_target.eval()
+        return self.actor_target(self._scale(next_obs))
+
+    @torch.no_grad()
+    def compute_targets(self, batch: Batch | TensorBatch, next_action: torch.Tensor | None = None) -> torch.Tensor:
+        """Eq. 2 with SMDP duration: ``y = r + gamma**k * (1 - terminated) * Q'(s', a')``, ``(B,)``, with
+        ``a' = pi'(s')`` or, where given, ``next_action`` ``(B, act_dim)``: the action another policy takes
+        at ``s'`` (the MP agent's critic of its whole hierarchy, ``HierarchicalConfig.critic_next_action``)."""
         b = as_tensors(batch)
         next_obs = self._scale(b.next_obs)
-        self.actor_target.eval()
-        q_next = self.critic_target(next_obs, self.actor_target(next_obs))
+        if next_action is None:
+            self.actor_target.eval()
+            next_action = self.actor_target(next_obs)
+        q_next = self.critic_target(next_obs, next_action.reshape(-1, self.act_dim))
         discount = torch.pow(self.config.gamma, b.k.to(torch.float32))
         not_done = 1.0 - b.terminated.to(torch.float32)
         return b.reward + discount * not_done * q_next
 
-    def update(self, batch: Batch | TensorBatch) -> dict[str, float]:
-        """One gradient step on critic (eq. 3) and actor (eq. 4), then soft target updates (eq. 5).
+    def update(self, batch: Batch | TensorBatch, next_action: torch.Tensor | None = None) -> dict[str, float]:
+        """One gradient step on critic (eq. 3) and actor (eq. 4), then soft target updates (eq. 5);
+        ``next_action`` as in :meth:`compute_targets`.
 
         Returns ``critic_loss`` (MSE), ``actor_loss`` (``-mean Q(s, pi(s))``), ``q_mean``
         (``mean Q(s, a)`` of the batch actions, before the step).
@@ -222,7 +233,7 @@ class DDPG:
         b = as_tensors(batch)
         obs = self._scale(b.obs)
         act = b.action.to(torch.float32).reshape(-1, self.act_dim)
-        y = self.compute_targets(b)
+        y = self.compute_targets(b, next_action)
 
         # Critic: minimise (y - Q(s, a))^2 (eq. 3).
         q = self.critic(obs, act)

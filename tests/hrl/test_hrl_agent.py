@@ -129,6 +129,53 @@ def test_mp_critic_fallback_trains_the_mp_actors_on_the_fallbacks_critic_only(pl
         HierarchicalConfig(mp_critic="shared")
 
 
+def test_critic_next_action_hierarchy_bootstraps_from_the_driver_at_s_next(plain_agent_dir, tmp_path):
+    """critic_next_action="hierarchy": each stored transition keeps who drives at its s' (the running MP
+    while it goes on), and the fallback's critic targets use that driver's target actor."""
+    def run(mode):
+        agent = HierarchicalAgent.load(plain_agent_dir)
+        agent.config = dataclasses.replace(agent.config, critic_next_action=mode, fallback_update_mode="always")
+        calls = [0]
+        for o in agent.library:
+            target_action = o.policy.target_action
+
+            def counted(x, f=target_action):
+                calls[0] += 1
+                return f(x)
+            o.policy.target_action = counted
+        env, expected = PointMassRoadEnv(), []
+        obs, _ = env.reset(seed=3)
+        while True:
+            a = agent.act(obs)
+            row, cur = agent.manager.fallback_buffer.pos, agent._cur
+            nxt, r, term, trunc, info = env.step(a)
+            agent.observe(obs, a, r, nxt, term, trunc, info)
+            if agent._cur is not None and not (term or trunc):  # the run goes on: its driver drives at s'
+                expected.append((row, cur))
+            obs = nxt
+            if term or trunc:
+                break
+        agent.end_episode()
+        return agent, expected, calls[0]
+
+    agent, expected, calls = run("hierarchy")
+    rows, drivers = np.array([e[0] for e in expected]), np.array([e[1] for e in expected])
+    np.testing.assert_array_equal(agent.fallback_next_driver[rows], drivers)
+    assert (drivers != FALLBACK).any() and calls > 0  # MPs drove, and their target actors gave a'
+    agent.save(tmp_path / "h", include_buffers=True)
+    again = HierarchicalAgent.load(tmp_path / "h")
+    n = len(agent.manager.fallback_buffer)
+    np.testing.assert_array_equal(again.fallback_next_driver[:n], agent.fallback_next_driver[:n])
+    np.save(tmp_path / "h" / "fallback_next_driver.npy", np.full(n, 99))  # an MP that does not exist
+    with pytest.raises(ValueError, match="fallback_next_driver"):
+        HierarchicalAgent.load(tmp_path / "h")
+
+    plain, _, calls = run("fallback")
+    assert calls == 0 and (plain.fallback_next_driver == FALLBACK).all()
+    with pytest.raises(ValueError, match="critic_next_action"):
+        HierarchicalConfig(critic_next_action="mp")
+
+
 def test_mp_learning_freezes_mps_outside_their_own_stage_or_once_trained(plain_agent_dir):
     from hmp.options.option import Phase
 

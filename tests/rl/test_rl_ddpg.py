@@ -49,6 +49,20 @@ def test_target_gamma_k_and_terminated_by_hand():
     torch.testing.assert_close(agent.compute_targets(b), torch.tensor(expected))
 
 
+def test_target_with_supplied_next_actions_by_hand():
+    """``next_action``: the action another policy takes at s' (the MP agent's critic of its hierarchy)
+    replaces pi'(s') in eq. 2; without it the target is the usual one."""
+    agent = DDPG(2, 1, replace(SMALL, gamma=0.9))
+    agent.actor_target, agent.critic_target = FixedPolicy(), FixedCritic()
+    b = _batch(next_obs=[[2.0, 1.0], [-4.0, 3.0]], reward=[1.0, -2.0], terminated=[False, False], k=[1, 2])
+    # Q'(s', a') = s'_1 + 2 a' with a' = [0.25, -1] -> [1.5, 1]
+    torch.testing.assert_close(agent.compute_targets(b, torch.tensor([[0.25], [-1.0]])),
+                               torch.tensor([1 + 0.9 * 1.5, -2 + 0.9**2 * 1.0]))
+    own = agent.target_action(torch.tensor(b.next_obs))  # pi'(s') = 0.5 s'_0
+    torch.testing.assert_close(own, torch.tensor([[1.0], [-2.0]]))
+    torch.testing.assert_close(agent.compute_targets(b, own), agent.compute_targets(b))
+
+
 def test_target_uses_scaled_next_obs():
     agent = DDPG(2, 1, SMALL, obs_low=np.array([0.0, -1.0]), obs_high=np.array([10.0, 1.0]))
     agent.actor_target, agent.critic_target = FixedPolicy(), FixedCritic()
