@@ -91,10 +91,14 @@ class Actor(nn.Module):
         Call it under ``torch.no_grad()`` / ``torch.inference_mode()``; it updates no statistics.
         """
         x = obs
-        for layer in self.net:
+        for layer in self.net:  # the layers' functional forms: no module-call overhead, the same kernels
             if isinstance(layer, nn.BatchNorm1d):
                 x = F.batch_norm(x, layer.running_mean, layer.running_var, layer.weight, layer.bias,
                                  training=False, momentum=0.0, eps=layer.eps)
+            elif isinstance(layer, nn.Linear):
+                x = F.linear(x, layer.weight, layer.bias)
+            elif isinstance(layer, nn.ReLU):
+                x = F.relu(x)
             else:
                 x = layer(x)
         return torch.tanh(x)
