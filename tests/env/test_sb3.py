@@ -8,8 +8,9 @@ import gymnasium as gym
 import numpy as np
 
 
-def test_sb3_checker_and_ddpg_train_500_steps(make_env):
+def test_sb3_checker_and_ddpg_train_500_steps(make_env, tmp_path):
     from stable_baselines3 import DDPG
+    from stable_baselines3.common.logger import configure
     from stable_baselines3.common.env_checker import check_env
 
     env = make_env(presence=1.0)
@@ -18,6 +19,7 @@ def test_sb3_checker_and_ddpg_train_500_steps(make_env):
         check_env(env, warn=True)
     model = DDPG("MlpPolicy", env, learning_starts=100, batch_size=64, seed=0, device="cpu",
                  policy_kwargs={"net_arch": [400, 300]}, verbose=0)
+    model.set_logger(configure(str(tmp_path), []))  # SB3's default logger leaves an SB3-<date> folder in /tmp
     model.learn(total_timesteps=500)
     action, _ = model.predict(env.reset(seed=0)[0], deterministic=True)
     assert action.shape == (1,) and np.all(np.abs(action) <= 1.0)
