@@ -19,6 +19,9 @@ from hmp.experiments import load_profile, run_one
 HMP = [sys.executable, "-m", "hmp.cli"]
 PROFILE = {
     "extends": "full", "seeds": 1, "checkpoint_every": 1000, "record_eval_episodes": 0, "max_steps": 20,
+    # 2 probes per task at each learning stage's end: the split still runs them, at a tenth of full's 50
+    # (1000 probe episodes of 20 steps were most of this test's time)
+    "probe_episodes": 2, "probe_episodes_by_method": {}, "record_probe_episodes": 0,
     "stages": [
         {"name": "stage0_empty", "epochs": 5, "learn": True, "presence": {"lane_change": 0.0, "left_turn": 0.0, "u_turn": 0.0}},
         {"name": "stage1_lane_change", "epochs": 45, "learn": True, "presence": {"lane_change": 1.0, "left_turn": 0.0, "u_turn": 0.0}},
