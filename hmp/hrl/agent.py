@@ -375,10 +375,11 @@ class HierarchicalAgent(Agent):
         its ``s'`` (:meth:`_next_driver`)."""
         next_obs = torch.from_numpy(np.ascontiguousarray(batch.next_obs))
         drivers = self.fallback_next_driver[rows]
-        action = self.manager.fallback.target_action(next_obs)
-        for d in np.unique(drivers[drivers != FALLBACK]):
+        action = torch.empty(len(drivers), self.manager.fallback.act_dim)
+        for d in np.unique(drivers):  # one target-actor pass per driver, on its rows only
+            policy = self.manager.fallback if d == FALLBACK else self.library[int(d)].policy
             sel = torch.from_numpy(drivers == d)
-            action[sel] = self.library[int(d)].policy.target_action(next_obs[sel])
+            action[sel] = policy.target_action(next_obs[sel])
         return action
 
     def _mp_learns(self, option) -> bool:
