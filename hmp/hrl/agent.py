@@ -162,8 +162,7 @@ class HierarchicalAgent(Agent):
         self.n_decisions = 0  # exploring decisions of the DDQN (its epsilon counter)
         self.decisions_at_new_mp: int | None = None
         self.fallback_steps = 0  # exploring steps of the fallback (its epsilon counter)
-        # per row of the fallback's replay memory, the driver at its s' (critic_next_action="hierarchy")
-        self.fallback_next_driver = np.full(self.manager.fallback_buffer.capacity, FALLBACK, dtype=np.int64)
+        self.fallback_next_driver: np.ndarray | None = None  # see _driver_memory
         self._reset_episode()
 
     @classmethod
@@ -302,7 +301,8 @@ class HierarchicalAgent(Agent):
         # 1) replay memories
         row = mgr.fallback_buffer.pos
         mgr.fallback_buffer.add(obs, a, r, next_obs, terminated)
-        self.fallback_next_driver[row] = FALLBACK  # until step 3 knows who drives at next_obs
+        if cfg.critic_next_action == "hierarchy":
+            self._driver_memory()[row] = FALLBACK  # until step 3 knows who drives at next_obs
         receivers: list[int] = [] if self._cur == FALLBACK else [self._cur]
         if cfg.share_transitions and len(self.library):
             inside, _, _ = self._evaluate(obs)
@@ -350,13 +350,21 @@ class HierarchicalAgent(Agent):
         metrics["option"] = float(self._cur)
         reason = self._end_reason(next_obs, goal, done)
         if cfg.critic_next_action == "hierarchy" and not terminated:
-            self.fallback_next_driver[row] = self._next_driver(next_obs, reason)
+            self._driver_memory()[row] = self._next_driver(next_obs, reason)
         if reason is not None:
             self._close_option(next_obs, terminated, truncated, goal, reason)
         if done:
             self._rec.truncated = truncated and not terminated
             self._finish_episode()
         return metrics
+
+    def _driver_memory(self) -> np.ndarray:
+        """Per row of the fallback's replay memory, the driver at its ``s'`` (``critic_next_action=
+        "hierarchy"`` only; the default keeps none). Made at first use: rows stored before then bootstrap
+        from the fallback, as in the default."""
+        if self.fallback_next_driver is None:
+            self.fallback_next_driver = np.full(self.manager.fallback_buffer.capacity, FALLBACK, dtype=np.int64)
+        return self.fallback_next_driver
 
     def _next_driver(self, next_obs: np.ndarray, reason: str | None) -> int:
         """Who drives at ``next_obs`` when the agent acts greedily from there: the running option (an MP or
@@ -374,7 +382,7 @@ class HierarchicalAgent(Agent):
         """``a'`` of each sampled row of the fallback's memory: the target actor of the driver stored for
         its ``s'`` (:meth:`_next_driver`)."""
         next_obs = torch.from_numpy(np.ascontiguousarray(batch.next_obs))
-        drivers = self.fallback_next_driver[rows]
+        drivers = self._driver_memory()[rows]
         action = torch.empty(len(drivers), self.manager.fallback.act_dim)
         for d in np.unique(drivers):  # one target-actor pass per driver, on its rows only
             policy = self.manager.fallback if d == FALLBACK else self.library[int(d)].policy
@@ -501,7 +509,7 @@ class HierarchicalAgent(Agent):
         gathering = save_option(g, d / "gathering", include_buffers) if g is not None else None
         if include_buffers:
             np.savez(d / "fallback_buffer.npz", **mgr.fallback_buffer.state_dict())
-            if self.config.critic_next_action == "hierarchy":
+            if self.fallback_next_driver is not None:
                 np.save(d / "fallback_next_driver.npy", self.fallback_next_driver[: len(mgr.fallback_buffer)])
             if mgr.upper_buffer is not None:
                 np.savez(d / "upper_buffer.npz", **mgr.upper_buffer.state_dict())
@@ -557,7 +565,7 @@ class HierarchicalAgent(Agent):
                     or drivers.max(initial=0) >= len(lib):
                 raise ValueError(f"{d / 'fallback_next_driver.npy'}: does not match the fallback's replay memory "
                                  f"({len(mgr.fallback_buffer)} rows) and library ({len(lib)} MPs)")
-            agent.fallback_next_driver[: len(drivers)] = drivers
+            agent._driver_memory()[: len(drivers)] = drivers
         mgr.load_state(meta["manager"])
         if meta.get("gathering") is not None:
             by_id = {o.id: o for o in lib}

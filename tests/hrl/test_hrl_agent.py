@@ -171,7 +171,7 @@ def test_critic_next_action_hierarchy_bootstraps_from_the_driver_at_s_next(plain
         HierarchicalAgent.load(tmp_path / "h")
 
     plain, _, calls = run("fallback")
-    assert calls == 0 and (plain.fallback_next_driver == FALLBACK).all()
+    assert calls == 0 and plain.fallback_next_driver is None  # the default keeps no drivers
     with pytest.raises(ValueError, match="critic_next_action"):
         HierarchicalConfig(critic_next_action="mp")
 
