@@ -204,8 +204,12 @@ class DDPG:
     @torch.no_grad()
     def target_action(self, next_obs: torch.Tensor) -> torch.Tensor:
         """``pi'(s')`` of raw ``(B, obs_dim)`` observations: the target actor, eval mode."""
-        self.actor_target.eval()
-        return self.actor_target(self._scale(next_obs))
+        return self._target_policy(self._scale(next_obs))
+
+    def _target_policy(self, scaled_obs: torch.Tensor) -> torch.Tensor:
+        """The target actor on already scaled observations, with BatchNorm's running statistics (eval mode,
+        bit-identical to ``actor_target.eval()(x)``, without walking the module tree on every update)."""
+        return self.actor_target.forward_running_stats(scaled_obs)
 
     @torch.no_grad()
     def compute_targets(self, batch: Batch | TensorBatch, next_action: torch.Tensor | None = None) -> torch.Tensor:
@@ -215,8 +219,7 @@ class DDPG:
         b = as_tensors(batch)
         next_obs = self._scale(b.next_obs)
         if next_action is None:
-            self.actor_target.eval()
-            next_action = self.actor_target(next_obs)
+            next_action = self._target_policy(next_obs)
         q_next = self.critic_target(next_obs, next_action.reshape(-1, self.act_dim))
         discount = torch.pow(self.config.gamma, b.k.to(torch.float32))
         not_done = 1.0 - b.terminated.to(torch.float32)

@@ -18,6 +18,8 @@ class FixedPolicy(nn.Module):
     def forward(self, obs):
         return 0.5 * obs[:, :1]
 
+    forward_running_stats = forward  # what DDPG calls on its target actor (no BatchNorm here)
+
 
 class FixedCritic(nn.Module):
     """Q'(s, a) = s_1 + 2 a."""
