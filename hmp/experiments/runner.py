@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import shutil
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -22,6 +23,7 @@ from hmp.config import json_default
 from hmp.paths import repo_relative
 
 from .methods import make_agent
+from .numerics import differences, numeric_environment
 from .probes import probe_columns, run_probes
 from .profile import Profile
 from .rundir import (Checkpoints, MetricsWriter, RunDirError, atomic_write_text, code_version, load_checkpoint,
@@ -119,11 +121,13 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
                     agent = loaded
             for f in ("metrics.csv", "probes.csv", "probe_timing.csv"):
                 truncate_metrics(run_dir / f, start)
+            _warn_if_numerics_changed(run_dir)
         else:
             config = {"method": method, "seed": seed, "profile": profile.to_dict(), "env": profile.env,
                       "scenario": repo_relative(env.scenario.file),
                       "code_version": code_version(), "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
-                      "agent_config": _agent_config(agent), "agent_factory": agent_factory is not None}
+                      "agent_config": _agent_config(agent), "agent_factory": agent_factory is not None,
+                      "numerics": numeric_environment()}
             atomic_write_text(run_dir / "config.json", json.dumps(config, indent=2))
         (run_dir / "episodes").mkdir(exist_ok=True)
         writer = MetricsWriter(run_dir / "metrics.csv", metric_columns(env.subtask_names))
@@ -203,6 +207,15 @@ def _write_final_policy(agent, method: str, run_dir: Path, ckpts: Checkpoints) -
     latest = ckpts.latest()
     next_epoch = None if latest is None else int(json.loads((latest / "runner.json").read_text())["next_epoch"])
     save_policy(agent, method, run_dir / POLICY_DIR, run_source(run_dir, latest, next_epoch, True))
+
+
+def _warn_if_numerics_changed(run_dir: Path) -> None:
+    """A resumed run continues bit-for-bit only where its float kernels are the same (hmp.experiments.numerics)."""
+    recorded = json.loads((run_dir / "config.json").read_text()).get("numerics")
+    changed = differences(recorded)
+    if changed:
+        warnings.warn(f"{run_dir}: resumed on another machine or library set than it started on ({'; '.join(changed)}); "
+                      "from here on its numbers can differ from an uninterrupted run's", stacklevel=2)
 
 
 def _agent_config(agent) -> dict | None:
