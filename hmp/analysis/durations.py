@@ -4,7 +4,8 @@ epoch, kept apart from the deterministic ``metrics.csv``) and its env steps.
 The sweep estimate is simple arithmetic: the mean wall time of one run of each method, summed over the
 methods (run-minutes per seed), times the seeds, over the parallel jobs. It assumes the jobs stay busy
 (a lower bound when the runs do not pack evenly) and that the runs were timed as the sweep runs them
-(``--jobs 2`` on a 2-core machine: two runs sharing the cores).
+(``--jobs 2`` on a 2-core machine: two runs sharing the cores). Each row names the machine the run
+recorded in ``config.json`` (``hmp.experiments.numerics``; "not recorded" for runs made before that).
 """
 
 from __future__ import annotations
@@ -16,11 +17,19 @@ import pandas as pd
 
 __all__ = ["run_durations", "sweep_estimate", "durations_markdown"]
 
-COLUMNS = ["method", "seed", "epochs", "wall_min", "env_steps", "ms_per_step", "probe_min", "probe_share"]
+COLUMNS = ["method", "seed", "epochs", "wall_min", "env_steps", "ms_per_step", "probe_min", "probe_share", "machine"]
+
+
+def machine_of(cfg: dict) -> str:
+    """The CPU and torch's CPU capability a run recorded, e.g. ``AMD EPYC, AVX2``."""
+    numerics = cfg.get("numerics")
+    if not numerics:
+        return "not recorded"
+    return f"{numerics.get('cpu', {}).get('model_name', '?')}, {numerics.get('torch_cpu_capability', '?')}"
 
 
 def run_durations(runs: list[Path]) -> pd.DataFrame:
-    """One row per run: method, seed, epochs, wall_min, env_steps, ms_per_step."""
+    """One row per run: method, seed, epochs, wall_min, env_steps, ms_per_step, probes, machine."""
     rows = []
     for r in runs:
         cfg = json.loads((r / "config.json").read_text())
@@ -35,7 +44,8 @@ def run_durations(runs: list[Path]) -> pd.DataFrame:
         rows.append({"method": cfg["method"], "seed": int(cfg["seed"]), "epochs": len(wall),
                      "wall_min": wall_s / 60.0, "env_steps": steps,
                      "ms_per_step": 1e3 * (wall_s - probe_s) / steps if steps else float("nan"),
-                     "probe_min": probe_s / 60.0, "probe_share": probe_s / wall_s if wall_s else float("nan")})
+                     "probe_min": probe_s / 60.0, "probe_share": probe_s / wall_s if wall_s else float("nan"),
+                     "machine": machine_of(cfg)})
     return pd.DataFrame(rows, columns=COLUMNS)
 
 
@@ -50,10 +60,11 @@ def sweep_estimate(d: pd.DataFrame, seeds: int = 5, jobs: int = 2) -> dict:
 def durations_markdown(d: pd.DataFrame, seeds: int = 5, jobs: int = 2, provenance: str = "") -> str:
     est = sweep_estimate(d, seeds, jobs)
     lines = ["## Duration of the runs (from each run's timing.csv and probe_timing.csv)", "",
-             "| run | epochs | wall time | env steps | ms per step | probes | probe share |", "|---|---|---|---|---|---|---|"]
+             "| run | epochs | wall time | env steps | ms per step | probes | probe share | machine |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in d.sort_values(["method", "seed"]).itertuples():
         lines.append(f"| {r.method} seed {r.seed} | {r.epochs} | {r.wall_min:.1f} min | {r.env_steps:,} | "
-                     f"{r.ms_per_step:.2f} | {r.probe_min:.1f} min | {100 * r.probe_share:.1f}% |")
+                     f"{r.ms_per_step:.2f} | {r.probe_min:.1f} min | {100 * r.probe_share:.1f}% | {r.machine} |")
     terms = " + ".join(f"{v:.1f} ({k})" for k, v in sorted(est["per_method_min"].items()))
     lines += ["", f"Mean run-minutes per seed: {terms} = {est['per_seed_min']:.1f}. {seeds} seeds: "
               f"{est['run_min']:.0f} run-minutes; on {jobs} parallel jobs about {est['sweep_min']:.0f} minutes "

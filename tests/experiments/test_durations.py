@@ -38,7 +38,16 @@ def test_probe_time_counts_in_the_run_and_its_share_is_shown(tmp_path):
     row = run_durations([run]).iloc[0]
     assert row.wall_min == 10.0 and row.probe_min == 1.0 and row.probe_share == pytest.approx(0.1)
     assert row.ms_per_step == pytest.approx(1800.0)  # epochs only
-    assert "| ddpg seed 0 | 1 | 10.0 min | 300 | 1800.00 | 1.0 min | 10.0% |" in durations_markdown(run_durations([run]))
+    assert "| ddpg seed 0 | 1 | 10.0 min | 300 | 1800.00 | 1.0 min | 10.0% | not recorded |" in durations_markdown(
+        run_durations([run]))
+
+
+def test_each_run_names_the_machine_it_recorded(tmp_path):
+    run = fake_run(tmp_path, "ddpg", 0, [60.0], [30])
+    cfg = json.loads((run / "config.json").read_text())
+    cfg["numerics"] = {"cpu": {"model_name": "AMD EPYC"}, "torch_cpu_capability": "AVX2"}
+    (run / "config.json").write_text(json.dumps(cfg))
+    assert run_durations([run]).iloc[0].machine == "AMD EPYC, AVX2"
 
 
 def test_probe_time_over_all_runs_is_summed(tmp_path):
