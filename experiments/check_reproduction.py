@@ -68,12 +68,18 @@ def main(argv: list[str] | None = None) -> int:
         if not (run / "config.json").is_file() or not (run / "metrics.csv").is_file():
             ap.error(f"{run}: not a run directory (config.json and metrics.csv are needed)")
     print(f"machine: {machine_line()}; this tree's code: {code_version()}")
+    failed = 0
     with tempfile.TemporaryDirectory(prefix="hmp-check-") as scratch:
         for run in args.runs:
-            r = check(run, args.epochs, Path(scratch))
+            try:
+                r = check(run, args.epochs, Path(scratch))
+            except Exception as exc:  # a damaged config.json or metrics.csv, a profile this code refuses
+                print(f"{run}: cannot be rerun ({type(exc).__name__}: {exc})", file=sys.stderr)
+                failed += 1
+                continue
             print(f"{r['run']} ({r['method']} seed {r['seed']}, code {r['run_code']}): {r['result']}; "
                   f"numerics against the run's: {r['numerics']}")
-    return 0
+    return 2 if failed else 0
 
 
 if __name__ == "__main__":

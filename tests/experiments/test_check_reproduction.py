@@ -34,3 +34,12 @@ def test_same_machine_rerun_is_identical_and_a_changed_row_is_found(tmp_path):
 def test_not_a_run_directory_is_one_message_and_exit_2(tmp_path):
     p = subprocess.run([sys.executable, str(SCRIPT), str(tmp_path)], capture_output=True, text=True)
     assert p.returncode == 2 and "not a run directory" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_a_damaged_config_is_one_message_and_exit_2(tmp_path):
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "config.json").write_text("{not json")
+    (run / "metrics.csv").write_text("epoch\n")
+    p = subprocess.run([sys.executable, str(SCRIPT), str(run)], capture_output=True, text=True)
+    assert p.returncode == 2 and "cannot be rerun (JSONDecodeError" in p.stderr and "Traceback" not in p.stderr
