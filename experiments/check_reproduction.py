@@ -35,9 +35,9 @@ from hmp.experiments.runner import run_one  # noqa: E402
 def check(run: Path, epochs: int, scratch: Path) -> dict:
     """One row: the run, its code version and numerics against these, and where the rerun first differs."""
     cfg = json.loads((run / "config.json").read_text())
+    changed = differences(cfg.get("numerics"))
     row = {"run": str(run), "method": cfg["method"], "seed": cfg["seed"], "run_code": cfg.get("code_version"),
-           "numerics": "not recorded" if "numerics" not in cfg else
-           ("same" if not differences(cfg["numerics"]) else "; ".join(differences(cfg["numerics"])))}
+           "numerics": "not recorded" if "numerics" not in cfg else "; ".join(changed) or "same"}
     if cfg.get("agent_factory"):
         return {**row, "epochs": 0, "result": "skipped: made with a custom agent factory"}
     committed = pd.read_csv(run / "metrics.csv")

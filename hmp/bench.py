@@ -10,16 +10,9 @@ from pathlib import Path
 
 
 def machine_line() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, {platform.system()}"
+    from hmp.experiments.numerics import cpu_info
+
+    return f"{cpu_info()['model_name']}, {os.cpu_count()} cores, Python {platform.python_version()}, {platform.system()}"
 
 
 def env_throughput(steps: int = 50_000, seed: int = 0, presence: float = 1.0, background: str | None = None) -> dict:

@@ -22,7 +22,9 @@ KERNEL_VARIABLES = ("ATEN_CPU_CAPABILITY", "MKL_CBWR", "MKL_ENABLE_INSTRUCTIONS"
 PACKAGES = ("torch", "numpy", "scipy", "scikit-learn", "libsumo", "gymnasium")
 
 
-def _cpu() -> dict:
+def cpu_info() -> dict:
+    """The CPU from ``/proc/cpuinfo`` (model name, vendor, family, model, AVX2/AVX-512 flags), or the
+    platform's processor name where there is none."""
     info = {"model_name": platform.processor() or platform.machine()}
     try:
         with open("/proc/cpuinfo") as f:
@@ -55,7 +57,7 @@ def numeric_environment() -> dict:
         except metadata.PackageNotFoundError:
             versions[name] = None
     return {
-        "cpu": _cpu(),
+        "cpu": cpu_info(),
         "torch_cpu_capability": torch.backends.cpu.get_cpu_capability(),
         "torch_threads": torch.get_num_threads(),
         "kernel_variables": {k: os.environ[k] for k in KERNEL_VARIABLES if k in os.environ},
