@@ -84,6 +84,11 @@ VARIANTS: dict[str, dict] = {
     # the action of whoever drives there (the running MP, or the DDQN's greedy MP), so the MPs' actors ascend
     # the value of the policy that actually drives three quarters of the steps (2026-12-17)
     "rsc4-hier-critic": {**RSC4, "critic_next_action": "hierarchy"},
+    # The best so far, with the MPs' actors and the DDQN learning at half its rate (every 8 env steps) while
+    # the fallback, whose critic the MPs ascend, keeps flat DDPG's 4: is the shared critic's rate what made
+    # rest-grow-shared-critic-4 better than -shared-critic, and can the variant's run then cost what a DDPG
+    # run does (issue 12, condition 6; its MP actor steps and DDQN updates took a third of the time)?
+    "rsc4-upper-8": {**RSC4, "mp_update_every_steps": 8, "ddqn_update_every_steps": 8},
 }
 
 

@@ -108,16 +108,25 @@ class HierarchicalConfig:
     critic_next_action: str = "fallback"
     interrupt_on_novel: bool = True
     interrupt_outside_own: bool = False  # module docstring ("hand-over"); an experiment of issue 12
-    # Learn every N env steps (all layers). Not in the paper. 8, not flat DDPG's 4: the MP agent trains
-    # a fallback, MPs and a DDQN; at 4 its full run took 48 min against DDPG's 34 and the sweep 3.5 h,
-    # at 8 27 min and 2.6 h, with the evaluation goal 78% -> 75% over 5 seeds (experiments/results/).
+    # Learn every N env steps (every layer; the MPs and the DDQN unless their own rates below are set).
+    # Not in the paper. 8, not flat DDPG's 4: the MP agent trains a fallback, MPs and a DDQN; at 4 its
+    # full run took 48 min against DDPG's 34 and the sweep 3.5 h, at 8 27 min and 2.6 h, with the
+    # evaluation goal 78% -> 75% over 5 seeds (experiments/results/).
     update_every_steps: int = 8
-
+    # The MPs' and the DDQN's own learning rates, every N env steps (None: update_every_steps, the
+    # default). An experiment of issue 12: the fallback, whose critic the MPs' actors ascend with
+    # mp_critic="fallback", learning at flat DDPG's rate while the upper layers learn at half of it
+    mp_update_every_steps: int | None = None
+    ddqn_update_every_steps: int | None = None
 
     def __post_init__(self) -> None:
         check_choice(self, "fallback_update_mode", ("always", "uncovered"))
-        if self.update_every_steps < 1:
-            raise ValueError("HierarchicalConfig.update_every_steps must be >= 1")
+        for name in ("update_every_steps", "mp_update_every_steps", "ddqn_update_every_steps"):
+            value = getattr(self, name)
+            if value is None and name != "update_every_steps":
+                continue
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"HierarchicalConfig.{name} must be >= 1 (an integer), got {value!r}")
         check_choice(self, "mp_replay", ("own", "fallback"))
         check_choice(self, "mp_critic", ("own", "fallback"))
         check_choice(self, "mp_learning", ("always", "own_stage", "until_trained"))
@@ -310,12 +319,15 @@ class HierarchicalAgent(Agent):
         for j in receivers:
             self.library[j].buffer.add(obs, a, r, next_obs, terminated)
 
-        # 2) learning (every ``update_every_steps`` env steps)
-        learn_now = self.step % cfg.update_every_steps == 0
+        # 2) learning (every ``update_every_steps`` env steps; the MPs and the DDQN at their own rates if set)
+        fallback_learn_now = self.step % cfg.update_every_steps == 0
+        mps_learn_now = self.step % (cfg.mp_update_every_steps or cfg.update_every_steps) == 0
+        ddqn_learn_now = self.step % (cfg.ddqn_update_every_steps or cfg.update_every_steps) == 0
         fb = mgr.fallback
         fb_learns = (cfg.fallback_update_mode == "always" or self._cur == FALLBACK
                      or not self._evaluate(obs)[2])
-        if learn_now and fb_learns and len(mgr.fallback_buffer) >= max(fb.config.learning_starts, fb.config.batch_size):
+        fb_ready = len(mgr.fallback_buffer) >= max(fb.config.learning_starts, fb.config.batch_size)
+        if fallback_learn_now and fb_learns and fb_ready:
             for _ in range(cfg.fallback_updates_per_step):
                 if cfg.critic_next_action == "hierarchy":
                     batch, rows = mgr.fallback_buffer.sample_rows(fb.config.batch_size)
@@ -323,7 +335,7 @@ class HierarchicalAgent(Agent):
                 else:
                     m = fb.update(mgr.fallback_buffer.sample(fb.config.batch_size))
                 metrics.update({f"fallback_{k}": v for k, v in m.items()})  # critic_loss, actor_loss, q_mean
-        learners = [j for j in receivers if self._mp_learns(self.library[j])] if learn_now else []
+        learners = [j for j in receivers if self._mp_learns(self.library[j])] if mps_learn_now else []
         for j in learners[: cfg.max_mp_updates_per_step]:
             o = self.library[j]
             bs = o.policy.config.batch_size
@@ -334,7 +346,7 @@ class HierarchicalAgent(Agent):
                         o.policy.update_actor_against(memory.sample(bs), fb)
                     else:
                         o.policy.update(memory.sample(bs))
-        if learn_now and self.ddqn is not None and len(mgr.upper_buffer) >= max(self.ddqn.config.learning_starts, 1):
+        if ddqn_learn_now and self.ddqn is not None and len(mgr.upper_buffer) >= max(self.ddqn.config.learning_starts, 1):
             for _ in range(cfg.ddqn_updates_per_step):
                 m = self.ddqn.update(mgr.upper_buffer.sample(self.ddqn.config.batch_size))
                 metrics.update(ddqn_loss=m["loss"], ddqn_q_mean=m["q_mean"])

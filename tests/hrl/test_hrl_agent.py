@@ -220,3 +220,39 @@ def test_interrupt_outside_own_hands_over_only_where_another_mp_covers(plain_age
     assert reason(own=False, other=True, handover=False) is None  # off: it drives on (the default)
     assert reason(own=True, other=True, handover=True) is None  # still inside its own set
     assert reason(own=False, other=False, handover=True) == "novel"  # nobody covers it: the fallback's
+
+
+def test_mps_and_ddqn_learn_at_their_own_rates_when_set(plain_agent_dir):
+    """mp_update_every_steps / ddqn_update_every_steps: the MPs' and the DDQN's updates fall only on env
+    steps that are multiples of their own rates, the fallback's on those of update_every_steps."""
+    def update_steps(**rates):
+        agent = HierarchicalAgent.load(plain_agent_dir)
+        agent.config = dataclasses.replace(agent.config, fallback_update_mode="always", **rates)
+        agent.ddqn.config = dataclasses.replace(agent.ddqn.config, learning_starts=1)  # the toy has few decisions
+        steps = {"fallback": [], "mps": [], "ddqn": []}
+
+        def recording(learner, key, method):
+            inner = getattr(learner, method)
+
+            def wrapper(*args, **kwargs):
+                steps[key].append(agent.step)
+                return inner(*args, **kwargs)
+            setattr(learner, method, wrapper)
+
+        recording(agent.manager.fallback, "fallback", "update")
+        recording(agent.ddqn, "ddqn", "update")
+        for o in agent.library:
+            recording(o.policy, "mps", "update")
+        for seed in (3, 4):
+            run_episode(PointMassRoadEnv(), agent, seed=seed)
+        return steps
+
+    every = update_steps(update_every_steps=1)
+    assert every["mps"] and every["ddqn"] and any(s % 2 for s in every["fallback"])
+    own = update_steps(update_every_steps=1, mp_update_every_steps=2, ddqn_update_every_steps=3)
+    assert own["mps"] and all(s % 2 == 0 for s in own["mps"])
+    assert own["ddqn"] and all(s % 3 == 0 for s in own["ddqn"])
+    assert any(s % 2 for s in own["fallback"]) and any(s % 3 for s in own["fallback"])  # the fallback's rate: 1
+    for bad in (0, "fast"):
+        with pytest.raises(ValueError, match="mp_update_every_steps must be >= 1"):
+            HierarchicalConfig(mp_update_every_steps=bad)
