@@ -89,6 +89,12 @@ VARIANTS: dict[str, dict] = {
     # rest-grow-shared-critic-4 better than -shared-critic, and can the variant's run then cost what a DDPG
     # run does (issue 12, condition 6; its MP actor steps and DDQN updates took a third of the time)?
     "rsc4-upper-8": {**RSC4, "mp_update_every_steps": 8, "ddqn_update_every_steps": 8},
+    # The best so far, and a new MP's raised exploration tries that MP where it is available instead of
+    # drawing among all the MPs: every new MP (1-4 of them in the test stage of the mps-shared-critic runs)
+    # raised the DDQN's epsilon to 0.5 for 500 decisions, re-randomising the choices among MPs that
+    # already worked (issue 12: "exploration after the switch ... must not re-randomise choices among MPs
+    # that already work") (2026-12-17)
+    "rsc4-try-new": {**RSC4, "new_mp_exploration": "newest"},
 }
 
 

@@ -37,7 +37,9 @@ Exploration, epsilon-greedy in both layers (the paper names no schedule; these a
 
 * decision layer, per decision: ``upper_epsilon`` 1.0 -> 0.05 over 2000 decisions; after each new MP
   epsilon is at least ``upper_epsilon_after_new_mp`` (0.5 -> 0.05 over 500 decisions since it was
-  added), so the new node gets tried;
+  added), so the new node gets tried; with ``new_mp_exploration="newest"`` (an experiment) that raised
+  share of the decisions goes to the MPs added last, where they are available, and the other choices
+  stay at the base schedule, so that exploring a new MP does not re-randomise the MPs that work;
 * intra-option DDPG, per env step of that MP: ``mp_epsilon`` 0.2 -> 0.02 over 10,000 steps (an MP
   starts as a copy of the trained fallback);
 * fallback, per env step it drives: ``fallback_epsilon`` 0.5 -> 0.05 over 20,000 steps. This is the
@@ -80,6 +82,10 @@ class HierarchicalConfig:
     manager: ManagerConfig = field(default_factory=ManagerConfig)
     upper_epsilon: EpsilonConfig = EpsilonConfig("linear", 1.0, 0.05, 2_000)  # per decision
     upper_epsilon_after_new_mp: EpsilonConfig = EpsilonConfig("linear", 0.5, 0.05, 500)  # per decision
+    # What the raised epsilon after a new MP does: "uniform" (the default) draws among all the available
+    # MPs, "newest" (an experiment of issue 12) tries the MPs added last where they are available, and
+    # elsewhere leaves the DDQN's choices among the MPs that already work at the base schedule
+    new_mp_exploration: str = "uniform"
     mp_epsilon: EpsilonConfig = EpsilonConfig("linear", 0.2, 0.02, 10_000)  # per env step of that MP
     fallback_epsilon: EpsilonConfig = EpsilonConfig("linear", 0.5, 0.05, 20_000)  # per fallback step
     fallback_updates_per_step: int = 1
@@ -131,6 +137,7 @@ class HierarchicalConfig:
         check_choice(self, "mp_critic", ("own", "fallback"))
         check_choice(self, "mp_learning", ("always", "own_stage", "until_trained"))
         check_choice(self, "critic_next_action", ("fallback", "hierarchy"))
+        check_choice(self, "new_mp_exploration", ("uniform", "newest"))
 
 
 class HierarchicalAgent(Agent):
@@ -170,6 +177,7 @@ class HierarchicalAgent(Agent):
         self.step = 0  # learning env steps observed
         self.n_decisions = 0  # exploring decisions of the DDQN (its epsilon counter)
         self.decisions_at_new_mp: int | None = None
+        self.newest_mps: list[int] = []  # library indices of the MPs added last (new_mp_exploration="newest")
         self.fallback_steps = 0  # exploring steps of the fallback (its epsilon counter)
         self.fallback_next_driver: np.ndarray | None = None  # see _driver_memory
         self._reset_episode()
@@ -208,10 +216,17 @@ class HierarchicalAgent(Agent):
 
     # ------------------------------------------------------------------ epsilon
     def upper_epsilon(self) -> float:
+        """The decision layer's uniform epsilon (raised after a new MP unless ``new_mp_exploration="newest"``)."""
         eps = self._upper_eps(self.n_decisions)
-        if self.decisions_at_new_mp is not None:
+        if self.config.new_mp_exploration == "uniform" and self.decisions_at_new_mp is not None:
             eps = max(eps, self._upper_eps_new(self.n_decisions - self.decisions_at_new_mp))
         return eps
+
+    def new_mp_epsilon(self) -> float:
+        """With ``new_mp_exploration="newest"``: the chance that a decision tries one of the newest MPs."""
+        if self.config.new_mp_exploration != "newest" or self.decisions_at_new_mp is None:
+            return 0.0
+        return self._upper_eps_new(self.n_decisions - self.decisions_at_new_mp)
 
     def _evaluate(self, obs: np.ndarray):
         c = self._cache
@@ -245,8 +260,13 @@ class HierarchicalAgent(Agent):
     def _decide(self, obs: np.ndarray, explore: bool) -> None:
         _, avail, _ = self._evaluate(obs)
         if avail.any() and self.ddqn is not None:
-            eps = self.upper_epsilon() if explore else 0.0
-            idx = self.ddqn.act(obs, avail, eps, self.rng)
+            trying = explore and self.config.new_mp_exploration == "newest"
+            newest = [i for i in self.newest_mps if avail[i]] if trying else []
+            if newest and self.rng.random() < self.new_mp_epsilon():
+                idx = newest[int(self.rng.integers(len(newest)))]
+            else:
+                eps = self.upper_epsilon() if explore else 0.0
+                idx = self.ddqn.act(obs, avail, eps, self.rng)
             if explore:
                 self.n_decisions += 1
             self._ep["decisions"] += 1
@@ -439,6 +459,7 @@ class HierarchicalAgent(Agent):
         summary = self.manager.end_episode(traj, self.epoch, self.step)
         if self.manager.n_mps > n_before and n_before > 0:
             self.decisions_at_new_mp = self.n_decisions
+            self.newest_mps = list(range(n_before, self.manager.n_mps))
         out = {
             "epoch": self.epoch,
             "n_mps": self.manager.n_mps,
@@ -533,7 +554,8 @@ class HierarchicalAgent(Agent):
             "obs_high": None if self.obs_high is None else self.obs_high.tolist(),
             "seed": self.seed,
             "counters": {"epoch": self.epoch, "step": self.step, "n_decisions": self.n_decisions,
-                         "decisions_at_new_mp": self.decisions_at_new_mp, "fallback_steps": self.fallback_steps},
+                         "decisions_at_new_mp": self.decisions_at_new_mp, "fallback_steps": self.fallback_steps,
+                         "newest_mps": self.newest_mps},
             "rng_state": self.rng.bit_generator.state,
             "manager": mgr.state(),
             "gathering": gathering,
@@ -588,6 +610,7 @@ class HierarchicalAgent(Agent):
         agent.epoch, agent.step = int(c["epoch"]), int(c["step"])
         agent.n_decisions, agent.fallback_steps = int(c["n_decisions"]), int(c["fallback_steps"])
         agent.decisions_at_new_mp = c["decisions_at_new_mp"]
+        agent.newest_mps = [int(i) for i in c.get("newest_mps", [])]  # absent in checkpoints before 2026-12-17
         agent.rng.bit_generator.state = meta["rng_state"]
         return agent
 

@@ -222,6 +222,54 @@ def test_interrupt_outside_own_hands_over_only_where_another_mp_covers(plain_age
     assert reason(own=False, other=False, handover=True) == "novel"  # nobody covers it: the fallback's
 
 
+def test_newest_mp_exploration_tries_the_new_mps_and_leaves_the_others_greedy(plain_agent_dir):
+    """new_mp_exploration="newest": after a new MP the raised epsilon goes to it where it is available,
+    and the DDQN's other choices stay at the base epsilon; "uniform" (the default) draws among all, and
+    draws no extra random number, so runs at the default are unchanged."""
+    agent = HierarchicalAgent.load(plain_agent_dir)
+    n = len(agent.library)
+    assert n >= 2 and agent.ddqn is not None
+    s = np.zeros(agent.obs_dim, dtype=np.float32)
+    avail = np.ones(n, dtype=bool)
+    agent._evaluate = lambda obs: (avail, avail.copy(), True)
+    greedy = agent.ddqn.act(s, avail, 0.0)
+    new = (greedy + 1) % n  # a newly added MP that the DDQN does not prefer
+
+    def picks(mode: str, draws: int = 2000) -> np.ndarray:
+        agent.config = dataclasses.replace(agent.config, new_mp_exploration=mode)
+        agent.n_decisions = 10_000  # the base epsilon is at its floor (0.05)
+        agent.decisions_at_new_mp, agent.newest_mps = agent.n_decisions, [new]
+        agent.rng = np.random.default_rng(0)
+        counts = np.zeros(n, dtype=int)
+        for _ in range(draws):
+            agent.decisions_at_new_mp = agent.n_decisions  # keep the new MP's epsilon at its start (0.5)
+            agent._decide(s, explore=True)
+            counts[agent._cur] += 1
+        return counts / draws
+
+    newest, uniform = picks("newest"), picks("uniform")
+    others = np.ones(n, dtype=bool)
+    others[[greedy, new]] = False
+    assert 0.46 <= newest[new] <= 0.58  # 0.5 to the new MP, plus its share of the base epsilon
+    assert newest[others].sum() <= 0.06  # the working MPs' choices are not re-randomised
+    assert newest[greedy] >= 0.4
+    if others.any():
+        assert uniform[others].sum() >= 0.5 * (n - 2) / n * 0.8  # uniform: 0.5 spread over every MP
+    assert agent.new_mp_epsilon() == 0.0  # "uniform" has no newest-MP share
+    # the default draws exactly what it drew before the option existed: one decision, same rng use
+    agent.rng, agent.newest_mps = np.random.default_rng(1), [new]
+    agent._decide(s, explore=True)
+    after_with = agent.rng.bit_generator.state
+    agent.rng, agent.newest_mps = np.random.default_rng(1), []
+    agent._decide(s, explore=True)
+    assert agent.rng.bit_generator.state == after_with
+    agent.config = dataclasses.replace(agent.config, new_mp_exploration="newest")
+    agent._decide(s, explore=False)
+    assert agent._cur == greedy  # greedy acting never explores
+    with pytest.raises(ValueError, match="new_mp_exploration"):
+        HierarchicalConfig(new_mp_exploration="all")
+
+
 def test_mps_and_ddqn_learn_at_their_own_rates_when_set(plain_agent_dir):
     """mp_update_every_steps / ddqn_update_every_steps: the MPs' and the DDQN's updates fall only on env
     steps that are multiples of their own rates, the fallback's on those of update_every_steps."""
