@@ -7,8 +7,10 @@ Usage (repository root, with the venv)::
 
     python experiments/pilots/fallback_only.py RUN [RUN ...] [--episodes 50] [--out FILE.csv]
 
-Prints one row per run, mode and task (goal %, collision %, mean speed, MP share of the steps) and the
-mean over runs; ``--out`` keeps the episode rows.
+Prints one row per run, mode and task (goal %, collision %, mean speed, MP share of the steps, and the
+share of the steps an MP drives from a state outside its own initiation set: it runs on there, from a
+state where it was chosen, because no termination, timeout or novelty ended it) and the mean over runs;
+``--out`` keeps the episode rows.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import numpy as np
 import pandas as pd
 
 from hmp.experiments.probes import EMPTY, probe_seed, probe_tasks
+from hmp.hrl import FALLBACK
 
 MODES = ("as_trained", "fallback_only")
 
@@ -39,14 +42,19 @@ def _force_fallback(agent) -> None:
 
 
 def _count_mp_steps(agent) -> list[int]:
-    """Make ``agent.act`` count the steps an MP (not the fallback) drives; returns the counter (a list of
-    one int, reset by the caller)."""
-    counter = [0]
+    """Make ``agent.act`` count the steps an MP (not the fallback) drives, and of those the steps whose
+    state lies outside the driving MP's own initiation set; returns the counters (a list of two ints,
+    reset by the caller)."""
+    counter = [0, 0]
     act = agent.act
 
     def counting_act(obs, explore=False):
         action = act(obs, explore)
-        counter[0] += int(agent.metrics()["current_mp"] != -1)
+        mp = agent._cur  # the driving MP's library index, FALLBACK (-1) or None
+        if mp is not None and mp != FALLBACK:
+            counter[0] += 1
+            inside = agent.library.evaluate(np.asarray(obs, dtype=np.float32))[0]
+            counter[1] += int(not inside[mp])
         return action
 
     agent.act = counting_act
@@ -78,11 +86,12 @@ def drive(run: Path, episodes: int) -> pd.DataFrame:
             for k, task in enumerate(probe_tasks(names)):
                 env.unwrapped.set_stage({n: float(n == task) for n in names}, {n: 1.0 for n in names})
                 for ep in range(episodes):
-                    mp_steps[0] = 0
+                    mp_steps[:] = [0, 0]
                     row = _run_epoch(env, policy, probe_seed(k, ep), False, None, "mps", None)
                     rows.append({"run": repo_relative(run), "seed": int(cfg["seed"]), "mode": mode, "task": task, "episode": ep,
                                  "goal": row["goal"], "collision": row["collision"], "steps": row["steps"],
-                                 "mean_speed_mps": row["mean_speed_mps"], "mp_steps": mp_steps[0]})
+                                 "mean_speed_mps": row["mean_speed_mps"], "mp_steps": mp_steps[0],
+                                 "mp_outside_own_steps": mp_steps[1]})
     finally:
         env.close()
     return pd.DataFrame(rows)
@@ -92,7 +101,8 @@ def summarise(d: pd.DataFrame) -> str:
     g = d.groupby(["seed", "mode", "task"], sort=False)
     t = pd.DataFrame({"goal %": 100 * g["goal"].mean(), "collision %": 100 * g["collision"].mean(),
                       "speed m/s": g["mean_speed_mps"].mean(),
-                      "MP share %": 100 * g["mp_steps"].sum() / g["steps"].sum()}).round(1)
+                      "MP share %": 100 * g["mp_steps"].sum() / g["steps"].sum(),
+                      "MP outside own set %": 100 * g["mp_outside_own_steps"].sum() / g["steps"].sum()}).round(1)
     mean = d.groupby(["mode", "task"], sort=False)["goal"].mean().unstack("task") * 100
     order = [EMPTY] + [c for c in mean.columns if c != EMPTY]
     return (t.to_string() + "\n\ngoal % over all runs (each task " + f"{d.groupby(['seed', 'mode', 'task']).size().iloc[0]}"
