@@ -49,6 +49,7 @@ def test_fallback_only_masks_every_mp_of_a_committed_run():
     d = mod.drive(run, episodes=1)
     assert len(d) == 8 and set(d["mode"]) == {"as_trained", "fallback_only"}
     assert (d[d["mode"] == "fallback_only"]["mp_steps"] == 0).all()
+    assert (d["mp_outside_own_steps"] <= d["mp_steps"]).all()  # counted among the MP's steps only
     as_trained = d[d["mode"] == "as_trained"].set_index("task")
     assert as_trained.loc["empty", "mp_steps"] > 0.9 * as_trained.loc["empty", "steps"]  # the chain drives the empty road
     assert d["run"].iloc[0] == "experiments/results/runs/mps/seed0"  # no path of this machine
