@@ -222,7 +222,7 @@ def test_interrupt_outside_own_hands_over_only_where_another_mp_covers(plain_age
     assert reason(own=False, other=False, handover=True) == "novel"  # nobody covers it: the fallback's
 
 
-def test_newest_mp_exploration_tries_the_new_mps_and_leaves_the_others_greedy(plain_agent_dir):
+def test_newest_mp_exploration_tries_the_new_mps_and_leaves_the_others_greedy(plain_agent_dir, tmp_path):
     """new_mp_exploration="newest": after a new MP the raised epsilon goes to it where it is available,
     and the DDQN's other choices stay at the base epsilon; "uniform" (the default) draws among all, and
     draws no extra random number, so runs at the default are unchanged."""
@@ -266,6 +266,9 @@ def test_newest_mp_exploration_tries_the_new_mps_and_leaves_the_others_greedy(pl
     agent.config = dataclasses.replace(agent.config, new_mp_exploration="newest")
     agent._decide(s, explore=False)
     assert agent._cur == greedy  # greedy acting never explores
+    agent.newest_mps = [new]
+    agent.save_checkpoint(tmp_path / "ckpt")
+    assert HierarchicalAgent.load(tmp_path / "ckpt").newest_mps == [new]  # a resumed run keeps trying them
     with pytest.raises(ValueError, match="new_mp_exploration"):
         HierarchicalConfig(new_mp_exploration="all")
 
