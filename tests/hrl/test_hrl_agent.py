@@ -253,8 +253,7 @@ def test_newest_mp_exploration_tries_the_new_mps_and_leaves_the_others_greedy(pl
     assert 0.46 <= newest[new] <= 0.58  # 0.5 to the new MP, plus its share of the base epsilon
     assert newest[others].sum() <= 0.06  # the working MPs' choices are not re-randomised
     assert newest[greedy] >= 0.4
-    if others.any():
-        assert uniform[others].sum() >= 0.5 * (n - 2) / n * 0.8  # uniform: 0.5 spread over every MP
+    assert abs(uniform[new] - 0.5 / n) <= 0.04  # uniform: the raised 0.5 is spread over all n MPs
     assert agent.new_mp_epsilon() == 0.0  # "uniform" has no newest-MP share
     # the default draws exactly what it drew before the option existed: one decision, same rng use
     agent.rng, agent.newest_mps = np.random.default_rng(1), [new]
