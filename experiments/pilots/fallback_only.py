@@ -53,7 +53,8 @@ def _count_mp_steps(agent) -> list[int]:
         mp = agent._cur  # the driving MP's library index, FALLBACK (-1) or None
         if mp is not None and mp != FALLBACK:
             counter[0] += 1
-            inside = agent.library.evaluate(np.asarray(obs, dtype=np.float32))[0]
+            # the agent's own cached membership of this state (act just evaluated it to decide or go on)
+            inside = agent._evaluate(np.asarray(obs, dtype=np.float32).reshape(agent.obs_dim))[0]
             counter[1] += int(not inside[mp])
         return action
 
