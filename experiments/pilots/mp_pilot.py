@@ -95,6 +95,11 @@ VARIANTS: dict[str, dict] = {
     # already worked (issue 12: "exploration after the switch ... must not re-randomise choices among MPs
     # that already work") (2026-12-17)
     "rsc4-try-new": {**RSC4, "new_mp_exploration": "newest"},
+    # The best so far, and two classifiers per MP (Bagaria et al., IJCAI 2021): the one-class SVM stays the
+    # pessimistic set others chain to, and a two-class SVM of positives against negatives, refit every 10
+    # executions for the MP's whole life, widens where the MP may execute; coverage and the novelty test
+    # use the wider sets (issue 12, "Break the narrow-set circle") (2026-12-17)
+    "rsc4-two-class": {**RSC4, "chain": {"initiation": "two_class"}},
 }
 
 

@@ -580,6 +580,8 @@ class HierarchicalAgent(Agent):
         lib.feature_map = mgr.chain.feature_map
         for o in lib:
             o.classifier.feature_map = mgr.chain.feature_map
+            if o.optimistic is not None:
+                o.optimistic.feature_map = mgr.chain.feature_map
         mgr.library = lib
         mgr.fallback.load_state_dict(torch.load(d / "fallback.pt", weights_only=True))
         if (d / "ddqn.pt").exists():

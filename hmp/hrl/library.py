@@ -8,6 +8,7 @@ Directory layout written by :meth:`MPLibrary.save` (no pickle anywhere)::
                               phase, termination, parent_id, timeout, creation metadata (epoch, step,
                               stage, reason, kind, wall time), counters, DDPG constructor arguments
     mp_<id>/classifier.npz    support vectors, dual coefficients, offset, threshold (InitiationClassifier)
+    mp_<id>/optimistic.npz    the same for the optimistic set (only with two classifiers per MP)
     mp_<id>/samples.npz       stored positive / negative samples
     mp_<id>/policy.pt         DDPG.state_dict() (torch.save; loads with weights_only=True)
     mp_<id>/buffer.npz        replay memory (only with include_buffers=True)
@@ -42,6 +43,7 @@ class MPLibrary:
         self.options: list[Option] = []
         self._index: dict[int, int] = {}  # option id -> library index
         self._stack: DecisionStack | None = None  # all initiation sets at once (rebuilt when one changes)
+        self._empty = InitiationClassifier(feature_map, classifier_config)  # stands in for a missing optimistic set
 
     # ------------------------------------------------------------------ container
     def add(self, option: Option) -> int:
@@ -70,15 +72,28 @@ class MPLibrary:
         return self.options[self._index[int(option_id)]]
 
     # ------------------------------------------------------------------ sets
+    def membership(self, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(inside, executes)``, ``(n,)`` bool each: ``state`` in each option's initiation set ``I``, and
+        where each may execute (``I`` or its optimistic set; the same array with one classifier per MP).
+        Features computed once, all sets in one :class:`DecisionStack` pass."""
+        n = len(self.options)
+        if not n:
+            return np.zeros(0, dtype=bool), np.zeros(0, dtype=bool)
+        f = self.feature_map.one(state)
+        classifiers = [o.classifier for o in self.options]
+        two = any(o.optimistic is not None for o in self.options)
+        if two:
+            classifiers += [o.optimistic or self._empty for o in self.options]
+        key = tuple(c.version for c in classifiers)
+        if self._stack is None or self._stack.key != key:
+            self._stack = DecisionStack(classifiers)
+        d = self._stack.decisions(f) >= 0.0
+        inside = d[:n]
+        return inside, (inside | d[n:]) if two else inside
+
     def inside(self, state: np.ndarray) -> np.ndarray:
         """``(n,)`` bool: ``state`` in each option's initiation set (features computed once)."""
-        if not self.options:
-            return np.zeros(0, dtype=bool)
-        f = self.feature_map.one(state)
-        key = tuple(o.classifier.version for o in self.options)
-        if self._stack is None or self._stack.key != key:
-            self._stack = DecisionStack([o.classifier for o in self.options])
-        return self._stack.decisions(f) >= 0.0
+        return self.membership(state)[0]
 
     def terminal_from_inside(self, i: int, inside: np.ndarray) -> bool:
         """Whether the state whose membership vector is ``inside`` is in option ``i``'s termination set
@@ -92,20 +107,22 @@ class MPLibrary:
         return bool(o.termination.ends(bool(inside[i]), in_parent, in_others))
 
     def evaluate(self, state: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
-        """``(inside, available, covered)`` for one state: membership per option, the mask of options
-        that may start here (``s in I`` and ``s not in beta``), and whether any option covers ``s``."""
-        inside = self.inside(state)
-        avail = inside.copy()
-        for i in np.flatnonzero(inside):
+        """``(inside, available, covered)`` for one state: membership of ``I`` per option, the mask of
+        options that may start here (they execute in ``s``, :meth:`membership`, and ``s not in beta``), and
+        whether any option may execute in ``s``."""
+        inside, executes = self.membership(state)
+        avail = executes.copy()
+        for i in np.flatnonzero(executes):
             if self.terminal_from_inside(int(i), inside):
                 avail[i] = False
-        return inside, avail, bool(inside.any())
+        return inside, avail, bool(executes.any())
 
     def availability(self, state: np.ndarray) -> np.ndarray:
         return self.evaluate(state)[1]
 
     def covered(self, state: np.ndarray) -> bool:
-        return bool(self.inside(state).any())
+        """Some option may execute in ``state``."""
+        return bool(self.membership(state)[1].any())
 
     def covered_batch(self, states: np.ndarray) -> np.ndarray:
         """``(B,)`` bool, vectorised."""
@@ -116,6 +133,8 @@ class MPLibrary:
         feats = self.feature_map(states)
         for o in self.options:
             out |= o.classifier._decision(feats) >= 0.0
+            if o.optimistic is not None:
+                out |= o.optimistic._decision(feats) >= 0.0
         return out
 
     # ------------------------------------------------------------------ acting / inspection
@@ -143,6 +162,7 @@ class MPLibrary:
                 "reason": o.created.reason,
                 "classifier": o.classifier.mode,
                 "n_support": o.classifier.n_support,
+                "optimistic_support": None if o.optimistic is None else o.optimistic.n_support,
                 "n_positives": len(o.positives),
                 "n_negatives": len(o.negatives),
                 "negatives_inside": neg_inside,
@@ -208,6 +228,8 @@ def save_option(o: Option, directory: Path, include_buffers: bool = False) -> di
     """Write one option's arrays and networks to ``directory``; returns its JSON entry."""
     directory.mkdir(parents=True, exist_ok=True)
     np.savez(directory / "classifier.npz", **o.classifier.state_dict())
+    if o.optimistic is not None:
+        np.savez(directory / "optimistic.npz", **o.optimistic.state_dict())
     np.savez(directory / "samples.npz", positives=o.positives.data, negatives=o.negatives.data,
              positives_seen=o.positives.seen, negatives_seen=o.negatives.seen)
     torch.save(o.policy.state_dict(), directory / "policy.pt")
@@ -257,6 +279,10 @@ def load_option(entry: dict, directory: Path, fmap: FeatureMap, ccfg: Classifier
     )
     o.stats = OptionStats(**entry["stats"])
     o.n_policy_steps = int(entry.get("n_policy_steps", 0))
+    if (directory / "optimistic.npz").exists():
+        o.optimistic = InitiationClassifier(fmap, ccfg)
+        with np.load(directory / "optimistic.npz") as z:
+            o.optimistic.load_state_dict({k: z[k] for k in z.files})
     with np.load(directory / "samples.npz") as z:
         o.positives.set(z["positives"], int(z["positives_seen"]))
         o.negatives.set(z["negatives"], int(z["negatives_seen"]))

@@ -249,7 +249,7 @@ class MPManager:
         if not novelty or len(traj) == 0:
             return {}
         matrix = initiation_matrix(options, traj.obs)
-        covered = matrix.any(axis=1)
+        covered = self.chain.covered_matrix(options, traj.obs, matrix).any(axis=1)
         unc = np.flatnonzero(~covered[:-1])
         if not len(unc):
             return {}
@@ -278,6 +278,8 @@ class MPManager:
             if o.stats.grow_pending >= self.config.grow_min_new and o.classifier.fit(o.positives.data):
                 o.stats.grow_pending = 0
                 o.stats.grow_refits += 1
+                if o.optimistic is not None:
+                    o.optimistic.fit_two_class(o.positives.data, o.negatives.data)
                 self._event("grown", o, epoch, step, positives=len(o.positives))
         return grown
 

@@ -58,6 +58,8 @@ def save_mp_policy(agent: HierarchicalAgent, directory: str | Path) -> dict:
         weights[f"mp_{o.id}"] = acting_state(o.policy)
         for k, v in o.classifier.state_dict().items():
             arrays[f"mp_{o.id}__{k}"] = np.asarray(v)
+        for k, v in (o.optimistic.state_dict().items() if o.optimistic is not None else ()):
+            arrays[f"optimistic_{o.id}__{k}"] = np.asarray(v)
         pol = o.policy
         entries.append({"id": o.id, "name": o.name, "phase": o.phase.value, "termination": o.termination.value,
                         "parent_id": None if o.parent is None else o.parent.id, "timeout_steps": o.timeout_steps,
@@ -138,9 +140,7 @@ def _option(e: dict, weights: dict, arrays: dict, lib: MPLibrary, low, high, by_
                   seed=int(pi["seed"]))
     load_acting_state(policy, weights[f"mp_{oid}"], f"{d / 'actors.pt'}: mp_{oid}")
     policy.n_updates = int(e["ddpg_updates"])
-    clf = InitiationClassifier(lib.feature_map, lib.classifier_config)
-    prefix = f"mp_{oid}__"
-    clf.load_state_dict({k[len(prefix):]: v for k, v in arrays.items() if k.startswith(prefix)})
+    clf = _classifier(lib, arrays, f"mp_{oid}__")
     parent = by_id.get(int(e["parent_id"])) if e["parent_id"] is not None else None
     o = Option(id=oid, classifier=clf, policy=policy, buffer=ReplayBuffer(1, policy.obs_dim, policy.act_dim),
                termination=TerminationKind(e["termination"]), parent=parent, timeout_steps=int(e["timeout_steps"]),
@@ -148,7 +148,15 @@ def _option(e: dict, weights: dict, arrays: dict, lib: MPLibrary, low, high, by_
                max_samples=int(e["max_samples"]))
     o.stats = OptionStats(**e["stats"])
     o.n_policy_steps = int(e["n_policy_steps"])
+    if any(k.startswith(f"optimistic_{oid}__") for k in arrays):
+        o.optimistic = _classifier(lib, arrays, f"optimistic_{oid}__")
     return o
+
+
+def _classifier(lib: MPLibrary, arrays: dict, prefix: str) -> InitiationClassifier:
+    clf = InitiationClassifier(lib.feature_map, lib.classifier_config)
+    clf.load_state_dict({k[len(prefix):]: v for k, v in arrays.items() if k.startswith(prefix)})
+    return clf
 
 
 __all__ = ["FILES", "FORMAT", "load_mp_policy", "read_mp_policy_meta", "save_mp_policy"]

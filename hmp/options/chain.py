@@ -34,6 +34,17 @@ Procedure (one option gathers data at a time, :attr:`SkillChain.gathering`):
 A gathering option that does not reach ``N`` positives within ``max_gathering_episodes`` episodes is
 fit anyway if it has ``min_fit_samples`` positives, else discarded (``SkillChain.abandon``).
 
+**Two classifiers** (``initiation = "two_class"``, an experiment of issue 12; Bagaria et al., "Robustly
+Learning Composable Options in Deep RL", IJCAI 2021). The one-class SVM on the positives stays the
+option's initiation set ``I``: the *pessimistic* set, which a later chain MP terminates in, which
+``COVERED``/``SITUATION`` terminations test, and which freezes when the option is TRAINED. A second,
+*optimistic* classifier, a two-class SVM of the stored positives against the negatives, is fit with it
+and refit every ``refit_every`` executions for the option's whole life (never frozen): the option may
+execute in ``I`` or in the optimistic set, so it is tried beyond the states it was fit on, and the
+executions there label more positives (success) or negatives (failure) that move the optimistic
+boundary. Coverage (the states the chain does not label, the start-state test, the MP manager's
+novelty test) is where some option may execute. With ``"one_class"`` (the default) the two sets are one.
+
 Defaults (:class:`ChainConfig`) target the intersection: a 150-180 m route driven at ~5 m/s, 0.1 s
 steps. ``K = 120`` steps is 12 s, ~60 m at 5 m/s (~48 m at 4 m/s), so about 3-4 options cover the
 route (K = 20 would make ~15). ``nu = 0.1``, ``gamma = 1`` on features with fixed scales (10 m,
@@ -51,6 +62,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hmp.config import check_choice
 from hmp.options.classifier import ClassifierConfig, InitiationClassifier
 from hmp.options.features import FeatureConfig, FeatureMap
 from hmp.options.option import CreationInfo, Option, Phase, TerminationKind, initiation_matrix
@@ -75,6 +87,7 @@ class ChainConfig:
     start_window: int = 20  # episode start states remembered for the completion test
     start_cover_fraction: float = 0.9  # complete when this share of them is covered
     max_samples: int = 2000  # positives and negatives kept per option (reservoir)
+    initiation: str = "one_class"  # "one_class" or "two_class" (module docstring: an optimistic set too)
     option_buffer_size: int = 50_000  # replay memory of each intra-option DDPG (transitions)
     classifier: ClassifierConfig = field(default_factory=ClassifierConfig)
     features: FeatureConfig = field(default_factory=FeatureConfig)
@@ -93,6 +106,7 @@ class ChainConfig:
             raise ValueError("ChainConfig.refit_every must be >= 1")
         if not 0.0 < self.start_cover_fraction <= 1.0:
             raise ValueError("ChainConfig.start_cover_fraction must be in (0, 1]")
+        check_choice(self, "initiation", ("one_class", "two_class"))
 
 
 @dataclass
@@ -240,6 +254,8 @@ class SkillChain:
             max_samples=self.config.max_samples,
             k_steps=k_steps,
         )
+        if self.config.initiation == "two_class":
+            option.optimistic = InitiationClassifier(self.feature_map, self.config.classifier, seed=seed + 7)
         self.gathering = option
         return option
 
@@ -272,6 +288,14 @@ class SkillChain:
             in_own = none
         return option.termination.ends(in_own, in_parent, in_others)
 
+    def covered_matrix(self, options: Sequence[Option], states: np.ndarray,
+                       matrix: np.ndarray | None = None) -> np.ndarray:
+        """``(T, n)`` bool: where each option may execute (``matrix``: their initiation matrix, reused
+        with one classifier, where the two are the same)."""
+        if self.config.initiation == "one_class":
+            return initiation_matrix(options, states) if matrix is None else matrix
+        return initiation_matrix(options, states, execution=True)
+
     def gather(self, traj: Trajectory, options: Sequence[Option]) -> dict:
         """Label ``traj`` for the gathering option; store its samples and positive transitions.
 
@@ -282,7 +306,7 @@ class SkillChain:
         if option is None or len(traj) == 0:
             return {"positives": 0, "negatives": 0, "ready": False}
         matrix = initiation_matrix(options, traj.obs)
-        covered = matrix.any(axis=1)
+        covered = self.covered_matrix(options, traj.obs, matrix).any(axis=1)
         in_term = self.termination_mask(option, traj.obs, options, matrix)
         labels = label_trajectory(in_term, traj.goal, covered[:-1], self.k_of(option))
         pos = np.flatnonzero(labels == 1)
@@ -320,6 +344,8 @@ class SkillChain:
         """
         if not option.classifier.fit(option.positives.data):
             return {"fitted": False, "init_gradient_steps": 0}
+        if option.optimistic is not None:
+            option.optimistic.fit_two_class(option.positives.data, option.negatives.data)
         if donor is not None:
             option.policy = donor.clone(seed=self.seed + 1000 * (option.id + 1))
         bs = option.policy.config.batch_size
@@ -354,6 +380,8 @@ class SkillChain:
             if len(states):
                 option.negatives.add(states[:1])
         out = {"refit": False, "trained": False}
+        if option.optimistic is not None and st.executions % self.config.refit_every == 0:
+            out["optimistic_refit"] = option.optimistic.fit_two_class(option.positives.data, option.negatives.data)
         if option.phase is Phase.TRAINING:
             if st.executions % self.config.refit_every == 0 and len(option.positives):
                 out["refit"] = option.classifier.fit(option.positives.data)
@@ -371,11 +399,11 @@ class SkillChain:
             self.start_states.append(np.asarray(start_state, dtype=np.float32).copy())
         if self.complete or not self.start_states or not any(o.executable for o in options):
             return self.complete
-        covered = initiation_matrix(options, np.asarray(self.start_states)).any(axis=1)
+        covered = self.covered_matrix(options, np.asarray(self.start_states)).any(axis=1)
         self.complete = bool(covered.mean() >= self.config.start_cover_fraction)
         return self.complete
 
     def start_coverage(self, options: Sequence[Option]) -> float:
         if not self.start_states:
             return 0.0
-        return float(initiation_matrix(options, np.asarray(self.start_states)).any(axis=1).mean())
+        return float(self.covered_matrix(options, np.asarray(self.start_states)).any(axis=1).mean())

@@ -1,6 +1,10 @@
 """A motion primitive as an option ``(I, pi, beta)`` (paper II.B), as explicit data.
 
 * ``I``: :class:`~hmp.options.classifier.InitiationClassifier` (``option.classifier``);
+  with two classifiers (``ChainConfig.initiation = "two_class"``, Bagaria et al. 2021) ``I`` is the
+  *pessimistic* set, the target other options chain to and terminate in, and ``option.optimistic`` (a
+  two-class SVM of the positives against the negatives) widens where the option may *execute*:
+  :meth:`Option.executes` is ``I`` or the optimistic set. With one classifier the two are the same;
 * ``pi``: an intra-option :class:`~hmp.rl.DDPG` (``option.policy``) with its own replay memory
   (``option.buffer``);
 * ``beta``: the termination set, :class:`TerminationKind` plus a reference to the parent option:
@@ -183,6 +187,7 @@ class Option:
         self.negatives = SampleStore(max_samples, seed=self.id * 2 + 2)
         self.n_policy_steps = 0  # env steps this option's epsilon schedule has counted
         self.k_steps = None if k_steps is None else int(k_steps)
+        self.optimistic: InitiationClassifier | None = None  # two-class mode: where it may execute, beyond I
 
     # ------------------------------------------------------------------ sets
     @property
@@ -192,6 +197,11 @@ class Option:
     def initiation(self, state: np.ndarray) -> bool:
         """``s in I`` (False while GATHERING)."""
         return self.executable and self.classifier.contains(state)
+
+    def executes(self, state: np.ndarray) -> bool:
+        """Where the option may run: ``s in I``, or in its optimistic set (two-class mode)."""
+        return self.initiation(state) or (
+            self.executable and self.optimistic is not None and self.optimistic.contains(state))
 
     def is_terminal(self, state: np.ndarray, goal: bool = False, others: Sequence[Option] = ()) -> bool:
         """``s in beta``: the goal, or the parent's / another executable option's initiation set."""
@@ -205,8 +215,9 @@ class Option:
         return bool(kind.ends(in_own, in_parent, in_others))
 
     def can_start(self, state: np.ndarray, others: Sequence[Option] = ()) -> bool:
-        """Available in ``s``: ``s in I`` and ``s not in beta`` (an option never starts where it ends)."""
-        return self.initiation(state) and not self.is_terminal(state, False, others)
+        """Available in ``s``: it executes there (:meth:`executes`) and ``s not in beta`` (an option never
+        starts where it ends)."""
+        return self.executes(state) and not self.is_terminal(state, False, others)
 
     # ------------------------------------------------------------------ acting
     def act(self, obs: np.ndarray, epsilon: float = 0.0, rng: np.random.Generator | None = None) -> np.ndarray:
@@ -226,6 +237,9 @@ class Option:
             "stats": asdict(self.stats),
             "classifier": {"mode": self.classifier.mode, "n_support": self.classifier.n_support,
                            "n_fit_samples": self.classifier.n_fit_samples},
+            "optimistic": None if self.optimistic is None else {
+                "mode": self.optimistic.mode, "n_support": self.optimistic.n_support,
+                "n_fit_samples": self.optimistic.n_fit_samples, "n_fits": self.optimistic.n_fits},
             "n_positives": len(self.positives),
             "n_negatives": len(self.negatives),
             "n_policy_steps": self.n_policy_steps,
@@ -247,8 +261,9 @@ class Option:
                 f"{self.classifier!r})")
 
 
-def initiation_matrix(options: Sequence[Option], states: np.ndarray) -> np.ndarray:
-    """``(T, n_options)`` bool: ``states[t] in I(options[j])`` (False for non-executable options)."""
+def initiation_matrix(options: Sequence[Option], states: np.ndarray, execution: bool = False) -> np.ndarray:
+    """``(T, n_options)`` bool: ``states[t] in I(options[j])`` (False for non-executable options); with
+    ``execution``, where ``options[j]`` may execute (:meth:`Option.executes`: ``I`` or its optimistic set)."""
     states = np.asarray(states, dtype=np.float64).reshape(-1, 8)
     out = np.zeros((len(states), len(options)), dtype=bool)
     if len(states) == 0:
@@ -256,4 +271,6 @@ def initiation_matrix(options: Sequence[Option], states: np.ndarray) -> np.ndarr
     for j, o in enumerate(options):
         if o.executable:
             out[:, j] = o.classifier.predict(states)
+            if execution and o.optimistic is not None and o.optimistic.fitted:
+                out[:, j] |= o.optimistic.predict(states)
     return out
