@@ -154,3 +154,40 @@ def test_a_copied_or_unpickled_classifier_gets_a_fresh_version_and_the_same_set(
     for other in (copy.deepcopy(c), pickle.loads(pickle.dumps(c))):
         assert other.version != c.version
         np.testing.assert_array_equal(other.decision_function(Q), c.decision_function(Q))
+
+
+def test_two_class_fit_reaches_past_the_positives_away_from_the_negatives_and_stays_bounded():
+    """The optimistic set (Bagaria et al. 2021): positives on x in [0, 20] m, negatives on [40, 60] m."""
+    pos, neg = road_states(300, 0, 20, seed=2), road_states(300, 40, 60, seed=3)
+    pess, opt = InitiationClassifier(FM), InitiationClassifier(FM, ClassifierConfig(optimistic_margin=0.1))
+    pess.fit(pos)
+    assert opt.fit_two_class(pos, neg) and opt.mode == "svc" and opt.n_fit_samples == 600
+
+    def at(x):
+        return road_states(1, x, x, seed=5)[0]
+
+    for x in (-10.0, -5.0):  # beyond the positives, away from the negatives: optimistic only
+        assert opt.contains(at(x)) and not pess.contains(at(x))
+    assert opt.contains(at(10.0)) and pess.contains(at(10.0))
+    assert not opt.contains(at(50.0))  # among the negatives
+    for x in (-1000.0, 200.0, 1000.0):  # far from all data: the value is -margin, outside
+        assert not opt.contains(at(x))
+        assert abs(opt.decision_one(FM.one(at(x))) + 0.1) < 1e-9
+    S = road_states(200, -30, 70, seed=6)
+    np.testing.assert_allclose(DecisionStack([pess, opt]).decisions(FM.one(S[0])),
+                               [pess.decision_one(FM.one(S[0])), opt.decision_one(FM.one(S[0]))])
+    again = InitiationClassifier(FM)
+    again.load_state_dict(opt.state_dict())
+    np.testing.assert_array_equal(again.predict(S), opt.predict(S))
+
+
+def test_two_class_fit_needs_two_samples_of_each_class_and_otherwise_keeps_the_set():
+    pos, neg = road_states(100, 0, 20, seed=2), road_states(100, 40, 60, seed=3)
+    c = InitiationClassifier(FM)
+    assert c.fit_two_class(pos, neg[:1]) is False and c.mode == "empty"
+    assert c.fit_two_class(np.full((5, 8), np.nan), neg) is False and c.mode == "empty"  # no finite positive
+    assert c.fit_two_class(pos, neg)
+    S, version = road_states(100, -30, 70, seed=6), c.version
+    before = c.predict(S)
+    assert c.fit_two_class(pos, np.zeros((0, 8))) is False and c.version == version
+    np.testing.assert_array_equal(c.predict(S), before)
