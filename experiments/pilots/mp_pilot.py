@@ -100,6 +100,11 @@ VARIANTS: dict[str, dict] = {
     # executions for the MP's whole life, widens where the MP may execute; coverage and the novelty test
     # use the wider sets (issue 12, "Break the narrow-set circle") (2026-12-17)
     "rsc4-two-class": {**RSC4, "chain": {"initiation": "two_class"}},
+    # The best so far, and situation features: while a real vehicle is within 20 m the classifiers do not
+    # see the host's position (all of it within 20 m, none of it beyond 40 m), so a novelty MP's set is
+    # where a vehicle is and how it moves relative to the host, wherever along the route that happens, and
+    # the chain's empty-road sets are as before (issue 12, "Situation features") (2026-12-17)
+    "rsc4-situation-pos": {**RSC4, "chain": {"features": {"position_off_within_m": 20.0, "position_on_beyond_m": 40.0}}},
 }
 
 

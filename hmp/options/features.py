@@ -40,6 +40,15 @@ real value into the "nothing near" value. It shrinks the novel region, so that t
 fewer MPs; but then the stage-0 MPs keep driving until the other vehicle is close, which in the one
 pilot run so far ended more lane-change episodes in a collision (issue notes of 2026-12-14).
 
+**Situation position** (off by default; an experiment of issue 12). With ``position_off_within_m`` and
+``position_on_beyond_m`` set (e.g. 20 and 40 m), the host's position features (``host_x``, ``host_y``) read
+0 while a real vehicle is within the first distance, the true position beyond the second, and are scaled
+linearly in between. On the empty road (the virtual vehicle is 100 m away) nothing changes, so the skill
+chain still tells one stretch of the route from another; but the sets fit on states with a vehicle near,
+the MP manager's novelty MPs, then depend only on where that vehicle is and how it moves relative to
+the host: one situation looks alike wherever along the route it happens, and an MP learned for it is
+available wherever it comes back. The MPs' policies still see the full state.
+
 A stage-0 state (empty road) always shows the virtual far vehicle, so a real vehicle within
 ~20 m moves the relative features several length scales away from every stage-0 sample: that is what
 the MP manager's novelty test relies on (:mod:`hmp.hrl.manager`).
@@ -91,6 +100,10 @@ class FeatureConfig:
     # "nothing near"; between the two distances its relative features blend linearly into that.
     rel_fade_start_m: float | None = None  # both None: no fade
     rel_fade_end_m: float | None = None
+    # Situation position (module docstring), off by default: host_x / host_y read 0 with a real vehicle
+    # within position_off_within_m, the true position beyond position_on_beyond_m, scaled linearly between.
+    position_off_within_m: float | None = None  # both None: the position is always the true one
+    position_on_beyond_m: float | None = None
 
     def __post_init__(self) -> None:
         unknown = [n for n in self.names if n not in FEATURES]
@@ -108,6 +121,11 @@ class FeatureConfig:
             raise ValueError("FeatureConfig: set both rel_fade_start_m and rel_fade_end_m, or neither")
         if fade[0] is not None and not 0 < fade[0] <= fade[1] <= self.rel_pos_clip_m:
             raise ValueError("FeatureConfig: need 0 < rel_fade_start_m <= rel_fade_end_m <= rel_pos_clip_m")
+        pos = (self.position_off_within_m, self.position_on_beyond_m)
+        if (pos[0] is None) != (pos[1] is None):
+            raise ValueError("FeatureConfig: set both position_off_within_m and position_on_beyond_m, or neither")
+        if pos[0] is not None and not 0 <= pos[0] < pos[1]:
+            raise ValueError("FeatureConfig: need 0 <= position_off_within_m < position_on_beyond_m")
 
 
 class FeatureMap:
@@ -130,6 +148,9 @@ class FeatureMap:
         self._fading = config.rel_fade_start_m is not None
         self._fade0 = float(config.rel_fade_start_m) if self._fading else math.inf
         self._fade1 = float(config.rel_fade_end_m) if self._fading else math.inf
+        self._situation = config.position_off_within_m is not None
+        self._pos0 = float(config.position_off_within_m) if self._situation else 0.0
+        self._pos1 = float(config.position_on_beyond_m) if self._situation else 0.0
         # "nothing near" (the virtual vehicle) in every relative feature: the value a faded vehicle reads
         self._far = {"other_lon": self._clip * self._inv_rel, "other_lat": 0.0, "other_dist": self._clip * self._inv_rel,
                      "other_vlon": 0.0, "other_vlat": 0.0, "other_cos_dyaw": self._yw, "other_sin_dyaw": 0.0}
@@ -138,6 +159,11 @@ class FeatureMap:
         """Fade weight of the real vehicle (scalar or array; only with a fade): 1 up to rel_fade_start_m,
         linear to 0 at rel_fade_end_m."""
         return np.clip((self._fade1 - dist) / max(self._fade1 - self._fade0, 1e-12), 0.0, 1.0)
+
+    def _position_weight(self, dist):
+        """Situation position (only when set): 0 within position_off_within_m, linear to 1 at
+        position_on_beyond_m (scalar or array)."""
+        return np.clip((dist - self._pos0) / (self._pos1 - self._pos0), 0.0, 1.0)
 
     # ------------------------------------------------------------------ vectorised
     def __call__(self, states: np.ndarray) -> np.ndarray:
@@ -154,9 +180,10 @@ class FeatureMap:
             shrink = np.where(dist > self._clip, self._clip / np.maximum(dist, 1e-12), 1.0)
         dyaw = to - th
         cd, sd = np.cos(dyaw), np.sin(dyaw)
+        u = self._position_weight(dist) if self._situation else 1.0
         cols = {
-            "host_x": lambda: xh * self._inv_pos,
-            "host_y": lambda: yh * self._inv_pos,
+            "host_x": lambda: u * xh * self._inv_pos,
+            "host_y": lambda: u * yh * self._inv_pos,
             "host_v": lambda: vh * self._inv_speed,
             "host_cos_yaw": lambda: c * self._yw,
             "host_sin_yaw": lambda: sn * self._yw,
@@ -188,12 +215,13 @@ class FeatureMap:
         shrink = self._clip / dist if dist > self._clip else 1.0
         dyaw = to - th
         w = float(self._weight(dist)) if self._fading and dist > self._fade0 else 1.0
+        u = float(self._position_weight(dist)) if self._situation and dist < self._pos1 else 1.0
         vals = []
         for n in self.names:
             if n == "host_x":
-                vals.append(xh * self._inv_pos)
+                vals.append(u * xh * self._inv_pos)
             elif n == "host_y":
-                vals.append(yh * self._inv_pos)
+                vals.append(u * yh * self._inv_pos)
             elif n == "host_v":
                 vals.append(vh * self._inv_speed)
             elif n == "host_cos_yaw":

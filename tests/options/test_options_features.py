@@ -94,3 +94,29 @@ def test_fade_is_off_by_default_and_for_dicts_without_its_keys():
         FeatureConfig(rel_fade_start_m=30.0, rel_fade_end_m=60.0)  # beyond the 50 m clip
     with pytest.raises(ValueError, match="both"):
         FeatureConfig(rel_fade_start_m=30.0)
+
+
+def test_situation_position_hides_where_the_host_is_while_a_vehicle_is_near():
+    fm = FeatureMap(FeatureConfig(names=("host_x", "host_y", "other_lon"), position_off_within_m=20.0,
+                                  position_on_beyond_m=40.0))
+    # no vehicle near (the virtual one 100 m ahead): the true position, 30 m east and 10 m north
+    np.testing.assert_allclose(fm.one(state((30.0, 10.0, 0.0, 5.0))), [3.0, 1.0, 5.0], atol=1e-6)
+    # a vehicle 10 m ahead, at two places on the route: the same features
+    a = fm.one(state((30.0, 10.0, 0.0, 5.0), (40.0, 10.0, 0.0, 5.0)))
+    b = fm.one(state((-50.0, 0.0, 0.0, 5.0), (-40.0, 0.0, 0.0, 5.0)))
+    np.testing.assert_allclose(a, [0.0, 0.0, 1.0], atol=1e-6)
+    np.testing.assert_allclose(b, a, atol=1e-6)
+    # 30 m ahead, half-way: half the position
+    np.testing.assert_allclose(fm.one(state((30.0, 10.0, 0.0, 5.0), (60.0, 10.0, 0.0, 5.0))), [1.5, 0.5, 3.0], atol=1e-6)
+    S = np.stack([state((30.0, 10.0, 0.0, 5.0), (30.0 + d, 10.0, 0.0, 5.0)) for d in (5.0, 20.0, 25.0, 39.9, 40.0, 90.0)])
+    np.testing.assert_allclose(fm(S), np.stack([fm.one(x) for x in S]), atol=1e-9)
+    d = fm.to_dict()
+    assert FeatureMap.from_dict(d).config == fm.config
+    del d["position_off_within_m"], d["position_on_beyond_m"]
+    assert FeatureMap.from_dict(d).config.position_on_beyond_m is None  # older dicts: off
+
+
+def test_situation_position_needs_both_distances_in_order():
+    for kw in ({"position_off_within_m": 20.0}, {"position_off_within_m": 40.0, "position_on_beyond_m": 20.0}):
+        with pytest.raises(ValueError, match="position_"):
+            FeatureConfig(**kw)
