@@ -53,3 +53,25 @@ def test_fallback_only_masks_every_mp_of_a_committed_run():
     as_trained = d[d["mode"] == "as_trained"].set_index("task")
     assert as_trained.loc["empty", "mp_steps"] > 0.9 * as_trained.loc["empty", "steps"]  # the chain drives the empty road
     assert d["run"].iloc[0] == "experiments/results/runs/mps/seed0"  # no path of this machine
+
+
+def _compare():
+    spec = importlib.util.spec_from_file_location("compare", PILOT.parent / "compare.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_compare_reads_a_committed_pilot_summary_and_refuses_a_broken_one(tmp_path, capsys):
+    cmp = _compare()
+    got = cmp.parse(cmp.pilot_file("rsc4-try-new", 0).read_text())
+    assert (got["test_first100"], got["test_last100"], got["n_mps"]) == (70, 68, 12)
+    assert [got[f"probe_{p}"] for p in cmp.PROBES] == [97.0, 100.0, 10.0]
+    assert (got["mp_steps"], got["mp_vehicle_steps"]) == (79, 73)
+    assert cmp.main(["rsc4-try-new", "ddpg", "--seeds", "0", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "70 / 68" in out and "ddpg" in out
+    (tmp_path / "mp_pilot_broken.txt").write_text("mps variant broken, seed 0\nwall 1.0 min\n")
+    assert cmp.main(["broken", "--dir", str(tmp_path)]) == 2
+    assert "mp_pilot_broken.txt: no 'test: first 100 goal' line" in capsys.readouterr().err
+    assert cmp.main(["absent", "--dir", str(tmp_path)]) == 2
