@@ -174,6 +174,11 @@ def test_two_class_fit_reaches_past_the_positives_away_from_the_negatives_and_st
         assert not opt.contains(at(x))
         assert abs(opt.decision_one(FM.one(at(x))) + 0.1) < 1e-9
     S = road_states(200, -30, 70, seed=6)
+    from sklearn.svm import SVC  # the NumPy evaluation is scikit-learn's decision function, less the threshold
+
+    ref = SVC(kernel="rbf", gamma=1.0, C=1.0, class_weight="balanced").fit(
+        np.concatenate([FM(pos), FM(neg)]), np.r_[np.ones(300), np.zeros(300)])
+    np.testing.assert_allclose(opt.decision_function(S) + opt._threshold, ref.decision_function(FM(S)), atol=1e-9)
     np.testing.assert_allclose(DecisionStack([pess, opt]).decisions(FM.one(S[0])),
                                [pess.decision_one(FM.one(S[0])), opt.decision_one(FM.one(S[0]))])
     again = InitiationClassifier(FM)
