@@ -259,9 +259,7 @@ def load_option(entry: dict, directory: Path, fmap: FeatureMap, ccfg: Classifier
     policy = DDPG(int(pi["obs_dim"]), int(pi["act_dim"]), config_from_dict(DDPGConfig, pi["config"], "ddpg"),
                   low, high, seed=int(pi["seed"]))
     policy.load_state_dict(torch.load(directory / "policy.pt", weights_only=True))
-    clf = InitiationClassifier(fmap, ccfg)
-    with np.load(directory / "classifier.npz") as z:
-        clf.load_state_dict({k: z[k] for k in z.files})
+    clf = _read_classifier(directory / "classifier.npz", fmap, ccfg)
     buffer = ReplayBuffer(int(entry["buffer_capacity"]), policy.obs_dim, policy.act_dim)
     if include_buffers and (directory / "buffer.npz").exists():
         with np.load(directory / "buffer.npz") as z:
@@ -280,11 +278,15 @@ def load_option(entry: dict, directory: Path, fmap: FeatureMap, ccfg: Classifier
     o.stats = OptionStats(**entry["stats"])
     o.n_policy_steps = int(entry.get("n_policy_steps", 0))
     if (directory / "optimistic.npz").exists():
-        o.optimistic = InitiationClassifier(fmap, ccfg)
-        with np.load(directory / "optimistic.npz") as z:
-            o.optimistic.load_state_dict({k: z[k] for k in z.files})
+        o.optimistic = _read_classifier(directory / "optimistic.npz", fmap, ccfg)
     with np.load(directory / "samples.npz") as z:
         o.positives.set(z["positives"], int(z["positives_seen"]))
         o.negatives.set(z["negatives"], int(z["negatives_seen"]))
     return o
 
+
+def _read_classifier(path: Path, fmap: FeatureMap, ccfg: ClassifierConfig) -> InitiationClassifier:
+    clf = InitiationClassifier(fmap, ccfg)
+    with np.load(path) as z:
+        clf.load_state_dict({k: z[k] for k in z.files})
+    return clf

@@ -12,11 +12,16 @@ from hmp.hrl import HierarchicalConfig
 PILOT = Path(__file__).resolve().parents[2] / "experiments" / "pilots" / "mp_pilot.py"
 
 
-def _variants() -> dict:
-    spec = importlib.util.spec_from_file_location("mp_pilot", PILOT)
+def _script(name: str):
+    """A pilot script of ``experiments/pilots`` as a module (they are scripts, not a package)."""
+    spec = importlib.util.spec_from_file_location(name, PILOT.parent / f"{name}.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    return mod.VARIANTS
+    return mod
+
+
+def _variants() -> dict:
+    return _script("mp_pilot").VARIANTS
 
 
 @pytest.mark.parametrize("name", sorted(_variants()))
@@ -42,9 +47,7 @@ def test_a_misspelt_key_is_caught():
 
 
 def test_fallback_only_masks_every_mp_of_a_committed_run():
-    spec = importlib.util.spec_from_file_location("fallback_only", PILOT.parent / "fallback_only.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = _script("fallback_only")
     run = PILOT.parents[2] / "experiments" / "results" / "runs" / "mps" / "seed0"
     d = mod.drive(run, episodes=1)
     assert len(d) == 8 and set(d["mode"]) == {"as_trained", "fallback_only"}
@@ -55,15 +58,8 @@ def test_fallback_only_masks_every_mp_of_a_committed_run():
     assert d["run"].iloc[0] == "experiments/results/runs/mps/seed0"  # no path of this machine
 
 
-def _compare():
-    spec = importlib.util.spec_from_file_location("compare", PILOT.parent / "compare.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def test_compare_reads_a_committed_pilot_summary_and_refuses_a_broken_one(tmp_path, capsys):
-    cmp = _compare()
+    cmp = _script("compare")
     got = cmp.parse(cmp.pilot_file("rsc4-try-new", 0).read_text())
     assert (got["test_first100"], got["test_last100"], got["n_mps"]) == (70, 68, 12)
     assert [got[f"probe_{p}"] for p in cmp.PROBES] == [97.0, 100.0, 10.0]
