@@ -69,6 +69,8 @@ subtasks:
 background:
   warmup_s: 40.0                   # SUMO runs the flows this long before the host and subtask vehicles are placed
   spawn_clearance_m: 30.0          # then removes background vehicles this close to their starts
+  # every vtype drives at most max_speed_mps (SUMO's maxSpeed; default: the host's top speed, 12 m/s, the
+  # observation box's bound; a larger value widens the box's other-vehicle speed bound to it)
   vtypes:
     krauss: {car_follow_model: Krauss, sigma: 0.5, speed_factor: 1.0, speed_dev: 0.1}   # SUMO's default car
     idm: {car_follow_model: IDM, speed_factor: 1.0, speed_dev: 0.1}

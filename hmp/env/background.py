@@ -5,7 +5,7 @@ densities of SUMO flows (:mod:`hmp.sumo.background` holds the data types; docs/s
       warmup_s: 40.0              # SUMO runs the flows this long before each episode starts
       spawn_clearance_m: 30.0     # background vehicles this close to a bridge vehicle's start are removed
       vtypes:                     # SUMO vehicle types; every field but the model is optional
-        car: {car_follow_model: Krauss, sigma: 0.5, speed_factor: 1.0, speed_dev: 0.1}
+        car: {car_follow_model: Krauss, sigma: 0.5, speed_factor: 1.0, speed_dev: 0.1, max_speed_mps: 12.0}
       densities:                  # `none` (no flows) is always there: the paper's scenario, the default
         light:
           - {route: [N2C, C2S], vtype: car, vehs_per_hour: 150}
@@ -13,7 +13,9 @@ densities of SUMO flows (:mod:`hmp.sumo.background` holds the data types; docs/s
 
 A flow has a route of connected edges, a vtype and exactly one rate: ``vehs_per_hour`` (Poisson arrivals
 of that mean) or ``probability_per_s``; optional ``depart_lane`` (default ``best``) and
-``depart_speed`` (default ``max``), SUMO's own values. Errors name the file and the field.
+``depart_speed`` (default ``max``), SUMO's own values. A vtype's ``max_speed_mps`` (SUMO's ``maxSpeed``)
+defaults to the host's top speed, so no background vehicle leaves the observation box unless the file
+widens it (the env derives the box from these). Errors name the file and the field.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from hmp.sumo.background import CAR_FOLLOW_MODELS, NO_BACKGROUND, BackgroundSpec
 DEFAULT_DENSITY = "none"  # the paper's scenario: no background traffic
 _VTYPE_NUMBERS = {"accel_mps2": (0.01, None), "decel_mps2": (0.01, None), "sigma": (0.0, 1.0),
                   "tau_s": (0.01, None), "min_gap_m": (0.0, None), "speed_factor": (0.01, None),
-                  "speed_dev": (0.0, None)}
+                  "speed_dev": (0.0, None), "max_speed_mps": (0.01, None)}
 
 
 def parse_background(r, raw: Any) -> dict[str, BackgroundSpec]:

@@ -40,6 +40,7 @@ import numpy as np
 
 from hmp.registration import DEFAULT_ENV_ID, ENVS
 from hmp.sumo import BridgeParams, RoadNetwork, SumoBridge, VehicleSpec
+from hmp.sumo.background import max_speed_of
 from hmp.sumo.bridge import BACKGROUND_ROLE
 
 from .layout import Layout, build_layout
@@ -71,6 +72,37 @@ class EnvConfig:
     bridge: BridgeParams = field(default_factory=BridgeParams)
 
 
+def observation_box(scenario: Scenario, network: RoadNetwork, config: EnvConfig) -> gym.spaces.Box:
+    """The observation space: bounds that hold every state the scenario can produce (issue 27).
+
+    Positions: the network's boundary widened by the sensing range (plus 10 m), where the virtual vehicle
+    can lie. Yaw: [-pi, pi]. The host's speed: [0, v_max] (the bridge caps it). The other vehicle's speed:
+    the bridge caps the subtask vehicles at the same v_max (their speed ranges are checked against it), and
+    SUMO caps each background vehicle type at its ``maxSpeed`` (``max_speed_mps``, v_max unless the file
+    sets another), so the bound is the largest of these over every density of the scenario, whichever one
+    an episode uses. The default scenario's background types keep v_max: its box is the paper-setting box."""
+    vmax = config.bridge.limits.v_max_mps
+    _check_speeds(scenario, vmax)
+    other_vmax = max([vmax, *(max_speed_of(t, vmax) for spec in scenario.background.values() for t in spec.vtypes)])
+    x0, y0, x1, y1 = network.bounds()
+    m = config.sensing_range_m + 10.0
+    lo = np.array([x0 - m, y0 - m, -math.pi, 0.0] * 2, dtype=np.float32)
+    hi = np.array([x1 + m, y1 + m, math.pi, vmax, x1 + m, y1 + m, math.pi, other_vmax], dtype=np.float32)
+    return gym.spaces.Box(lo, hi, dtype=np.float32)
+
+
+def _check_speeds(scenario: Scenario, vmax: float) -> None:
+    """Speeds the scenario asks of bridge-driven vehicles must lie within the bridge's cap (no silent clip)."""
+    if scenario.host.start_speed_mps > vmax:
+        raise ScenarioError(f"{scenario.file}: host.start_speed_mps: {scenario.host.start_speed_mps} m/s exceeds "
+                            f"the vehicles' top speed {vmax} m/s (BridgeParams.limits.v_max_mps)")
+    for st in scenario.subtasks:
+        hi = st.vehicle.speed_mps.hi
+        if hi > vmax:
+            raise ScenarioError(f"{scenario.file}: subtasks.{st.name}.vehicle.speed_mps: {hi} m/s exceeds the "
+                                f"vehicles' top speed {vmax} m/s (BridgeParams.limits.v_max_mps)")
+
+
 def _trigger_range(trigger):
     """The per-episode range a trigger draws from (None: it draws nothing)."""
     if isinstance(trigger, ArrivalTrigger):
@@ -96,12 +128,7 @@ class IntersectionEnv(gym.Env):
                                                   {s.name: s.move_probability for s in self.scenario.subtasks})
         self.bridge = SumoBridge(self.network, str(self.scenario.sumocfg), self.config.bridge, tuple(sumo_args))
         self.set_background(background)
-        x0, y0, x1, y1 = self.network.bounds()
-        m = self.config.sensing_range_m + 10.0
-        vmax = self.config.bridge.limits.v_max_mps
-        lo = np.array([x0 - m, y0 - m, -math.pi, 0.0] * 2, dtype=np.float32)
-        hi = np.array([x1 + m, y1 + m, math.pi, vmax] * 2, dtype=np.float32)
-        self.observation_space = gym.spaces.Box(lo, hi, dtype=np.float32)
+        self.observation_space = observation_box(self.scenario, self.network, self.config)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
         self._steps = 0
         self._episode: dict[str, Any] = {}

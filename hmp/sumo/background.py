@@ -40,6 +40,9 @@ class VType:
     min_gap_m: float = 2.5  # standstill gap to the leader
     speed_factor: float = 1.0  # multiplies the lane's speed limit (a per-vehicle draw with speed_dev)
     speed_dev: float = 0.1  # deviation of the speed factor, drawn per vehicle from SUMO's RNG
+    # SUMO's maxSpeed: no vehicle of the type drives faster, whatever its lane's limit and speed factor.
+    # None: the bridge's top speed (LongitudinalLimits.v_max_mps, 12 m/s), the bound of the observation box.
+    max_speed_mps: float | None = None
 
     def __post_init__(self) -> None:
         if self.car_follow_model not in CAR_FOLLOW_MODELS:
@@ -88,16 +91,23 @@ class BackgroundSpec:
 NO_BACKGROUND = BackgroundSpec("none")
 
 
-def route_file_xml(spec: BackgroundSpec, geometry: VehicleGeometry) -> str:
-    """The SUMO route file of ``spec``: one ``<vType>`` per type (hmp's footprint, grey), one
-    ``<route>`` and ``<flow>`` per flow, flows from time 0 with SUMO's default end (24 h)."""
+def max_speed_of(vtype: VType, default_max_speed_mps: float) -> float:
+    """The top speed SUMO allows ``vtype``'s vehicles: its own ``max_speed_mps``, else the default."""
+    return default_max_speed_mps if vtype.max_speed_mps is None else vtype.max_speed_mps
+
+
+def route_file_xml(spec: BackgroundSpec, geometry: VehicleGeometry, default_max_speed_mps: float) -> str:
+    """The SUMO route file of ``spec``: one ``<vType>`` per type (hmp's footprint, grey, ``maxSpeed`` from
+    :func:`max_speed_of`), one ``<route>`` and ``<flow>`` per flow, flows from time 0 with SUMO's default
+    end (24 h)."""
     color = ",".join(str(c) for c in BACKGROUND_COLOR[:3])
     out = ['<?xml version="1.0" encoding="UTF-8"?>', f"<!-- hmp background traffic, density {spec.name!r} -->",
            "<routes>"]
     for t in spec.vtypes:
         attrs = {"id": t.id, "carFollowModel": t.car_follow_model, "accel": t.accel_mps2, "decel": t.decel_mps2,
                  "tau": t.tau_s, "minGap": t.min_gap_m, "speedFactor": t.speed_factor, "speedDev": t.speed_dev,
-                 "length": geometry.length_m, "width": geometry.width_m, "color": color}
+                 "maxSpeed": max_speed_of(t, default_max_speed_mps), "length": geometry.length_m,
+                 "width": geometry.width_m, "color": color}
         if t.car_follow_model == "Krauss":
             attrs["sigma"] = t.sigma
         out.append("    <vType " + _attrs(attrs) + "/>")
@@ -184,4 +194,4 @@ class BackgroundReader:
 
 
 __all__ = ["BACKGROUND_COLOR", "BackgroundReader", "BackgroundSpec", "CAR_FOLLOW_MODELS", "Flow", "ID_PREFIX",
-           "NO_BACKGROUND", "ROLE", "VType", "route_file_xml"]
+           "NO_BACKGROUND", "ROLE", "VType", "max_speed_of", "route_file_xml"]

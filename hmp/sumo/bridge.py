@@ -134,7 +134,7 @@ class SumoBridge:
         if self._route_dir is None:
             self._route_dir = tempfile.mkdtemp(prefix="hmp-background-")
         path = FsPath(self._route_dir) / f"{spec.name}.rou.xml"
-        path.write_text(route_file_xml(spec, self.params.geometry))
+        path.write_text(route_file_xml(spec, self.params.geometry, self.params.limits.v_max_mps))
         self.session.route_file = path
 
     def reset(self, seed: int, host: VehicleSpec, others: list[VehicleSpec]) -> None:

@@ -13,6 +13,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from hmp.sumo.background import BackgroundSpec, Flow, VType
+from checker_helpers import check_on_seeds
 
 
 def _with_background(scenario, name, *flows, warmup_s=40.0):
@@ -52,7 +53,8 @@ def test_no_background_adds_nothing_to_sumo(make_env):
 
 def test_background_env_passes_the_checker(make_env):
     env = make_env(presence=1.0, background="dense")
-    check_env(env.unwrapped, skip_render_check=True)
+    # 20 fixed seeds: before the vTypes' maxSpeed, seed 19's reset saw a background car above the box's 12 m/s
+    check_on_seeds(check_env, env.unwrapped, seeds=range(20), skip_render_check=True)
 
 
 def test_same_seed_same_traffic_after_other_resets_and_in_a_fresh_process(make_env, tmp_path):
@@ -70,7 +72,7 @@ def test_same_seed_same_traffic_after_other_resets_and_in_a_fresh_process(make_e
     out = tmp_path / "fresh.json"
     code = textwrap.dedent(f"""
         import json, sys
-        sys.path.insert(0, {json.dumps(str(__import__('pathlib').Path(__file__).parent))})
+        sys.path[:0] = {json.dumps([str(__import__('pathlib').Path(__file__).parent), str(__import__('pathlib').Path(__file__).parents[1])])}
         from test_background import _traffic
         from hmp.env import IntersectionEnv
         env = IntersectionEnv(presence=1.0, move_probability=1.0, background="dense")

@@ -8,13 +8,14 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from hmp.env import ENV_ID, EnvConfig  # `import hmp` registers hmp/Intersection-v1 and -v0 (tests/env/test_registration.py)
+from checker_helpers import check_on_seeds
 
 SUBTASKS = ("lane_change", "left_turn", "u_turn")
 
 
 def test_gymnasium_checker_passes(make_env):
     env = make_env(presence=1.0)
-    check_env(env.unwrapped, skip_render_check=True)
+    check_on_seeds(check_env, env.unwrapped, skip_render_check=True)
 
 
 def test_registered_id_makes_the_env():

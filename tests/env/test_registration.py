@@ -14,6 +14,7 @@ import torch
 from gymnasium.utils.env_checker import check_env
 
 from hmp.registration import ENTRY_POINT, ENVS
+from checker_helpers import check_on_seeds
 
 
 def test_import_hmp_registers_every_id_without_torch_or_sumo():
@@ -65,7 +66,7 @@ def test_the_wrapped_env_passes_gymnasiums_checker(made):
     with warnings.catch_warnings():
         warnings.filterwarnings("error")  # anything the checker says fails the test, but that this is a wrapper
         warnings.filterwarnings("ignore", message=".*different from the unwrapped version")
-        check_env(wrapped, skip_render_check=True)
+        check_on_seeds(check_env, wrapped, skip_render_check=True)
     plain = made("hmp/Intersection-v1", presence=0.0)
     assert not isinstance(plain.env.env, ScaleObservation) and plain.observation_space.high.max() > 100
 

@@ -6,6 +6,7 @@ import warnings
 
 import gymnasium as gym
 import numpy as np
+from checker_helpers import check_on_seeds
 
 
 def test_sb3_checker_and_ddpg_train_500_steps(make_env, tmp_path):
@@ -16,7 +17,7 @@ def test_sb3_checker_and_ddpg_train_500_steps(make_env, tmp_path):
     env = make_env(presence=1.0)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # any checker warning fails the test
-        check_env(env, warn=True)
+        check_on_seeds(check_env, env, warn=True)
     model = DDPG("MlpPolicy", env, learning_starts=100, batch_size=64, seed=0, device="cpu",
                  policy_kwargs={"net_arch": [400, 300]}, verbose=0)
     model.set_logger(configure(str(tmp_path), []))  # SB3's default logger leaves an SB3-<date> folder in /tmp
@@ -28,6 +29,6 @@ def test_sb3_checker_and_ddpg_train_500_steps(make_env, tmp_path):
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("error")
-            check_env(scaled, warn=True)
+            check_on_seeds(check_env, scaled, warn=True)
     finally:
         scaled.close()
