@@ -1,21 +1,33 @@
-"""Checkpoint helpers shared by the agents: clear errors on corrupt files (atomic writes: hmp.rl.weights)."""
+"""Checkpoint helpers shared by the agents: clear errors on corrupt or unsafe files (atomic writes:
+hmp.rl.weights, hmp.files). Nothing here unpickles code (hmp.files)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import torch
+from hmp.files import UnsafeOrCorruptFile, load_tensors, unsafe_globals
 
 
 class CheckpointError(RuntimeError):
-    """A checkpoint that is missing, truncated or not what it claims to be."""
+    """A checkpoint that is missing, truncated, not what it claims to be, or holds pickled objects."""
+
+
+# What a flat-DDPG checkpoint written before 2026-12-18 pickled besides tensors: its NumPy arrays
+_OLD_FORMAT_GLOBALS = {"builtins.bytes", "numpy.dtype", "numpy.ndarray", "numpy._core.multiarray._reconstruct",
+                       "numpy.core.multiarray._reconstruct"}
 
 
 def load_torch(path: Path):
+    """A checkpoint's tensors and plain data (``weights_only=True``); ``CheckpointError`` (one line) if it is
+    missing, corrupt, of the old pickling format, or holds anything else."""
     path = Path(path)
     if not path.is_file():
         raise CheckpointError(f"{path}: checkpoint not found")
     try:
-        return torch.load(path, weights_only=False, map_location="cpu")
-    except Exception as exc:  # truncated zip, pickle garbage, ...
-        raise CheckpointError(f"{path}: corrupt checkpoint ({type(exc).__name__}: {exc})") from None
+        return load_tensors(path)
+    except UnsafeOrCorruptFile as exc:
+        found = set(unsafe_globals(path))
+        if found and found <= _OLD_FORMAT_GLOBALS and any(g.startswith("numpy") for g in found):
+            raise CheckpointError(f"{path}: a checkpoint of hmp's old format (NumPy arrays pickled inside, before "
+                                  "2026-12-18), which hmp no longer unpickles; start the run again with --force") from None
+        raise CheckpointError(str(exc).replace(f"{path}: ", f"{path}: corrupt checkpoint: ", 1)) from None

@@ -10,6 +10,7 @@ import numpy as np
 
 from hmp.hrl.interface import Agent
 from hmp.config import config_from_dict, config_to_dict
+from hmp.files import UnsafeOrCorruptFile, atomic_savez, load_arrays, one_line
 from hmp.rl import DDPG, DDPG_EPSILON, DDPGConfig, EpsilonConfig
 from hmp.rl.weights import acting_state, atomic_torch_save, load_acting_state, load_weights, save_weights
 
@@ -65,25 +66,38 @@ class FlatDDPG(Agent):
     def metrics(self) -> dict:
         return {"n_mps": 0, "current_mp": -1, "mps_used": []}
 
+    CHECKPOINT_FORMAT = 2  # 2: networks in flat_ddpg.pt (tensors and plain data), replay memory in buffer.npz
+
     def save(self, directory: str | Path) -> None:
+        """``flat_ddpg.pt``: tensors, lists and numbers only (``torch.load(weights_only=True)`` reads it);
+        ``buffer.npz``: the replay memory as NumPy arrays. Both written atomically."""
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
-        atomic_torch_save({"config": config_to_dict(self.config), "seed": self.seed, "obs_low": self.obs_low,
-                           "obs_high": self.obs_high, "ddpg": self.ddpg.state_dict(),
-                           "buffer": self.buffer.state_dict(), "steps": self.steps}, d / "flat_ddpg.pt")
+        atomic_savez(d / "buffer.npz", **self.buffer.state_dict())
+        atomic_torch_save({"format": self.CHECKPOINT_FORMAT, "config": config_to_dict(self.config), "seed": self.seed,
+                           "obs_low": self.obs_low.tolist(), "obs_high": self.obs_high.tolist(),
+                           "ddpg": self.ddpg.state_dict(), "steps": self.steps}, d / "flat_ddpg.pt")
 
     @classmethod
     def load(cls, directory: str | Path) -> "FlatDDPG":
         path = Path(directory) / "flat_ddpg.pt"
         state = load_torch(path)
         try:
-            agent = cls(state["obs_low"], state["obs_high"], config_from_dict(FlatDDPGConfig, state["config"]),
-                        int(state["seed"]))
+            if state.get("format") != cls.CHECKPOINT_FORMAT:
+                raise ValueError(f"format {state.get('format')!r}, expected {cls.CHECKPOINT_FORMAT}")
+            agent = cls(np.asarray(state["obs_low"], np.float32), np.asarray(state["obs_high"], np.float32),
+                        config_from_dict(FlatDDPGConfig, state["config"]), int(state["seed"]))
             agent.ddpg.load_state_dict(state["ddpg"])
-            agent.buffer.load_state_dict(state["buffer"])
             agent.steps = int(state["steps"])
-        except (KeyError, TypeError, ValueError, RuntimeError) as exc:
-            raise CheckpointError(f"{path}: corrupt checkpoint ({type(exc).__name__}: {exc})") from None
+        except (AttributeError, KeyError, TypeError, ValueError, RuntimeError) as exc:
+            raise CheckpointError(f"{path}: corrupt checkpoint ({one_line(exc)})") from None
+        buffer = Path(directory) / "buffer.npz"
+        try:
+            agent.buffer.load_state_dict(load_arrays(buffer))
+        except UnsafeOrCorruptFile as exc:
+            raise CheckpointError(f"corrupt checkpoint: {exc}") from None
+        except (KeyError, TypeError, ValueError) as exc:
+            raise CheckpointError(f"{buffer}: corrupt checkpoint ({one_line(exc)})") from None
         return agent
 
     # --- the policy artefact (hmp.experiments.policy): acting only ---------------------------------------

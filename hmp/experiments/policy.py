@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from hmp.files import UnsafeOrCorruptFile, one_line
 from hmp.hrl.interface import Agent
 
 FORMAT = "hmp-policy/1"
@@ -183,10 +184,10 @@ def load_policy(directory: str | Path, env=None) -> ActingPolicy:
                 agent = agent.bind(env)
         else:
             raise PolicyError(f"{directory / MANIFEST}: unknown policy kind {kind!r}")
-    except (WeightsError, CheckpointError) as exc:
+    except (WeightsError, CheckpointError, UnsafeOrCorruptFile) as exc:
         raise PolicyError(str(exc)) from None
     except (KeyError, TypeError, ValueError, OSError) as exc:
-        raise PolicyError(f"{directory}: corrupt policy ({type(exc).__name__}: {exc})") from None
+        raise PolicyError(f"{directory}: corrupt policy ({one_line(exc)})") from None
     return ActingPolicy(agent, manifest, directory)
 
 

@@ -28,6 +28,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
+from hmp.files import UnsafeOrCorruptFile, one_line
 
 
 class RunDirError(RuntimeError):
@@ -168,8 +169,8 @@ def load_checkpoint(cls, latest: Path):
                               f"{CORRUPT_ADVICE}") from None
     try:
         return cls.load(latest / "agent"), next_epoch
-    except CheckpointError as exc:
+    except (CheckpointError, UnsafeOrCorruptFile) as exc:  # the file and why, in one line (hmp.files)
         raise CheckpointError(f"{exc}; {CORRUPT_ADVICE}") from None
     except Exception as exc:  # whatever a truncated or foreign file makes torch/json/numpy raise
-        raise CheckpointError(f"{latest / 'agent'}: corrupt checkpoint ({type(exc).__name__}: {exc}); "
+        raise CheckpointError(f"{latest / 'agent'}: corrupt checkpoint ({one_line(exc)}); "
                               f"{CORRUPT_ADVICE}") from None

@@ -59,6 +59,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from hmp.files import load_array, load_arrays, load_json, load_tensors
 from hmp.hrl.interface import Agent
 from hmp.hrl.library import MPLibrary, load_option, save_option
 from hmp.hrl.manager import ManagerConfig, MPManager
@@ -568,7 +569,7 @@ class HierarchicalAgent(Agent):
     @classmethod
     def load(cls, directory: str | Path) -> HierarchicalAgent:
         d = Path(directory)
-        meta = json.loads((d / "agent.json").read_text())
+        meta = load_json(d / "agent.json")
         if meta.get("format") != FORMAT:
             raise ValueError(f"{d / 'agent.json'}: format {meta.get('format')!r}, expected {FORMAT!r}")
         config = config_from_dict(HierarchicalConfig, meta["config"], "config")
@@ -583,20 +584,18 @@ class HierarchicalAgent(Agent):
             if o.optimistic is not None:
                 o.optimistic.feature_map = mgr.chain.feature_map
         mgr.library = lib
-        mgr.fallback.load_state_dict(torch.load(d / "fallback.pt", weights_only=True))
+        mgr.fallback.load_state_dict(load_tensors(d / "fallback.pt"))
         if (d / "ddqn.pt").exists():
-            sd = torch.load(d / "ddqn.pt", weights_only=True)
+            sd = load_tensors(d / "ddqn.pt")
             mgr.ddqn = DDQN(agent.obs_dim, int(sd["n_actions"]), config.manager.ddqn, low, high, seed=agent.seed + 3)
             mgr.ddqn.load_state_dict(sd)
             mgr.upper_buffer = mgr.ddqn.make_buffer(seed=agent.seed + 4)
             if (d / "upper_buffer.npz").exists():
-                with np.load(d / "upper_buffer.npz") as z:
-                    mgr.upper_buffer.load_state_dict({k: z[k] for k in z.files})
+                mgr.upper_buffer.load_state_dict(load_arrays(d / "upper_buffer.npz"))
         if (d / "fallback_buffer.npz").exists():
-            with np.load(d / "fallback_buffer.npz") as z:
-                mgr.fallback_buffer.load_state_dict({k: z[k] for k in z.files})
+            mgr.fallback_buffer.load_state_dict(load_arrays(d / "fallback_buffer.npz"))
         if (d / "fallback_next_driver.npy").exists():
-            drivers = np.load(d / "fallback_next_driver.npy")
+            drivers = load_array(d / "fallback_next_driver.npy")
             if drivers.shape != (len(mgr.fallback_buffer),) or drivers.min(initial=0) < FALLBACK \
                     or drivers.max(initial=0) >= len(lib):
                 raise ValueError(f"{d / 'fallback_next_driver.npy'}: does not match the fallback's replay memory "

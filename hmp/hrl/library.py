@@ -24,6 +24,7 @@ import numpy as np
 import torch
 
 from hmp.config import config_from_dict, config_to_dict
+from hmp.files import load_arrays, load_json, load_tensors
 from hmp.options.classifier import ClassifierConfig, DecisionStack, InitiationClassifier
 from hmp.options.features import FeatureMap
 from hmp.options.option import CreationInfo, Option, OptionStats, Phase, TerminationKind
@@ -196,7 +197,7 @@ class MPLibrary:
     @classmethod
     def load(cls, directory: str | Path, include_buffers: bool = True) -> MPLibrary:
         directory = Path(directory)
-        meta = json.loads((directory / "library.json").read_text())
+        meta = load_json(directory / "library.json")
         if meta.get("format") != FORMAT:
             raise ValueError(f"{directory / 'library.json'}: format {meta.get('format')!r}, expected {FORMAT!r}")
         fmap = FeatureMap.from_dict(meta["features"])
@@ -258,12 +259,11 @@ def load_option(entry: dict, directory: Path, fmap: FeatureMap, ccfg: Classifier
     high = None if pi["obs_high"] is None else np.asarray(pi["obs_high"], dtype=np.float32)
     policy = DDPG(int(pi["obs_dim"]), int(pi["act_dim"]), config_from_dict(DDPGConfig, pi["config"], "ddpg"),
                   low, high, seed=int(pi["seed"]))
-    policy.load_state_dict(torch.load(directory / "policy.pt", weights_only=True))
+    policy.load_state_dict(load_tensors(directory / "policy.pt"))
     clf = _read_classifier(directory / "classifier.npz", fmap, ccfg)
     buffer = ReplayBuffer(int(entry["buffer_capacity"]), policy.obs_dim, policy.act_dim)
     if include_buffers and (directory / "buffer.npz").exists():
-        with np.load(directory / "buffer.npz") as z:
-            buffer.load_state_dict({k: z[k] for k in z.files})
+        buffer.load_state_dict(load_arrays(directory / "buffer.npz"))
     parent_id = entry.get("parent_id")
     parent = by_id.get(int(parent_id)) if parent_id is not None else None
     if entry["termination"] == TerminationKind.PARENT.value and parent is None:
@@ -279,14 +279,13 @@ def load_option(entry: dict, directory: Path, fmap: FeatureMap, ccfg: Classifier
     o.n_policy_steps = int(entry.get("n_policy_steps", 0))
     if (directory / "optimistic.npz").exists():
         o.optimistic = _read_classifier(directory / "optimistic.npz", fmap, ccfg)
-    with np.load(directory / "samples.npz") as z:
-        o.positives.set(z["positives"], int(z["positives_seen"]))
-        o.negatives.set(z["negatives"], int(z["negatives_seen"]))
+    z = load_arrays(directory / "samples.npz")
+    o.positives.set(z["positives"], int(z["positives_seen"]))
+    o.negatives.set(z["negatives"], int(z["negatives_seen"]))
     return o
 
 
 def _read_classifier(path: Path, fmap: FeatureMap, ccfg: ClassifierConfig) -> InitiationClassifier:
     clf = InitiationClassifier(fmap, ccfg)
-    with np.load(path) as z:
-        clf.load_state_dict({k: z[k] for k in z.files})
+    clf.load_state_dict(load_arrays(path))
     return clf

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from hmp.config import config_from_dict, config_to_dict
+from hmp.files import UnsafeOrCorruptFile, load_arrays, one_line
 from hmp.hrl.agent import HierarchicalAgent, HierarchicalConfig
 from hmp.hrl.library import MPLibrary
 from hmp.options.classifier import InitiationClassifier
@@ -110,8 +111,7 @@ def load_mp_policy(directory: str | Path) -> HierarchicalAgent:
         weights = load_weights(d / "actors.pt")
         mgr = agent.manager
         load_acting_state(mgr.fallback, weights["fallback"], f"{d / 'actors.pt'}: fallback")
-        with np.load(d / "classifiers.npz", allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
+        arrays = load_arrays(d / "classifiers.npz")
         lib = MPLibrary(mgr.chain.feature_map, config.chain.classifier)
         by_id: dict[int, Option] = {}
         for e in meta["options"]:
@@ -128,8 +128,10 @@ def load_mp_policy(directory: str | Path) -> HierarchicalAgent:
         agent.decisions_at_new_mp = c["decisions_at_new_mp"]
     except WeightsError:
         raise
+    except UnsafeOrCorruptFile as exc:
+        raise WeightsError(str(exc)) from None
     except (KeyError, TypeError, ValueError, OSError) as exc:
-        raise WeightsError(f"{d}: corrupt MP policy ({type(exc).__name__}: {exc})") from None
+        raise WeightsError(f"{d}: corrupt MP policy ({one_line(exc)})") from None
     return agent
 
 

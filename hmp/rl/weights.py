@@ -15,6 +15,8 @@ from pathlib import Path
 
 import torch
 
+from hmp.files import UnsafeOrCorruptFile, load_tensors
+
 
 class WeightsError(ValueError):
     """A weight file that is missing, truncated or not what the policy's manifest says."""
@@ -48,9 +50,9 @@ def load_weights(path: str | os.PathLike) -> dict[str, dict[str, torch.Tensor]]:
     if not path.is_file():
         raise WeightsError(f"{path}: weight file not found")
     try:
-        out = torch.load(path, weights_only=True, map_location="cpu")
-    except Exception as exc:  # truncated zip, foreign file, ...
-        raise WeightsError(f"{path}: corrupt weight file ({type(exc).__name__}: {exc})") from None
+        out = load_tensors(path)
+    except UnsafeOrCorruptFile as exc:  # truncated zip, foreign file, pickled objects, ...
+        raise WeightsError(str(exc).replace(f"{path}: ", f"{path}: corrupt weight file: ", 1)) from None
     if not isinstance(out, dict) or not all(isinstance(v, dict) for v in out.values()):
         raise WeightsError(f"{path}: not an hmp weight file (expected a mapping of state dicts)")
     return out
