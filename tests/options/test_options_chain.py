@@ -1,5 +1,3 @@
-import time
-
 import numpy as np
 import pytest
 
@@ -86,12 +84,10 @@ def test_initialisation_is_bounded_whatever_the_buffer_size():
     S = rng.normal(size=(n, 8)).astype(np.float32)
     o.buffer.add_batch(S, rng.uniform(-1, 1, (n, 1)), rng.normal(size=n), S, np.zeros(n, bool))
     o.positives.add(S[:500])
-    t0 = time.perf_counter()
-    res = chain.initialise(o, donor=None, epoch=3)
+    res = chain.initialise(o, donor=None, epoch=3)  # bounded: 25 updates for 20,000 rows, not one per row
     assert res == {"fitted": True, "init_gradient_steps": 25}
     assert o.policy.n_updates == 25 and o.stats.init_gradient_steps == 25
     assert o.phase is Phase.TRAINING and chain.gathering is None
-    assert time.perf_counter() - t0 < 10.0
 
 
 def test_timeouts_produce_negatives_and_training_ends():
