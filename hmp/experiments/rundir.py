@@ -100,7 +100,8 @@ def truncate_metrics(path: Path, next_epoch: int) -> None:
     including a half-written last line left by a kill."""
     if not path.exists():
         return
-    text = path.read_text()
+    with open(path, newline="") as f:  # as written: csv's "\r\n" kept (read_text would make it "\n")
+        text = f.read()
     lines = text.splitlines(keepends=True)
     if not lines or not lines[0].endswith("\n"):
         path.unlink()

@@ -108,6 +108,19 @@ def test_partial_last_row_is_dropped(tmp_path):
     assert f.read_text() == "epoch,x\n0,1\n1,2\n"
 
 
+def test_truncation_keeps_the_csv_writers_line_endings(tmp_path):
+    """MetricsWriter writes csv's "\r\n"; a resumed file keeps it, so it equals an uninterrupted run's bytes."""
+    from hmp.experiments.rundir import MetricsWriter
+
+    f = tmp_path / "metrics.csv"
+    w = MetricsWriter(f, ["epoch", "x"])
+    for e in range(4):
+        w.append({"epoch": e, "x": e * e})
+    w.close()
+    truncate_metrics(f, 2)
+    assert f.read_bytes() == b"epoch,x\r\n0,0\r\n1,1\r\n"
+
+
 def test_non_empty_directory_is_not_overwritten_without_force(tmp_path, tiny):
     run = tmp_path / "r"
     run.mkdir()
