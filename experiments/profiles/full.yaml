@@ -11,6 +11,10 @@ probe_episodes: 50            # greedy probes of each task (empty road, each sub
 probe_episodes_by_method:     # Q-learning learns at the env's cost (0.15 ms a step), so 50 probes cost 17-19% of
   qlearning: 15               # its run (v1 sweep, durations.md); 15, the first 15 of the 50 seeds, keep them < 10%
 record_probe_episodes: 1      # ... of which the first of each subtask probe after stage 3 and after the test is saved
+greedy_evals:                 # greedy, non-learning checkpoint evaluations in the test stage (docs/protocol.md)
+  every_test_epochs: 100      # after test epochs 100, 200, ..., 1000: five of them in the last 500 test epochs
+  episodes: 40                # each, on the evaluation setting and their own seeds: <= 5% of a DDPG or MP run
+  episodes_by_method: {qlearning: 15}  # Q-learning's run takes 5.3 min: 15 (the first 15 seeds) keep it < 5%
 stages:
   - {name: stage0_empty, epochs: 400, learn: true, presence: {lane_change: 0.0, left_turn: 0.0, u_turn: 0.0}}
   - {name: stage1_lane_change, epochs: 400, learn: true, presence: {lane_change: 1.0, left_turn: 0.0, u_turn: 0.0}}

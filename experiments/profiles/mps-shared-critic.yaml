@@ -4,6 +4,7 @@
 # steps (flat DDPG's rate); after each new MP the novelty test rests 80 episodes, and uncovered states near a
 # novelty MP's positives grow it instead of starting another. hmp's defaults are unchanged: in the pilots
 # this variant took about twice the time of the default MP agent and stayed behind flat DDPG.
+# The greedy checkpoint evaluations of the test stage come from full.yaml (40 episodes after every 100 test epochs).
 # `hmp reproduce --profile mps-shared-critic` writes to experiments/results/mps-shared-critic/.
 extends: full
 methods: [mps]

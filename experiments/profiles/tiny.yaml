@@ -8,3 +8,4 @@ max_steps: 200               # untrained agents time out: keep each epoch short
 probe_episodes: 0             # tests/experiments/test_probes.py switches them on
 record_probe_episodes: 0
 probe_episodes_by_method: {}
+greedy_evals: null            # tests/experiments/test_greedy_evals.py switches them on

@@ -5,3 +5,4 @@ extends: full
 env: hmp/Intersection-v0
 methods: [mps, ddpg, qlearning]
 probe_episodes_by_method: {}  # as the v0 runs were made (before full.yaml gave Q-learning 15)
+greedy_evals: null            # as the v0 runs were made (before the checkpoint evaluations)

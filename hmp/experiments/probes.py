@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import copy
 import random
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -53,16 +54,28 @@ def _set_global_rng_state(state) -> None:
     torch.random.set_rng_state(state[2])
 
 
+@contextmanager
+def apart_from_the_run(env):
+    """Whatever runs inside leaves the run as it was: the env's stage settings (presence, move
+    probabilities) and the process's global random states are restored on the way out. The caller acts
+    with a copy of the agent (``copy.deepcopy``) and seeds every episode itself."""
+    u = env.unwrapped
+    saved_presence, saved_moves, rng_state = dict(u.presence), dict(u.move_probability), _global_rng_state()
+    try:
+        yield u
+    finally:
+        u.set_stage(saved_presence, saved_moves)
+        _set_global_rng_state(rng_state)
+
+
 def run_probes(env, agent, run_epoch, episodes: int, stage_name: str, after_epoch: int, record: int = 0,
                record_dir: Path | None = None, recorder_factory=None, method: str = "") -> list[dict]:
     """Probe rows for one stage end. ``run_epoch(env, agent, seed, learn, recorder, method, path)`` is the
     runner's epoch loop; ``record`` episodes of each subtask probe are saved under ``record_dir``."""
-    u = env.unwrapped
-    names = list(u.subtask_names)
-    saved_presence, saved_moves, rng_state = dict(u.presence), dict(u.move_probability), _global_rng_state()
+    names = list(env.unwrapped.subtask_names)
     probe_agent = copy.deepcopy(agent)  # whatever acting touches (RNGs, running option) stays in the copy
     rows = []
-    try:
+    with apart_from_the_run(env) as u:
         for k, task in enumerate(probe_tasks(names)):
             u.set_stage({n: float(n == task) for n in names}, {n: 1.0 for n in names})
             for ep in range(episodes):
@@ -74,7 +87,4 @@ def run_probes(env, agent, run_epoch, episodes: int, stage_name: str, after_epoc
                              "seed": seed, **{c: row[c] for c in ("return", "steps", "collision", "goal", "timeout",
                                                                   "mean_speed_mps")},
                              **{f"{n}_passed": row[f"{n}_passed"] for n in names}})
-    finally:
-        u.set_stage(saved_presence, saved_moves)
-        _set_global_rng_state(rng_state)
     return rows

@@ -9,6 +9,9 @@ derives a shorter profile from the paper's schedule; ``max_steps`` overrides the
 ``agents`` changes a method's settings from hmp's defaults, e.g. ``agents: {mps: {update_every_steps:
 4}}`` (keys are the fields of ``HierarchicalConfig``, ``FlatDDPGConfig`` or ``TabularQConfig``; a nested
 mapping changes only the keys it names; a profile that extends another merges per method).
+``greedy_evals: {every_test_epochs: 100, episodes: 40, episodes_by_method: {qlearning: 15}}`` turns on the
+greedy checkpoint evaluations of the test stage (``hmp.experiments.greedy_evals``); absent or ``null``:
+none. A profile that extends another changes only the keys it names there.
 """
 
 from __future__ import annotations
@@ -43,6 +46,19 @@ class Stage:
 
 
 @dataclass(frozen=True)
+class GreedyEvals:
+    """Greedy checkpoint evaluations (hmp.experiments.greedy_evals): after every ``every_test_epochs`` test
+    epochs, ``episodes`` greedy episodes on the evaluation setting (``episodes_by_method``: a method's own)."""
+
+    every_test_epochs: int
+    episodes: int
+    episodes_by_method: dict[str, int] = field(default_factory=dict)
+
+    def episodes_for(self, method: str) -> int:
+        return int(self.episodes_by_method.get(method, self.episodes))
+
+
+@dataclass(frozen=True)
 class Profile:
     name: str
     stages: tuple[Stage, ...]
@@ -57,6 +73,7 @@ class Profile:
     record_probe_episodes: int = 0  # of each subtask probe after the last two learning stages, saved for replay
     keep_stage_checkpoints: bool = False  # keep the checkpoint of every stage end (pilots reload them)
     probe_episodes_by_method: dict[str, int] = field(default_factory=dict)  # method -> its own probe_episodes
+    greedy_evals: GreedyEvals | None = None  # greedy checkpoint evaluations in the test stage; None: none
 
     def probes_for(self, method: str) -> int:
         """Probe episodes per task for ``method``: its entry in ``probe_episodes_by_method``, else
@@ -95,12 +112,14 @@ class Profile:
                    agents=dict(d.get("agents") or {}), env=str(d.get("env", V0_ENV)),
                    probe_episodes=int(d.get("probe_episodes", 0)), record_probe_episodes=int(d.get("record_probe_episodes", 0)),
                    keep_stage_checkpoints=bool(d.get("keep_stage_checkpoints", False)),
-                   probe_episodes_by_method={str(m): int(n) for m, n in (d.get("probe_episodes_by_method") or {}).items()})
+                   probe_episodes_by_method={str(m): int(n) for m, n in (d.get("probe_episodes_by_method") or {}).items()},
+                   greedy_evals=None if d.get("greedy_evals") is None else GreedyEvals(**d["greedy_evals"]))
 
 
 _KEYS = {"extends", "seeds", "methods", "checkpoint_every", "record_eval_episodes", "stages", "epoch_scale",
          "max_steps", "agents", "env", "probe_episodes", "record_probe_episodes", "keep_stage_checkpoints",
-         "probe_episodes_by_method"}
+         "probe_episodes_by_method", "greedy_evals"}
+_GREEDY_KEYS = ("every_test_epochs", "episodes", "episodes_by_method")
 
 
 def available_profiles() -> list[str]:
@@ -125,6 +144,8 @@ def load_profile(name_or_path: str) -> Profile:
         merged = {**base, **{k: v for k, v in raw.items() if k != "extends"}}
         if isinstance(raw.get("agents"), dict):  # merged per method; anything else fails validation below
             merged["agents"] = {**base["agents"], **raw["agents"]}
+        if isinstance(raw.get("greedy_evals"), dict) and base.get("greedy_evals"):  # merged per key
+            merged["greedy_evals"] = {**base["greedy_evals"], **raw["greedy_evals"]}
     else:
         merged = dict(raw)
     scale = float(merged.pop("epoch_scale", 1.0))
@@ -155,7 +176,8 @@ def load_profile(name_or_path: str) -> Profile:
                        checkpoint_every=int(merged["checkpoint_every"]),
                        record_eval_episodes=int(merged.get("record_eval_episodes", 0)),
                        max_steps=int(merged.get("max_steps", 1000)), agents=agents, env=env,
-                       keep_stage_checkpoints=bool(merged.get("keep_stage_checkpoints", False)), **probes)
+                       keep_stage_checkpoints=bool(merged.get("keep_stage_checkpoints", False)),
+                       greedy_evals=_greedy_evals(path, merged.get("greedy_evals")), **probes)
     except (KeyError, TypeError, ValueError) as exc:
         if isinstance(exc, ProfileError):
             raise
@@ -174,3 +196,30 @@ def _agents(path: Path, agents) -> dict[str, dict]:
         except ValueError as exc:
             raise ProfileError(f"{path}: agents: {exc}") from None
     return {str(m): dict(o or {}) for m, o in agents.items()}
+
+
+def _greedy_evals(path: Path, raw) -> GreedyEvals | None:
+    """Validate a profile's ``greedy_evals`` mapping (None or absent: off)."""
+    if raw is None:
+        return None
+    where = f"{path}: greedy_evals"
+    if not isinstance(raw, dict):
+        raise ProfileError(f"{where}: expected a mapping with keys {list(_GREEDY_KEYS)} (or null), got {raw!r}")
+    unknown, missing = set(raw) - set(_GREEDY_KEYS), {"every_test_epochs", "episodes"} - set(raw)
+    if unknown or missing:
+        raise ProfileError(f"{where}: " + "; ".join(
+            ([f"unknown key(s) {sorted(unknown)}"] if unknown else []) + ([f"missing {sorted(missing)}"] if missing else []))
+            + f"; keys: {list(_GREEDY_KEYS)}")
+
+    def count(value, what: str, least: int) -> int:
+        if isinstance(value, bool) or not isinstance(value, int) or value < least:
+            raise ProfileError(f"{where}: {what} must be an integer >= {least}, got {value!r}")
+        return value
+
+    by_method = raw.get("episodes_by_method") or {}
+    if not isinstance(by_method, dict) or set(by_method) - set(METHODS):
+        raise ProfileError(f"{where}: episodes_by_method: expected a mapping of method -> episodes with methods "
+                           f"from {list(METHODS)}, got {by_method!r}")
+    return GreedyEvals(every_test_epochs=count(raw["every_test_epochs"], "every_test_epochs", 1),
+                       episodes=count(raw["episodes"], "episodes", 0),
+                       episodes_by_method={str(m): count(n, f"episodes_by_method.{m}", 0) for m, n in by_method.items()})

@@ -22,6 +22,7 @@ import numpy as np
 from hmp.config import json_default
 from hmp.paths import repo_relative
 
+from .greedy_evals import GREEDY_TIMING_COLUMNS, greedy_eval_columns, greedy_eval_due, run_greedy_evals
 from .methods import make_agent
 from .numerics import differences, numeric_environment
 from .probes import probe_columns, run_probes
@@ -119,7 +120,7 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
                 loaded, start = load_checkpoint(type(agent), latest)
                 if not reference:  # a fixed rule acts the same fresh (the privileged one needs its env)
                     agent = loaded
-            for f in ("metrics.csv", "probes.csv", "probe_timing.csv"):
+            for f in ("metrics.csv", "probes.csv", "probe_timing.csv", "greedy_evals.csv", "greedy_eval_timing.csv"):
                 truncate_metrics(run_dir / f, start)
             _warn_if_numerics_changed(run_dir)
         else:
@@ -139,6 +140,11 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
             probes = MetricsWriter(run_dir / "probes.csv", probe_columns(env.subtask_names))
             probe_timing = MetricsWriter(run_dir / "probe_timing.csv", ["after_epoch", "after_stage", "episodes", "wall_s"])
             recorded_stages = {s.name for s in [s for s in profile.stages if s.learn][-2:]}
+        greedy = profile.greedy_evals
+        n_greedy = 0 if greedy is None or reference else greedy.episodes_for(method)
+        if n_greedy:
+            greedy_rows = MetricsWriter(run_dir / "greedy_evals.csv", greedy_eval_columns(env.subtask_names))
+            greedy_timing = MetricsWriter(run_dir / "greedy_eval_timing.csv", GREEDY_TIMING_COLUMNS)
         log = RunLog.open(run_dir, agent, resume)  # TensorBoard event files beside metrics.csv (or None)
         ema, goals, done_epochs = None, 0, 0
         current_stage = None
@@ -164,6 +170,15 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
             goals += int(row["goal"])
             done_epochs += 1
             last_of_stage = stage_epoch == stage.epochs - 1
+            test_done = greedy_eval_due(stage.name, stage_epoch, greedy.every_test_epochs) if n_greedy else None
+            if test_done is not None:
+                t_greedy = time.perf_counter()
+                rows = run_greedy_evals(env, agent, _run_epoch, n_greedy, profile.stages[-1].presence, epoch,
+                                        test_done, method)
+                for r in rows:
+                    greedy_rows.append(r)
+                greedy_timing.append({"after_epoch": epoch, "test_epochs_done": test_done, "episodes": len(rows),
+                                      "wall_s": round(time.perf_counter() - t_greedy, 4)})
             if probing and last_of_stage and stage.learn:
                 t_probe = time.perf_counter()
                 rows = run_probes(env, agent, _run_epoch, n_probe, stage.name, epoch,
@@ -185,6 +200,9 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
         if probing:
             probes.close()
             probe_timing.close()
+        if n_greedy:
+            greedy_rows.close()
+            greedy_timing.close()
         if stop_after is not None and done_epochs >= stop_after:
             return run_dir
         if end == profile.total_epochs:
