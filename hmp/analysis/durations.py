@@ -1,5 +1,7 @@
 """How long the protocol takes, from saved run directories: each run's ``timing.csv`` (wall seconds per
-epoch, kept apart from the deterministic ``metrics.csv``) and its env steps.
+epoch, kept apart from the deterministic ``metrics.csv``) and its env steps. The stage-end probes
+(``probe_timing.csv``) and the greedy checkpoint evaluations of the test stage (``greedy_eval_timing.csv``)
+run between epochs and count in the run's wall time; their shares are shown beside it.
 
 The sweep estimate is simple arithmetic: the mean wall time of one run of each method, summed over the
 methods (run-minutes per seed), times the seeds, over the parallel jobs. It assumes the jobs stay busy
@@ -17,7 +19,8 @@ import pandas as pd
 
 __all__ = ["run_durations", "sweep_estimate", "durations_markdown"]
 
-COLUMNS = ["method", "seed", "epochs", "wall_min", "env_steps", "ms_per_step", "probe_min", "probe_share", "machine"]
+COLUMNS = ["method", "seed", "epochs", "wall_min", "env_steps", "ms_per_step", "probe_min", "probe_share", "greedy_min",
+           "greedy_share", "machine"]
 
 
 def machine_of(cfg: dict) -> str:
@@ -28,8 +31,13 @@ def machine_of(cfg: dict) -> str:
     return f"{numerics.get('cpu', {}).get('model_name', '?')}, {numerics.get('torch_cpu_capability', '?')}"
 
 
+def _timing_s(path: Path) -> float:
+    return float(pd.read_csv(path)["wall_s"].sum()) if path.is_file() else 0.0
+
+
 def run_durations(runs: list[Path]) -> pd.DataFrame:
-    """One row per run: method, seed, epochs, wall_min, env_steps, ms_per_step, probes, machine."""
+    """One row per run: method, seed, epochs, wall_min, env_steps, ms_per_step (the epochs' only), probes
+    and greedy checkpoint evaluations (minutes and share of the run), machine."""
     rows = []
     for r in runs:
         cfg = json.loads((r / "config.json").read_text())
@@ -37,14 +45,14 @@ def run_durations(runs: list[Path]) -> pd.DataFrame:
         if not timing.is_file():
             continue
         wall = pd.read_csv(timing)["wall_s"]
-        probe_file = r / "probe_timing.csv"
-        probe_s = float(pd.read_csv(probe_file)["wall_s"].sum()) if probe_file.is_file() else 0.0
-        wall_s = float(wall.sum()) + probe_s
+        probe_s, greedy_s = _timing_s(r / "probe_timing.csv"), _timing_s(r / "greedy_eval_timing.csv")
+        wall_s = float(wall.sum()) + probe_s + greedy_s
         steps = int(pd.read_csv(r / "metrics.csv")["steps"].sum())
         rows.append({"method": cfg["method"], "seed": int(cfg["seed"]), "epochs": len(wall),
                      "wall_min": wall_s / 60.0, "env_steps": steps,
-                     "ms_per_step": 1e3 * (wall_s - probe_s) / steps if steps else float("nan"),
+                     "ms_per_step": 1e3 * (wall_s - probe_s - greedy_s) / steps if steps else float("nan"),
                      "probe_min": probe_s / 60.0, "probe_share": probe_s / wall_s if wall_s else float("nan"),
+                     "greedy_min": greedy_s / 60.0, "greedy_share": greedy_s / wall_s if wall_s else float("nan"),
                      "machine": machine_of(cfg)})
     return pd.DataFrame(rows, columns=COLUMNS)
 
@@ -59,21 +67,24 @@ def sweep_estimate(d: pd.DataFrame, seeds: int = 5, jobs: int = 2) -> dict:
 
 def durations_markdown(d: pd.DataFrame, seeds: int = 5, jobs: int = 2, provenance: str = "") -> str:
     est = sweep_estimate(d, seeds, jobs)
-    lines = ["## Duration of the runs (from each run's timing.csv and probe_timing.csv)", "",
-             "| run | epochs | wall time | env steps | ms per step | probes | probe share | machine |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = ["## Duration of the runs (from each run's timing.csv, probe_timing.csv and greedy_eval_timing.csv)", "",
+             "| run | epochs | wall time | env steps | ms per step | probes | probe share | greedy evals | greedy share "
+             "| machine |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in d.sort_values(["method", "seed"]).itertuples():
         lines.append(f"| {r.method} seed {r.seed} | {r.epochs} | {r.wall_min:.1f} min | {r.env_steps:,} | "
-                     f"{r.ms_per_step:.2f} | {r.probe_min:.1f} min | {100 * r.probe_share:.1f}% | {r.machine} |")
+                     f"{r.ms_per_step:.2f} | {r.probe_min:.1f} min | {100 * r.probe_share:.1f}% | {r.greedy_min:.1f} min | "
+                     f"{100 * r.greedy_share:.1f}% | {r.machine} |")
     terms = " + ".join(f"{v:.1f} ({k})" for k, v in sorted(est["per_method_min"].items()))
     lines += ["", f"Mean run-minutes per seed: {terms} = {est['per_seed_min']:.1f}. {seeds} seeds: "
               f"{est['run_min']:.0f} run-minutes; on {jobs} parallel jobs about {est['sweep_min']:.0f} minutes "
               f"= {est['sweep_min'] / 60:.2f} hours (if the jobs stay busy)."]
-    if len(d) and d["probe_min"].sum() > 0:
-        per_method = d.groupby("method")[["probe_min", "wall_min"]].sum()
-        shares = ", ".join(f"{k} {100 * r.probe_min / r.wall_min:.1f}%" for k, r in per_method.iterrows() if r.probe_min > 0)
-        lines.append(f"Probes over all {len(d)} runs: {d['probe_min'].sum():.1f} of {d['wall_min'].sum():.0f} "
-                     f"run-minutes ({100 * d['probe_min'].sum() / d['wall_min'].sum():.1f}%); by method: {shares}.")
+    for col, what in (("probe_min", "Probes"), ("greedy_min", "Greedy checkpoint evaluations")):
+        if len(d) and d[col].sum() > 0:
+            per_method = d.groupby("method")[[col, "wall_min"]].sum()
+            shares = ", ".join(f"{k} {100 * r[col] / r.wall_min:.1f}%" for k, r in per_method.iterrows() if r[col] > 0)
+            lines.append(f"{what} over all {len(d)} runs: {d[col].sum():.1f} of {d['wall_min'].sum():.0f} "
+                         f"run-minutes ({100 * d[col].sum() / d['wall_min'].sum():.1f}%); by method: {shares}.")
     if provenance:
         lines += ["", provenance]
     return "\n".join(lines) + "\n"

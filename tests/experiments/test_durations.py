@@ -38,8 +38,8 @@ def test_probe_time_counts_in_the_run_and_its_share_is_shown(tmp_path):
     row = run_durations([run]).iloc[0]
     assert row.wall_min == 10.0 and row.probe_min == 1.0 and row.probe_share == pytest.approx(0.1)
     assert row.ms_per_step == pytest.approx(1800.0)  # epochs only
-    assert "| ddpg seed 0 | 1 | 10.0 min | 300 | 1800.00 | 1.0 min | 10.0% | not recorded |" in durations_markdown(
-        run_durations([run]))
+    assert ("| ddpg seed 0 | 1 | 10.0 min | 300 | 1800.00 | 1.0 min | 10.0% | 0.0 min | 0.0% | not recorded |"
+            in durations_markdown(run_durations([run])))
 
 
 def test_each_run_names_the_machine_it_recorded(tmp_path):
@@ -58,3 +58,23 @@ def test_probe_time_over_all_runs_is_summed(tmp_path):
                       "wall_s": [probe_s]}).to_csv(run / "probe_timing.csv", index=False)
     md = durations_markdown(run_durations([a, b]))  # 10 + 5 run-minutes, 2 of them probes
     assert "Probes over all 2 runs: 2.0 of 15 run-minutes (13.3%); by method: ddpg 10.0%, qlearning 20.0%." in md
+
+
+def test_greedy_evaluation_time_counts_in_the_run_and_its_share_is_shown_beside_the_probes(tmp_path):
+    a = fake_run(tmp_path, "ddpg", 0, [480.0], [300])  # 8 min of epochs, 1 of probes, 1 of greedy evaluations
+    b = fake_run(tmp_path, "mps", 0, [1080.0], [600])  # 18 min of epochs, 2 of greedy evaluations, no probes
+    pd.DataFrame({"after_epoch": [0], "after_stage": ["stage0_empty"], "episodes": [200], "wall_s": [60.0]}).to_csv(
+        a / "probe_timing.csv", index=False)
+    for run, wall_s in ((a, [30.0, 30.0]), (b, [60.0, 60.0])):
+        pd.DataFrame({"after_epoch": [1699, 1799], "test_epochs_done": [100, 200], "episodes": [40, 40],
+                      "wall_s": wall_s}).to_csv(run / "greedy_eval_timing.csv", index=False)
+    d = run_durations([a, b])
+    row = d[d.method == "ddpg"].iloc[0]
+    assert row.wall_min == 10.0 and row.greedy_min == 1.0 and row.greedy_share == pytest.approx(0.1)
+    assert row.probe_share == pytest.approx(0.1) and row.ms_per_step == pytest.approx(1600.0)  # epochs only
+    md = durations_markdown(d)
+    assert "| ddpg seed 0 | 1 | 10.0 min | 300 | 1600.00 | 1.0 min | 10.0% | 1.0 min | 10.0% | not recorded |" in md
+    assert "| mps seed 0 | 1 | 20.0 min | 600 | 1800.00 | 0.0 min | 0.0% | 2.0 min | 10.0% | not recorded |" in md
+    assert "Probes over all 2 runs: 1.0 of 30 run-minutes (3.3%); by method: ddpg 10.0%." in md
+    assert ("Greedy checkpoint evaluations over all 2 runs: 3.0 of 30 run-minutes (10.0%); by method: ddpg 10.0%, "
+            "mps 10.0%.") in md
