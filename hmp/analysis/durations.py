@@ -1,7 +1,9 @@
 """How long the protocol takes, from saved run directories: each run's ``timing.csv`` (wall seconds per
 epoch, kept apart from the deterministic ``metrics.csv``) and its env steps. The stage-end probes
 (``probe_timing.csv``) and the greedy checkpoint evaluations of the test stage (``greedy_eval_timing.csv``)
-run between epochs and count in the run's wall time; their shares are shown beside it.
+run between epochs and count in the run's wall time; their shares are shown beside it. A greedy
+evaluation episode costs what an evaluation epoch costs (no learning, the evaluation setting), so the mean
+wall time of a run's evaluation epochs (``eval_epoch_s``) sizes the checkpoint evaluations (docs/protocol.md).
 
 The sweep estimate is simple arithmetic: the mean wall time of one run of each method, summed over the
 methods (run-minutes per seed), times the seeds, over the parallel jobs. It assumes the jobs stay busy
@@ -20,7 +22,7 @@ import pandas as pd
 __all__ = ["run_durations", "sweep_estimate", "durations_markdown"]
 
 COLUMNS = ["method", "seed", "epochs", "wall_min", "env_steps", "ms_per_step", "probe_min", "probe_share", "greedy_min",
-           "greedy_share", "machine"]
+           "greedy_share", "eval_epoch_s", "machine"]
 
 
 def machine_of(cfg: dict) -> str:
@@ -35,6 +37,17 @@ def _timing_s(path: Path) -> float:
     return float(pd.read_csv(path)["wall_s"].sum()) if path.is_file() else 0.0
 
 
+def _eval_epoch_s(cfg: dict, timing: pd.DataFrame, metrics: pd.DataFrame) -> float:
+    """Mean wall seconds of the run's evaluation epochs (its profile's last stage, when that stage does not
+    learn); NaN where the run has none or its files do not say."""
+    stages = (cfg.get("profile") or {}).get("stages") or []
+    if not stages or stages[-1].get("learn", True) or not {"epoch", "stage"} <= set(metrics) or "epoch" not in timing:
+        return float("nan")
+    epochs = metrics.loc[metrics["stage"] == stages[-1]["name"], "epoch"]
+    wall = timing.loc[timing["epoch"].isin(epochs), "wall_s"]
+    return float(wall.mean()) if len(wall) else float("nan")
+
+
 def run_durations(runs: list[Path]) -> pd.DataFrame:
     """One row per run: method, seed, epochs, wall_min, env_steps, ms_per_step (the epochs' only), probes
     and greedy checkpoint evaluations (minutes and share of the run), machine."""
@@ -44,15 +57,18 @@ def run_durations(runs: list[Path]) -> pd.DataFrame:
         timing = r / "timing.csv"
         if not timing.is_file():
             continue
-        wall = pd.read_csv(timing)["wall_s"]
+        timing_rows = pd.read_csv(timing)
+        wall = timing_rows["wall_s"]
         probe_s, greedy_s = _timing_s(r / "probe_timing.csv"), _timing_s(r / "greedy_eval_timing.csv")
         wall_s = float(wall.sum()) + probe_s + greedy_s
-        steps = int(pd.read_csv(r / "metrics.csv")["steps"].sum())
+        metrics = pd.read_csv(r / "metrics.csv")
+        steps = int(metrics["steps"].sum())
         rows.append({"method": cfg["method"], "seed": int(cfg["seed"]), "epochs": len(wall),
                      "wall_min": wall_s / 60.0, "env_steps": steps,
                      "ms_per_step": 1e3 * (wall_s - probe_s - greedy_s) / steps if steps else float("nan"),
                      "probe_min": probe_s / 60.0, "probe_share": probe_s / wall_s if wall_s else float("nan"),
                      "greedy_min": greedy_s / 60.0, "greedy_share": greedy_s / wall_s if wall_s else float("nan"),
+                     "eval_epoch_s": _eval_epoch_s(cfg, timing_rows, metrics),
                      "machine": machine_of(cfg)})
     return pd.DataFrame(rows, columns=COLUMNS)
 
@@ -85,6 +101,11 @@ def durations_markdown(d: pd.DataFrame, seeds: int = 5, jobs: int = 2, provenanc
             shares = ", ".join(f"{k} {100 * r[col] / r.wall_min:.1f}%" for k, r in per_method.iterrows() if r[col] > 0)
             lines.append(f"{what} over all {len(d)} runs: {d[col].sum():.1f} of {d['wall_min'].sum():.0f} "
                          f"run-minutes ({100 * d[col].sum() / d['wall_min'].sum():.1f}%); by method: {shares}.")
+    ev = d.dropna(subset=["eval_epoch_s"]).groupby("method")["eval_epoch_s"].agg(["mean", "min", "max"])
+    if len(ev):
+        lines.append("Evaluation epochs (greedy, no learning: what one greedy checkpoint-evaluation episode costs), "
+                     "wall seconds each, mean (range over runs): "
+                     + ", ".join(f"{k} {r['mean']:.3f} ({r['min']:.3f}-{r['max']:.3f})" for k, r in ev.iterrows()) + ".")
     if provenance:
         lines += ["", provenance]
     return "\n".join(lines) + "\n"

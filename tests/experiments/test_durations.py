@@ -78,3 +78,21 @@ def test_greedy_evaluation_time_counts_in_the_run_and_its_share_is_shown_beside_
     assert "Probes over all 2 runs: 1.0 of 30 run-minutes (3.3%); by method: ddpg 10.0%." in md
     assert ("Greedy checkpoint evaluations over all 2 runs: 3.0 of 30 run-minutes (10.0%); by method: ddpg 10.0%, "
             "mps 10.0%.") in md
+
+
+def test_the_evaluation_epochs_wall_time_is_reported_per_method(tmp_path):
+    """A greedy checkpoint-evaluation episode costs an evaluation epoch: their mean wall time per method."""
+    runs = []
+    for seed, eval_s in ((0, [0.1, 0.3]), (1, [0.4, 0.4])):
+        run = fake_run(tmp_path, "ddpg", seed, [5.0, 5.0, *eval_s], [300] * 4)
+        pd.DataFrame({"epoch": range(4), "stage": ["test", "test", "eval", "eval"], "steps": [300] * 4}).to_csv(
+            run / "metrics.csv", index=False)
+        cfg = json.loads((run / "config.json").read_text())
+        cfg["profile"] = {"stages": [{"name": "test", "learn": True}, {"name": "eval", "learn": False}]}
+        (run / "config.json").write_text(json.dumps(cfg))
+        runs.append(run)
+    bare = fake_run(tmp_path, "mps", 0, [5.0], [300])  # no profile, no stage column: not known
+    d = run_durations([*runs, bare])
+    assert d[d.method == "ddpg"].sort_values("seed")["eval_epoch_s"].tolist() == pytest.approx([0.2, 0.4])
+    assert d[d.method == "mps"]["eval_epoch_s"].isna().all()
+    assert "wall seconds each, mean (range over runs): ddpg 0.300 (0.200-0.400)." in durations_markdown(d)
