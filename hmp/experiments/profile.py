@@ -26,6 +26,7 @@ from hmp.config import yaml_problem
 
 from hmp.registration import DEFAULT_ENV_ID, ENVS
 
+from .greedy_evals import TEST_STAGE
 from .methods import METHODS, agent_config
 
 PROFILE_DIR = Path(__file__).resolve().parents[2] / "experiments" / "profiles"
@@ -79,6 +80,13 @@ class Profile:
         """Probe episodes per task for ``method``: its entry in ``probe_episodes_by_method``, else
         ``probe_episodes``."""
         return int(self.probe_episodes_by_method.get(method, self.probe_episodes))
+
+    def greedy_episodes_for(self, method: str) -> int:
+        """Greedy checkpoint-evaluation episodes per point for ``method``; 0 where none is due (no
+        ``greedy_evals``, or a test stage shorter than their spacing)."""
+        g = self.greedy_evals
+        test_epochs = sum(s.epochs for s in self.stages if s.name == TEST_STAGE)
+        return 0 if g is None or test_epochs < g.every_test_epochs else g.episodes_for(method)
 
     @property
     def total_epochs(self) -> int:

@@ -7,6 +7,8 @@
     <run>/checkpoints/LATEST   name of the newest complete checkpoint directory (replaced atomically)
     <run>/checkpoints/ckpt-<next epoch>/   agent state + runner.json
     <run>/probes.csv           one row per stage-end probe episode (hmp.experiments.probes), probe_timing.csv
+    <run>/greedy_evals.csv     one row per greedy checkpoint-evaluation episode of the test stage
+                               (hmp.experiments.greedy_evals), greedy_eval_timing.csv
     <run>/episodes/*.npz       recorded episodes (hmp.replay format) for replay and Fig. 6: evaluation epochs
                                as <method>_seed<S>_epoch<E>.npz, probes as <method>_probe_<stage>_<task>_<k>.npz
     <run>/policy/              the finished run's trained agent, acting only (hmp.experiments.policy), written

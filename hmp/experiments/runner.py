@@ -141,7 +141,7 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
             probe_timing = MetricsWriter(run_dir / "probe_timing.csv", ["after_epoch", "after_stage", "episodes", "wall_s"])
             recorded_stages = {s.name for s in [s for s in profile.stages if s.learn][-2:]}
         greedy = profile.greedy_evals
-        n_greedy = 0 if greedy is None or reference else greedy.episodes_for(method)
+        n_greedy = 0 if reference else profile.greedy_episodes_for(method)
         if n_greedy:
             greedy_rows = MetricsWriter(run_dir / "greedy_evals.csv", greedy_eval_columns(env.subtask_names))
             greedy_timing = MetricsWriter(run_dir / "greedy_eval_timing.csv", GREEDY_TIMING_COLUMNS)

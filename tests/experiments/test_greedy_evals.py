@@ -127,6 +127,9 @@ def test_the_profile_entry_is_validated_merged_and_off_when_absent(tmp_path):
     assert (on.greedy_evals.episodes_for("qlearning"), on.greedy_evals.episodes_for("mps")) == (1, 3)
     child = load_profile(_write(tmp_path, f"extends: {tmp_path / 'p.yaml'}\ngreedy_evals: {{episodes: 5}}\n", "c.yaml"))
     assert child.greedy_evals == GreedyEvals(2, 5, {"qlearning": 1})  # only the keys it names change
+    assert (on.greedy_episodes_for("mps"), child.greedy_episodes_for("qlearning")) == (3, 1)
+    short = load_profile(_write(tmp_path, "extends: tiny\ngreedy_evals: {every_test_epochs: 6, episodes: 3}\n", "s.yaml"))
+    assert short.greedy_evals.episodes == 3 and short.greedy_episodes_for("mps") == 0  # tiny's test stage: 5 epochs
     off = load_profile(_write(tmp_path, f"extends: {tmp_path / 'p.yaml'}\ngreedy_evals: null\n", "off.yaml"))
     assert off.greedy_evals is None and load_profile("tiny").greedy_evals is None
     assert load_profile("full").greedy_evals == GreedyEvals(100, 40, {"qlearning": 15})
@@ -152,3 +155,10 @@ def test_cli_reports_a_bad_greedy_evals_entry_in_one_line(tmp_path):
     assert r.returncode == 2 and len(lines) == 1 and lines[0].startswith("error: "), r.stderr
     assert "greedy_evals: unknown key(s) ['every']" in lines[0] and "missing ['every_test_epochs']" in lines[0]
     assert not (tmp_path / "r").exists()
+
+
+def test_a_test_stage_shorter_than_the_spacing_writes_no_greedy_files(tmp_path, profiles):
+    plain, _ = profiles
+    short = dataclasses.replace(plain, greedy_evals=GreedyEvals(every_test_epochs=6, episodes=2))  # 5 test epochs
+    run = run_one("qlearning", 0, short, tmp_path / "short")
+    assert (run / "DONE").is_file() and not set(_files(run)) & GREEDY_FILES
