@@ -113,9 +113,14 @@ def _pct(x: float) -> str:
     return "–" if np.isnan(x) else f"{100 * x:.0f}%"
 
 
-def to_markdown(t: pd.DataFrame, provenance: str = "", per_seed: pd.DataFrame | None = None) -> str:
-    """Table II as markdown; with ``per_seed`` (:func:`per_seed_rates`) also each seed's goal rate."""
-    methods = [m for m in METHOD_ORDER if m in set(t["method"])] + sorted(set(t["method"]) - set(METHOD_ORDER))
+def to_markdown(t: pd.DataFrame, provenance: str = "", per_seed: pd.DataFrame | None = None,
+                labels: dict[str, str] | None = None) -> str:
+    """Table II as markdown; with ``per_seed`` (:func:`per_seed_rates`) also each seed's goal rate;
+    ``labels`` names further columns (a variant's, ``hmp.analysis.comparison_report``)."""
+    present = set(t["method"])  # the learners, then other columns (variants), then the reference drivers
+    methods = ([m for m in METHOD_ORDER[:3] if m in present] + sorted(present - set(METHOD_ORDER))
+               + [m for m in METHOD_ORDER[3:] if m in present])
+    names = {**METHOD_LABELS, **(labels or {})}
 
     def cell(method, row, with_paper=True, fmt=_pct):
         r = t[(t["method"] == method) & (t["row"] == row)].iloc[0]
@@ -123,7 +128,7 @@ def to_markdown(t: pd.DataFrame, provenance: str = "", per_seed: pd.DataFrame | 
         return s + (f" (paper {_pct(r['paper'])})" if with_paper and not np.isnan(r["paper"]) else "")
 
     seeds = {m: int(t[t["method"] == m]["seeds"].iloc[0]) for m in methods}
-    head = "| | " + " | ".join(f"{METHOD_LABELS.get(m, m)} ({seeds_label(seeds[m])})"
+    head = "| | " + " | ".join(f"{names.get(m, m)} ({seeds_label(seeds[m])})"
                                for m in methods) + " |"
     sep = "|---" * (len(methods) + 1) + "|"
     lines = ["## Table II: success rates in evaluation (cumulative; mean [95% bootstrap CI] over seeds)", "",

@@ -157,6 +157,10 @@ def evaluate(run: Optional[Path] = typer.Option(None, "--run", help="A run direc
         _run_phase(run, "eval", None, 0, "", True, False, None)
 
 
+_VARIANT_HELP = ("NAME=DIR: a variant's finished runs under DIR (one method) as a labelled extra column of Table II "
+                 "and the comparisons; repeatable.")
+
+
 def reproduce(profile: str = typer.Option("full", help="full (the paper's schedule) or quick (minutes)."),
               out: Optional[Path] = typer.Option(None, help="Where runs and results go (default: experiments/results for "
                                                              "full, experiments/results/<profile> otherwise)."),
@@ -166,12 +170,16 @@ def reproduce(profile: str = typer.Option("full", help="full (the paper's schedu
               seeds: Optional[int] = typer.Option(None, min=1, help="Override the profile's seed count."),
               methods: Optional[str] = typer.Option(None, help="Comma-separated subset of methods."),
               resume: bool = typer.Option(False, help="Continue unfinished runs; finished ones are kept."),
-              force: bool = typer.Option(False, help="Overwrite existing runs.")):
+              force: bool = typer.Option(False, help="Overwrite existing runs."),
+              variant: Optional[list[str]] = typer.Option(None, help=_VARIANT_HELP)):
     """All methods x seeds through the whole protocol in parallel, then Table II and Figs. 4-6."""
+    from hmp.analysis.comparison_report import parse_variants
+
     from .executors import plan, run_pool, run_ray
     from .profile import load_profile
 
     try:
+        variants = parse_variants(variant)
         prof = load_profile(profile)
         chosen = prof.methods if methods is None else tuple(m.strip() for m in methods.split(","))
         bad = set(chosen) - set(METHODS)
@@ -206,7 +214,8 @@ def reproduce(profile: str = typer.Option("full", help="full (the paper's schedu
         console.print(f"{len(results) - kept} run(s) finished in {elapsed / 60:.1f} min; {len(failed)} failed")
         if len(failed) == len(results):
             fail("every run failed; see the messages above", 1)
-        _write_results(runs_root, root, prof.name, elapsed, jobs, executor, ran=len(results) - kept, kept=kept)
+        _write_results(runs_root, root, prof.name, elapsed, jobs, executor, ran=len(results) - kept, kept=kept,
+                       variants=variants)
         if failed:
             fail(f"{len(failed)} run(s) failed; rerun with --resume to retry them", 1)
     except typer.Exit:
@@ -216,30 +225,39 @@ def reproduce(profile: str = typer.Option("full", help="full (the paper's schedu
 
 
 def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | None = None, jobs: int | None = None,
-                   executor: str | None = None, ran: int | None = None, kept: int = 0) -> None:
+                   executor: str | None = None, ran: int | None = None, kept: int = 0,
+                   variants: dict[str, Path] | None = None) -> None:
     """Table II, durations, drivers and figures from the finished runs under ``runs_root``. With
     ``elapsed_s`` (a sweep just ran) the provenance gives its wall time and, when ``kept`` of its runs
     had finished before and were not rerun, for how many (``ran``) it stands; ``ran == 0``: the call
     only rebuilt the tables."""
     from hmp.analysis.drivers import driver_shares, drivers_markdown
     from hmp.analysis.durations import durations_markdown, run_durations
+    import pandas as pd
+
+    from hmp.analysis.comparison_report import load_variants, write_comparisons
     from hmp.analysis.table import find_runs, load_metrics, per_seed_rates, table2, to_markdown
     from hmp.bench import machine_line
 
     out.mkdir(parents=True, exist_ok=True)
     runs = find_runs(runs_root, finished_only=True)  # Table II and figures from finished runs only
     metrics = load_metrics(runs)
-    t = table2(metrics)
+    v_all, v_metrics, v_runs, labels = load_variants(variants or {})  # Table II's extra columns
+    both = pd.concat([metrics, v_metrics], ignore_index=True) if len(v_metrics) else metrics
+    t = table2(both)
     t.to_csv(out / "table2.csv", index=False)
-    per_seed = per_seed_rates(metrics)
+    per_seed = per_seed_rates(both)
     per_seed.to_csv(out / "table2_seeds.csv", index=False)
-    versions = sorted({json.loads((r / "config.json").read_text())["code_version"] for r in runs})
+    versions = sorted({json.loads((r / "config.json").read_text())["code_version"] for r in runs + v_all})
     where = repo_relative(runs_root)  # no path of this machine in files that may be committed
-    made_by = f"`hmp reproduce --profile {profile}`" if elapsed_s is not None else f"`hmp table {where}`"
-    prov = (f"Produced by {made_by} from {len(runs)} finished runs under `{where}`, code version(s) {', '.join(versions)}, "
+    extra = "".join(f" --variant {n}={repo_relative(d)}" for n, d in (variants or {}).items())
+    made_by = f"`hmp reproduce --profile {profile}{extra}`" if elapsed_s is not None else f"`hmp table {where}{extra}`"
+    beside = "".join(f" and {len(rs)} of variant {n} under `{repo_relative(variants[n])}`" for n, rs in v_runs.items())
+    prov = (f"Produced by {made_by} from {len(runs)} finished runs under `{where}`{beside}, code version(s) {', '.join(versions)}, "
             f"on {time.strftime('%Y-%m-%d')}; machine: {machine_line()}"
             + _sweep_note(elapsed_s, jobs, executor, ran, kept))
-    (out / "table2.md").write_text(to_markdown(t, prov, per_seed))
+    (out / "table2.md").write_text(to_markdown(t, prov, per_seed, labels))
+    decisive = write_comparisons(runs, metrics, out, prov, v_runs, labels)
     d = run_durations(runs)
     if not d.empty:
         d.to_csv(out / "durations.csv", index=False)
@@ -254,9 +272,10 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
 
     write_robustness(runs, out, prov)
     _write_figures(metrics, runs, out)
-    console.print(f"wrote {out / 'table2.md'}, {out / 'table2.csv'}, durations, drivers, zones, retention, reuse, robustness "
-                  "and figures")
+    console.print(f"wrote {out / 'table2.md'}, {out / 'table2.csv'}, comparisons, durations, drivers, zones, retention, "
+                  "reuse, robustness and figures")
     typer.echo((out / "table2.md").read_text())
+    typer.echo(decisive)
 
 
 
@@ -322,10 +341,14 @@ def _write_figures(metrics, runs, out: Path) -> None:
 
 
 def table(runs: Path = typer.Argument(..., help="Directory holding run directories (searched recursively)."),
-          out: Optional[Path] = typer.Option(None, help="Where to write table2.md/csv and figures (default: RUNS/..)")):
-    """Table II (Markdown + CSV) and Figs. 4-6 from saved run directories."""
+          out: Optional[Path] = typer.Option(None, help="Where to write table2.md/csv and figures (default: RUNS/..)"),
+          variant: Optional[list[str]] = typer.Option(None, help=_VARIANT_HELP)):
+    """Table II (Markdown + CSV), the decisive comparisons (IQM, P(improvement) over DDPG, power) and
+    Figs. 4-6 from saved run directories."""
+    from hmp.analysis.comparison_report import parse_variants
+
     try:
-        _write_results(runs, out or runs.parent, "")
+        _write_results(runs, out or runs.parent, "", variants=parse_variants(variant))
     except typer.Exit:
         raise
     except _errors() as exc:
