@@ -58,5 +58,8 @@ clean-venv:
 # The main job: Table II. PROFILE=quick gives a first look in minutes; full is the paper's schedule.
 # Runs that finished before (the committed ones in experiments/results/runs included) are kept and
 # unfinished ones continued (RESUME=1, the default); FORCE=1 reruns every run from scratch.
+# With the full profile, Table II and the comparisons (comparisons.md) carry the committed mps-shared-critic
+# runs as a labelled extra column: a variant chosen on test-stage pilots.
+VARIANTS ?= $(if $(filter full,$(PROFILE)),--variant mps-shared-critic=experiments/results/mps-shared-critic/runs,)
 reproduce-table2: $(STAMP)
-	$(HMP) reproduce --profile $(PROFILE) --seeds $(SEEDS) --jobs $(JOBS) $(if $(FORCE),--force,$(if $(RESUME),--resume,))
+	$(HMP) reproduce --profile $(PROFILE) --seeds $(SEEDS) --jobs $(JOBS) $(if $(FORCE),--force,$(if $(RESUME),--resume,)) $(VARIANTS)

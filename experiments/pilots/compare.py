@@ -5,9 +5,24 @@ the recorded evaluation episodes, read from the summaries ``mp_pilot.py`` printe
 
 The evaluation epochs are not compared: a pilot chooses on the test stage and the probes.
 
+Beneath the table, every variant against the flat-DDPG pilot (``--against``, default ``ddpg``) on
+**paired seeds**: seed s of the variant against seed s of DDPG (the same environment seeds and schedule),
+over the seeds both have. For each statistic (``PAIRED``): the mean paired difference in points,
+P(variant > DDPG) = the share of those seeds on which the variant scores higher (ties one half) with its
+95% bootstrap interval (the seeds resampled together; ``hmp.analysis.stats.paired_improvement``), a
+verdict ("beats" only where that interval excludes 0.5, else "not separable with N seeds (smallest
+detectable difference: X points)") and the power statement of the paired t-test on the per-seed
+differences (``hmp.analysis.stats``). ``--all``: every variant with a summary in the directory.
+
+The rule a pilot decides by is fixed before it runs (``../results/pilots/README.md``, "How a pilot
+decides"): the statistic ``test_all`` (the test stage's goal over all its epochs; the summaries written
+before 2026-12-18 have ``test_last100`` instead), at least ``MIN_PAIRED_SEEDS`` paired seeds, and a
+verdict only where the interval of P(variant > DDPG) excludes 0.5.
+
 Usage (repository root, with the venv)::
 
     python experiments/pilots/compare.py rest-grow-shared-critic-4 rsc4-two-class ddpg [--seeds 0 1 2 3 4]
+    python experiments/pilots/compare.py --all
 """
 
 from __future__ import annotations
@@ -17,10 +32,20 @@ import re
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
+
+from hmp.analysis.stats import detectable_difference, paired_improvement, seeds_needed
 
 RESULTS = Path(__file__).resolve().parents[1] / "results" / "pilots"
 PROBES = ("lane_change", "left_turn", "u_turn")
+# the paired statistics, goal % per seed: the test stage over all its epochs (summaries from 2026-12-18 on),
+# its last 100 epochs, and the mean of the three subtask probes after it
+PAIRED = {"test_all": "test goal, all epochs", "test_last100": "test goal, last 100 epochs",
+          "probe_subtasks": "subtask probes after the test stage (mean of 3)"}
+# the fewest paired seeds on which a clean sweep is significant (exact sign test, two-sided 5%: 2 / 2^6 = 0.031;
+# with 5 seeds 2 / 2^5 = 0.0625): below it no verdict (hmp.analysis.stats.enough_seeds)
+MIN_PAIRED_SEEDS = 6
 
 
 def pilot_file(variant: str, seed: int, directory: Path = RESULTS) -> Path:
@@ -34,11 +59,14 @@ def parse(text: str) -> dict:
     if not m:
         raise ValueError("no 'test: first 100 goal' line")
     out["test_first100"], out["test_last100"] = int(m[1]), int(m[2])
+    m = re.search(r"^test: .*; all \d+ goal ([\d.]+)%", text, re.M)
+    out["test_all"] = float(m[1]) if m else np.nan
     m = re.search(r"^test\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s*$", text, re.M)
     if not m:
         raise ValueError("no probe row after the test stage")
     for name, v in zip(("empty", *PROBES), m.groups()):
         out[f"probe_{name}"] = float(v)
+    out["probe_subtasks"] = float(np.mean([out[f"probe_{p}"] for p in PROBES]))
     m = re.search(r"^MPs: (\d+)", text, re.M)
     out["n_mps"] = int(m[1]) if m else 0
     m = re.search(r"MPs drove (\d+)% of \d+ steps and (\d+)% of the", text)
@@ -85,12 +113,74 @@ def report(df: pd.DataFrame) -> str:
     return "\n\n".join(lines)
 
 
+def paired(df: pd.DataFrame, against: str = "ddpg") -> pd.DataFrame:
+    """Every other variant against ``against`` on paired seeds: one row per (variant, statistic) with
+    seeds, difference (mean of the per-seed differences, points), sd (of those differences), p, low,
+    high, detectable (points, paired t-test at 80% power, two-sided 5%), needed (seeds for the observed
+    difference) and verdict."""
+    rows = []
+    base = df[df.variant == against].set_index("seed")
+    for v in [v for v in dict.fromkeys(df.variant) if v != against]:
+        mine = df[df.variant == v].set_index("seed")
+        for stat in PAIRED:
+            both = mine[[stat]].join(base[[stat]].rename(columns={stat: "base"}), how="inner").dropna()
+            a, b = both[stat].to_numpy(float), both["base"].to_numpy(float)
+            if len(a) == 0:
+                continue
+            imp = paired_improvement(a, b)
+            d = a - b
+            sd = float(np.std(d, ddof=1)) if len(d) > 1 else np.nan
+            need = seeds_needed(float(d.mean()), sd, paired=True)
+            det = detectable_difference(sd, len(d), paired=True)
+            if imp.separable:
+                verdict = f"{v} beats {against}" if imp.low > 0.5 else f"{against} beats {v}"
+            else:
+                verdict = (f"not separable with {len(d)} seed{'s' * (len(d) != 1)} (smallest detectable difference: "
+                           + ("none from one seed" if np.isnan(det) else "over 100 points" if det > 100
+                              else f"{det:.0f} points") + ")")
+            rows.append({"variant": v, "statistic": stat, "seeds": len(d), "difference": float(d.mean()), "sd": sd,
+                         "p": imp.p, "low": imp.low, "high": imp.high, "detectable": det,
+                         "needed": float(np.ceil(need)) if np.isfinite(need) else np.nan, "verdict": verdict})
+    return pd.DataFrame(rows)
+
+
+def paired_report(p: pd.DataFrame, against: str = "ddpg") -> str:
+    """The paired comparisons as a Markdown table."""
+    if p.empty:
+        return f"no variant shares a seed with {against}"
+    num = lambda x, f: "–" if np.isnan(x) else f.format(x)  # noqa: E731
+    lines = [f"against {against} on paired seeds (seed s of both): P(variant > {against}) = share of seeds won, "
+             "ties one half, 95% bootstrap CI over seeds; power: paired t-test, 80%, two-sided 5%", "",
+             "| variant | statistic | seeds | mean difference (points) | P(variant > ddpg) [95% CI] | verdict | "
+             "SD of differences | detectable with these seeds | seeds for the observed difference |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for r in p.itertuples():
+        lines.append(f"| {r.variant} | {PAIRED[r.statistic]} | {r.seeds} | {r.difference:+.1f} | {r.p:.2f} "
+                     f"[{r.low:.2f}, {r.high:.2f}] | {r.verdict} | {num(r.sd, '{:.1f}')} | "
+                     f"{num(r.detectable, '{:.1f}')} | {num(r.needed, '{:.0f}')} |")
+    return "\n".join(lines)
+
+
+def all_variants(directory: Path = RESULTS) -> list[str]:
+    """Every variant with a summary for seed 0 in ``directory`` (``ddpg`` last)."""
+    names = sorted(f.stem.removeprefix("mp_pilot_") for f in directory.glob("mp_pilot_*.txt")
+                   if "_seed" not in f.stem)
+    return [n for n in names if n != "ddpg"] + (["ddpg"] if "ddpg" in names else [])
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("variants", nargs="+")
+    ap.add_argument("variants", nargs="*")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     ap.add_argument("--dir", type=Path, default=RESULTS, help="where the pilot summaries are")
+    ap.add_argument("--against", default="ddpg", help="the paired baseline (default: the flat-DDPG pilot)")
+    ap.add_argument("--all", action="store_true", help="every variant with a summary in --dir")
     args = ap.parse_args(argv)
+    if args.all:
+        args.variants = list(dict.fromkeys([*args.variants, *all_variants(args.dir)]))
+    if not args.variants:
+        print("error: name the variants to compare, or give --all", file=sys.stderr)
+        return 2
     try:
         df = table(args.variants, args.seeds, args.dir)
     except ValueError as exc:
@@ -101,6 +191,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: no pilot summaries for {missing} in {args.dir}", file=sys.stderr)
         return 2
     print(report(df))
+    if args.against in set(df.variant) and len(set(df.variant)) > 1:
+        print("\n" + paired_report(paired(df, args.against), args.against))
     return 0
 
 

@@ -7,9 +7,15 @@ A variant is a set of ``HierarchicalConfig`` overrides (``VARIANTS``); ``--metho
 through the same schedule for comparison. Never read the evaluation epochs to choose a variant: the
 probes and the test stage are what a pilot compares (the evaluation epochs are printed for the record).
 
+After the summary, the variant against the flat-DDPG pilot on paired seeds (``compare.py``: seed s of
+both, P(variant > DDPG) over the seeds with its interval, the verdict and the paired power statement),
+from the summaries in ``--against-dir`` (default ``experiments/results/pilots``) with this run's in place
+of its seed's. The rule a pilot decides by is fixed before it runs: ``../results/pilots/README.md``,
+"How a pilot decides".
+
 Usage (repository root, with the venv)::
 
-    python experiments/pilots/mp_pilot.py VARIANT OUT [--seed 0] [--method mps|ddpg]
+    python experiments/pilots/mp_pilot.py VARIANT OUT [--seed 0] [--method mps|ddpg] [--against-dir DIR]
 """
 
 from __future__ import annotations
@@ -122,7 +128,7 @@ def summary(run: Path) -> str:
     lines.append("probe goal % after each stage:\n" + (100 * m).round(0).to_string())
     t = d[d["stage"] == "test"]
     lines.append(f"test: first 100 goal {t.goal.head(100).mean():.0%} return {t['return'].head(100).mean():.1f}; "
-                 f"last 100 goal {t.goal.tail(100).mean():.0%}")
+                 f"last 100 goal {t.goal.tail(100).mean():.0%}; all {len(t)} goal {100 * t.goal.mean():.1f}%")
     ev = d[d["stage"] == "eval"]
     lines.append(f"eval ({len(ev)}): goal {ev.goal.mean():.0%} collision {ev.collision.mean():.0%} "
                  f"speed {ev.mean_speed_mps.mean():.2f} return {ev['return'].mean():.1f}")
@@ -144,6 +150,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--method", default="mps", choices=["mps", "ddpg"])
     ap.add_argument("--profile", default=str(HERE / "v1_pilot.yaml"))
+    ap.add_argument("--against-dir", type=Path, default=HERE.parent / "results" / "pilots",
+                    help="the pilot summaries (the DDPG pilot's among them) to compare this run with")
     args = ap.parse_args(argv)
     prof = load_profile(args.profile)
     factory = None
@@ -152,7 +160,26 @@ def main(argv: list[str] | None = None) -> None:
         factory = lambda env, seed: HierarchicalAgent.from_env(env, cfg, seed)  # noqa: E731
     run_one(args.method, args.seed, prof, args.out, force=True, agent_factory=factory)
     print(f"{args.method} variant {args.variant}, seed {args.seed}")
-    print(summary(args.out))
+    text = summary(args.out)
+    print(text)
+    if args.method == "mps":
+        print("\n" + against_ddpg(args.variant, args.seed, text, args.against_dir))
+
+
+def against_ddpg(variant: str, seed: int, text: str, directory: Path) -> str:
+    """This run (its summary ``text``) and the committed summaries of ``variant`` against the DDPG pilot's,
+    on paired seeds (``compare.py``)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("compare", HERE / "compare.py")
+    cmp = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cmp)
+    seeds = sorted({int(f.stem.rpartition("_seed")[2]) if "_seed" in f.stem else 0
+                    for f in directory.glob("mp_pilot_*.txt")} | {seed})
+    df = cmp.table([variant, "ddpg"], seeds, directory)
+    df = df[~((df.variant == variant) & (df.seed == seed))] if len(df) else df
+    df = pd.concat([df, pd.DataFrame([{"variant": variant, "seed": seed, **cmp.parse(text)}])], ignore_index=True)
+    return cmp.paired_report(cmp.paired(df, "ddpg"), "ddpg")
 
 
 if __name__ == "__main__":

@@ -152,7 +152,7 @@ def verdict(row, labels: dict | None = None) -> str:
     n = min(int(row["seeds"]), int(row["baseline_seeds"]))
     x = row["detectable_points"]
     return f"not separable with {seeds_label(n)} (smallest detectable difference: " + (
-        "–" if np.isnan(x) else f"{x:.0f} points") + ")"
+        "none from one seed" if np.isnan(x) else "over 100 points" if x > 100 else f"{x:.0f} points") + ")"
 
 
 def power_sentence(row) -> str:

@@ -15,7 +15,8 @@ and rliable's *stratified* bootstrap (runs resampled within each task) is the bo
   (``rliable.metrics.probability_of_improvement``); interval: X's and Y's runs resampled independently
   (rliable's ``StratifiedIndependentBootstrap``). **Paired** (:func:`paired_improvement`, the pilots: the
   same seed of both variants): the share of seeds on which X scores above Y, ties one half; interval:
-  the seeds resampled together.
+  the seeds resampled together. A verdict needs the interval to exclude 0.5 *and* seeds enough for a
+  clean sweep to be significant (:func:`enough_seeds`: 6 paired seeds, or e.g. 4 and 4 runs).
 - **Performance profile**: the share of runs scoring above each threshold tau, with its interval
   (``rliable.library.create_performance_profile``, score distributions).
 - **Power** (two-sided, alpha 5%, power 80%): the two-sample t-test with a pooled SD, exact through the
@@ -26,13 +27,14 @@ and rliable's *stratified* bootstrap (runs resampled within each task) is the bo
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from scipy import optimize, stats
 
 __all__ = ["iqm", "interval", "improvement_probability", "paired_improvement", "performance_profile",
-           "pooled_sd", "power_t", "detectable_difference", "seeds_needed", "seeds_needed_normal", "Improvement",
+           "pooled_sd", "power_t", "detectable_difference", "seeds_needed", "seeds_needed_normal", "enough_seeds", "Improvement",
            "ALPHA", "POWER", "REPS"]
 
 ALPHA = 0.05  # two-sided
@@ -90,8 +92,23 @@ class Improvement:
 
     @property
     def separable(self) -> bool:
-        """The interval excludes 0.5: one learner beats the other."""
-        return bool(self.low > 0.5 or self.high < 0.5)
+        """The interval excludes 0.5, and there are seeds enough for that to mean something
+        (:func:`enough_seeds`): one learner beats the other."""
+        return bool((self.low > 0.5 or self.high < 0.5) and enough_seeds(self.n_x, self.n_y, self.paired))
+
+
+def enough_seeds(n_x: int, n_y: int, paired: bool = False, alpha: float = ALPHA) -> bool:
+    """Whether ``n_x`` and ``n_y`` runs (paired: ``n_x`` seeds) can separate two learners at all: a clean
+    sweep (every run of one above every run of the other; paired: every seed won) is significant by the
+    exact rank test, two-sided at ``alpha``. Below that the percentile bootstrap of a clean sweep is the
+    single value 0 or 1 and its interval would exclude 0.5 however few the seeds (one seed, one win).
+    Paired (sign test): ``2 / 2**n < alpha``, so 6 seeds or more at 5%; independent (Mann-Whitney):
+    ``2 / C(n_x + n_y, n_x) < alpha``, e.g. 4 and 4 (2/70) or 3 and 5 (2/56), not 3 and 3 (2/20)."""
+    if min(n_x, n_y) < 1:
+        return False
+    if paired:
+        return 2 * 0.5 ** n_x < alpha
+    return 2 / math.comb(n_x + n_y, n_x) < alpha
 
 
 def improvement_probability(x, y, seed: int = 0, reps: int = REPS) -> Improvement:

@@ -63,11 +63,12 @@ def test_late_greedy_goal_is_the_mean_over_the_checkpoints_of_the_last_500_test_
 
 
 def _sweep(tmp_path, greedy_for=("ddpg", "mps")):
-    """3 seeds each: DDPG's test-stage goal well above the MPs', Table II goals that overlap."""
+    """4 seeds each (the fewest a clean sweep separates, 2 / C(8, 4) < 5%): DDPG's test-stage goal above
+    every MP run's, Table II goals that overlap."""
     runs, frames = [], []
-    spec = {"mps": ([0.60, 0.62, 0.61], [0.7, 0.9, 0.5]), "ddpg": ([0.80, 0.82, 0.81], [0.8, 0.6, 0.7])}
+    spec = {"mps": ([0.60, 0.62, 0.61, 0.61], [0.7, 0.9, 0.5, 0.7]), "ddpg": ([0.80, 0.82, 0.81, 0.81], [0.8, 0.6, 0.7, 0.7])}
     for method, (test, ev) in spec.items():
-        for seed in range(3):
+        for seed in range(4):
             goals = [1] * int(100 * test[seed]) + [0] * (100 - int(100 * test[seed]))
             evals = [1] * int(10 * ev[seed]) + [0] * (10 - int(10 * ev[seed]))
             greedy = {k: [1, 0] for k in range(100, 1100, 100)} if method in greedy_for else None
@@ -81,25 +82,26 @@ def test_scores_aggregates_and_verdicts(tmp_path):
     runs, metrics = _sweep(tmp_path)
     s = run_scores(runs, metrics)
     mps = s[s.method == "mps"].sort_values("seed")
-    assert mps["test_goal"].tolist() == pytest.approx([0.60, 0.62, 0.61])
-    assert mps["table2_goal"].tolist() == pytest.approx([0.7, 0.9, 0.5])
-    assert mps["test_first100_goal"].tolist() == pytest.approx([0.60, 0.62, 0.61])
+    assert mps["test_goal"].tolist() == pytest.approx([0.60, 0.62, 0.61, 0.61])
+    assert mps["table2_goal"].tolist() == pytest.approx([0.7, 0.9, 0.5, 0.7])
+    assert mps["test_first100_goal"].tolist() == pytest.approx([0.60, 0.62, 0.61, 0.61])
     assert (s["late_greedy_goal"] == 0.5).all()
     agg = aggregates(s)
     row = agg[(agg.statistic == "table2_goal") & (agg.method == "mps")].iloc[0]
-    assert row["mean"] == pytest.approx(0.7) and row["iqm"] == pytest.approx(0.7) and row["sd"] == pytest.approx(0.2)
+    assert row["mean"] == pytest.approx(0.7) and row["iqm"] == pytest.approx(0.7)  # IQM: the middle 0.7, 0.7
+    assert row["sd"] == pytest.approx(np.std([0.7, 0.9, 0.5, 0.7], ddof=1))
     comp = comparisons(s)
     test = comp[comp.statistic == "test_goal"].iloc[0]
     assert test["p_improvement"] == 0.0 and test["separable"] and verdict(test) == "DDPG beats MPs"
     assert test["difference_points"] == pytest.approx(-20.0)
     t2 = comp[comp.statistic == "table2_goal"].iloc[0]
-    sd = 100 * stats.pooled_sd(0.2, 0.1, 3, 3)
+    sd = 100 * stats.pooled_sd(np.std([0.7, 0.9, 0.5, 0.7], ddof=1), np.std([0.8, 0.6, 0.7, 0.7], ddof=1), 4, 4)
     assert t2["sd_points"] == pytest.approx(sd) and not t2["separable"]
-    assert t2["detectable_points"] == pytest.approx(stats.detectable_difference(sd, 3, 3))
+    assert t2["detectable_points"] == pytest.approx(stats.detectable_difference(sd, 4, 4))
     assert t2["difference_points"] == pytest.approx(0.0, abs=1e-9) and np.isnan(t2["seeds_needed"])  # equal means
     first = comp[comp.statistic == "test_first100_goal"].iloc[0]
     assert first["seeds_needed"] == np.ceil(stats.seeds_needed(-20.0, first["sd_points"]))
-    assert verdict(t2) == f"not separable with 3 seeds (smallest detectable difference: {t2['detectable_points']:.0f} points)"
+    assert verdict(t2) == f"not separable with 4 seeds (smallest detectable difference: {t2['detectable_points']:.0f} points)"
 
 
 def test_the_markdown_leaves_out_the_late_test_goal_where_runs_have_none(tmp_path):
@@ -121,7 +123,7 @@ def test_write_comparisons_with_a_variant_column(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
     md = write_comparisons(runs, metrics, out, "provenance line", {"shared": variant}, {"shared": "MPs, shared"})
-    assert md.endswith("provenance line\n") and "| MPs, shared | 3 |" in md
+    assert md.endswith("provenance line\n") and "| MPs, shared | 4 |" in md
     comp = pd.read_csv(out / "comparisons.csv")
     assert set(comp["method"]) == {"mps", "shared"} and set(comp["baseline"]) == {"ddpg"}
     assert set(pd.read_csv(out / "run_scores.csv")["method"]) == {"mps", "ddpg", "shared"}

@@ -71,3 +71,51 @@ def test_compare_reads_a_committed_pilot_summary_and_refuses_a_broken_one(tmp_pa
     assert cmp.main(["broken", "--dir", str(tmp_path)]) == 2
     assert "mp_pilot_broken.txt: no 'test: first 100 goal' line" in capsys.readouterr().err
     assert cmp.main(["absent", "--dir", str(tmp_path)]) == 2
+
+
+def _summary(last100: int, probes: tuple[float, float, float], test_all: float | None = None) -> str:
+    """A pilot summary as mp_pilot.py prints it (the lines compare.py reads)."""
+    tail = "" if test_all is None else f"; all 300 goal {test_all:.1f}%"
+    return (f"mps variant x, seed 0\ntest: first 100 goal 70% return 100.0; last 100 goal {last100}%{tail}\n"
+            f"test  100.0  {probes[0]}  {probes[1]}  {probes[2]}\nwall 10.0 min\n")
+
+
+def test_compare_pairs_seeds_and_decides_only_with_six(tmp_path, capsys):
+    """P(variant > ddpg) on paired seeds is the share of seeds won; a clean sweep of 5 seeds is no verdict
+    (sign test 2/32 > 5%), of 6 it is."""
+    import numpy as np
+
+    from hmp.analysis.stats import detectable_difference
+
+    cmp = _script("compare")
+    ddpg = [80, 82, 78, 85, 79, 81]
+    for seed, base in enumerate(ddpg):
+        (tmp_path / cmp.pilot_file("ddpg", seed, tmp_path).name).write_text(_summary(base, (90.0, 90.0, 90.0)))
+        (tmp_path / cmp.pilot_file("low", seed, tmp_path).name).write_text(
+            _summary(base - 10 - seed, (80.0, 90.0, 90.0 + (seed == 0)), test_all=70.0 + seed))
+    df = cmp.table(["low", "ddpg"], list(range(5)), tmp_path)
+    p = cmp.paired(df).set_index("statistic")
+    last = p.loc["test_last100"]
+    assert last.p == 0.0 and last.seeds == 5 and last.difference == pytest.approx(-12.0)
+    assert last.verdict.startswith("not separable with 5 seeds (smallest detectable difference: ")
+    d = np.array([-10, -11, -12, -13, -14], float)
+    assert last.sd == pytest.approx(d.std(ddof=1)) and last.detectable == pytest.approx(
+        detectable_difference(d.std(ddof=1), 5, paired=True))
+    probes = p.loc["probe_subtasks"]  # seed 0 scores (80 + 90 + 91) / 3 against 90: a loss; one in five is lower
+    assert probes.p == 0.0 and probes.difference == pytest.approx(np.mean([-3, -10 / 3, -10 / 3, -10 / 3, -10 / 3]))
+    assert "test_all" not in p.index  # the DDPG summaries predate the all-epochs line
+    six = cmp.paired(cmp.table(["low", "ddpg"], list(range(6)), tmp_path)).set_index("statistic")
+    assert six.loc["test_last100"].verdict == "ddpg beats low"
+    assert cmp.main(["--all", "--dir", str(tmp_path), "--seeds", "0", "1", "2", "3", "4", "5"]) == 0
+    out = capsys.readouterr().out
+    assert "| low | test goal, last 100 epochs | 6 | -12.5 | 0.00 [0.00, 0.00] | ddpg beats low |" in out
+    assert cmp.main(["--dir", str(tmp_path)]) == 2 and "--all" in capsys.readouterr().err
+
+
+def test_mp_pilot_puts_its_run_in_place_of_its_seed(tmp_path):
+    cmp, pilot = _script("compare"), _script("mp_pilot")
+    for seed in range(2):
+        (tmp_path / cmp.pilot_file("ddpg", seed, tmp_path).name).write_text(_summary(80, (90.0, 90.0, 90.0)))
+    (tmp_path / cmp.pilot_file("v", 0, tmp_path).name).write_text(_summary(95, (90.0, 90.0, 90.0)))  # replaced
+    out = pilot.against_ddpg("v", 0, _summary(70, (90.0, 90.0, 90.0), 71.0), tmp_path)
+    assert "| v | test goal, last 100 epochs | 1 | -10.0 | 0.00 [0.00, 0.00] | not separable with 1 seed" in out

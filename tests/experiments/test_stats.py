@@ -45,6 +45,20 @@ def test_improvement_interval_separates_only_what_is_apart():
     assert stats.improvement_probability([0.5, 0.9], []).n_y == 0 and np.isnan(stats.improvement_probability([], [1]).p)
 
 
+def test_a_clean_sweep_separates_only_with_seeds_enough_for_the_exact_rank_test():
+    """Two-sided 5%: Mann-Whitney's p of a clean sweep is 2 / C(n_x + n_y, n_x) (SciPy's exact test agrees);
+    the sign test's of n paired wins 2 / 2^n."""
+    for n_x, n_y in ((3, 3), (3, 4), (4, 4), (3, 5), (5, 5), (2, 8)):
+        exact = sps.mannwhitneyu(np.arange(n_x) + 100.0, np.arange(n_y), method="exact").pvalue
+        assert stats.enough_seeds(n_x, n_y) == (exact < 0.05), (n_x, n_y, exact)
+    for n in range(1, 9):
+        assert stats.enough_seeds(n, n, paired=True) == (sps.binomtest(n, n).pvalue < 0.05) == (n >= 6)
+    three = stats.improvement_probability([0.9, 0.8, 0.85], [0.1, 0.2, 0.15])
+    assert (three.low, three.high) == (1.0, 1.0) and not three.separable  # the interval alone would separate
+    five = stats.paired_improvement([0.9] * 5, [0.1] * 5)
+    assert five.low == 1.0 and not five.separable and stats.paired_improvement([0.9] * 6, [0.1] * 6).separable
+
+
 def _numpy_bootstrap(stat, *samples, reps=20_000, seed=11):
     """Percentile bootstrap with NumPy alone: each sample resampled independently."""
     rng = np.random.default_rng(seed)
