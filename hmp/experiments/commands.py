@@ -248,16 +248,21 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
     t.to_csv(out / "table2.csv", index=False)
     per_seed = per_seed_rates(both)
     per_seed.to_csv(out / "table2_seeds.csv", index=False)
-    versions = sorted({json.loads((r / "config.json").read_text())["code_version"] for r in runs + v_all})
     where = repo_relative(runs_root)  # no path of this machine in files that may be committed
     extra = "".join(f" --variant {n}={repo_relative(d)}" for n, d in (variants or {}).items())
     made_by = f"`hmp reproduce --profile {profile}{extra}`" if elapsed_s is not None else f"`hmp table {where}{extra}`"
-    beside = "".join(f" and {len(rs)} of variant {n} under `{repo_relative(variants[n])}`" for n, rs in v_runs.items())
-    prov = (f"Produced by {made_by} from {len(runs)} finished runs under `{where}`{beside}, code version(s) {', '.join(versions)}, "
-            f"on {time.strftime('%Y-%m-%d')}; machine: {machine_line()}"
-            + _sweep_note(elapsed_s, jobs, executor, ran, kept))
-    (out / "table2.md").write_text(to_markdown(t, prov, per_seed, labels))
-    decisive = write_comparisons(runs, metrics, out, prov, v_runs, labels)
+
+    def provenance(rs: list[Path], beside: str = "") -> str:
+        versions = sorted({json.loads((r / "config.json").read_text())["code_version"] for r in rs})
+        return (f"Produced by {made_by} from {len(runs)} finished runs under `{where}`{beside}, code version(s) "
+                f"{', '.join(versions)}, on {time.strftime('%Y-%m-%d')}; machine: {machine_line()}"
+                + _sweep_note(elapsed_s, jobs, executor, ran, kept))
+
+    prov = provenance(runs)  # the files without the variants' columns
+    prov_v = provenance(runs + v_all, "".join(f" and {len(rs)} of variant {n} under `{repo_relative(variants[n])}`"
+                                              for n, rs in v_runs.items()))
+    (out / "table2.md").write_text(to_markdown(t, prov_v, per_seed, labels))
+    decisive = write_comparisons(runs, metrics, out, prov_v, v_runs, labels)
     d = run_durations(runs)
     if not d.empty:
         d.to_csv(out / "durations.csv", index=False)
