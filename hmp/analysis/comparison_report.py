@@ -17,7 +17,8 @@ from .comparison_figures import figure_profiles, figure_seeds
 from .comparisons import aggregates, comparisons, comparisons_markdown, run_scores
 from .table import METHOD_LABELS, find_runs, load_metrics
 
-__all__ = ["VARIANT_NOTE", "parse_variants", "variant_label", "load_variants", "write_comparisons"]
+__all__ = ["VARIANT_NOTE", "parse_variants", "variant_label", "load_variants", "all_scores", "write_comparisons",
+           "write_figures"]
 
 VARIANT_NOTE = "a variant chosen on test-stage pilots"
 
@@ -63,10 +64,7 @@ def write_comparisons(runs: list[Path], metrics: pd.DataFrame, out: Path, proven
                       variant_runs: dict[str, list[Path]] | None = None, labels: dict | None = None) -> str:
     """Write the files of the module docstring under ``out`` from the runs (``metrics``: theirs) and each
     variant's runs; return ``comparisons.md``'s text ("" without a learner's run)."""
-    frames = [run_scores(runs, metrics)]
-    for name, rs in (variant_runs or {}).items():
-        frames.append(run_scores(rs, load_metrics(rs), method=name))
-    scores = pd.concat(frames, ignore_index=True)
+    scores = all_scores(runs, metrics, variant_runs)
     if scores.empty:
         return ""
     agg, comp = aggregates(scores), comparisons(scores)
@@ -75,6 +73,20 @@ def write_comparisons(runs: list[Path], metrics: pd.DataFrame, out: Path, proven
     comp.to_csv(out / "comparisons.csv", index=False)
     text = comparisons_markdown(agg, comp, provenance, labels)
     (out / "comparisons.md").write_text(text)
-    figure_profiles(scores, out / "fig_profiles.png", labels)
-    figure_seeds(scores, out / "fig_seeds.png", labels)
+    write_figures(scores, out, labels)
     return text
+
+
+def all_scores(runs: list[Path], metrics: pd.DataFrame, variant_runs: dict[str, list[Path]] | None = None) -> pd.DataFrame:
+    """:func:`hmp.analysis.comparisons.run_scores` of the runs and of each variant's, in one table."""
+    frames = [run_scores(runs, metrics)]
+    for name, rs in (variant_runs or {}).items():
+        frames.append(run_scores(rs, load_metrics(rs), method=name))
+    return pd.concat(frames, ignore_index=True)
+
+
+def write_figures(scores: pd.DataFrame, out: Path, labels: dict | None = None) -> list[Path]:
+    """``fig_profiles.png`` and ``fig_seeds.png`` under ``out`` (none without a learner's run)."""
+    if scores.empty:
+        return []
+    return [figure_profiles(scores, out / "fig_profiles.png", labels), figure_seeds(scores, out / "fig_seeds.png", labels)]

@@ -361,14 +361,20 @@ def table(runs: Path = typer.Argument(..., help="Directory holding run directori
 
 
 def figures(runs: Path = typer.Argument(..., help="Directory holding run directories."),
-            out: Path = typer.Option(Path("."), help="Output directory for the PNGs.")):
-    """Figs. 4, 5 and 6 as PNG from saved files only."""
+            out: Path = typer.Option(Path("."), help="Output directory for the PNGs."),
+            variant: Optional[list[str]] = typer.Option(None, help=_VARIANT_HELP)):
+    """Figs. 4, 5 and 6, the performance profiles and the goal per seed as PNG from saved files only."""
+    from hmp.analysis.comparison_report import all_scores, load_variants, parse_variants, write_figures
     from hmp.analysis.table import find_runs, load_metrics
 
     try:
+        variants = parse_variants(variant)
         rs = find_runs(runs, finished_only=True)
         out.mkdir(parents=True, exist_ok=True)
-        _write_figures(load_metrics(rs), rs, out)
+        metrics = load_metrics(rs)
+        _write_figures(metrics, rs, out)
+        _, _, v_runs, labels = load_variants(variants)
+        write_figures(all_scores(rs, metrics, v_runs), out, labels)
     except typer.Exit:
         raise
     except _errors() as exc:
