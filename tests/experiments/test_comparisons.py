@@ -144,3 +144,19 @@ def test_a_variant_without_finished_runs_is_an_error(tmp_path):
     _sweep(tmp_path / "variant")  # run directories without DONE: unfinished
     with pytest.raises(NoRunsError, match="variant"):
         load_variants({"v": tmp_path / "variant"})
+
+
+def test_hmp_table_rebuilds_the_committed_comparisons_and_prints_them(tmp_path):
+    """From the committed runs, `hmp table --variant ...` writes comparisons.md as committed (but for the
+    provenance's date) and prints the verdicts beneath Table II."""
+    from hmp.paths import REPO_ROOT
+
+    results = REPO_ROOT / "experiments" / "results"
+    r = CliRunner().invoke(app, ["table", str(results / "runs"), "--out", str(tmp_path), "--variant",
+                                 f"mps-shared-critic={results / 'mps-shared-critic' / 'runs'}"])
+    assert r.exit_code == 0, r.output[-2000:]
+    body = lambda text: [ln for ln in text.splitlines() if not ln.startswith("Produced by")]  # noqa: E731
+    assert body((tmp_path / "comparisons.md").read_text()) == body((results / "comparisons.md").read_text())
+    assert body((tmp_path / "table2.md").read_text()) == body((results / "table2.md").read_text())
+    assert "| MPs | 0.16 [0.00, 0.48] | -6.6 | DDPG beats MPs |" in r.output
+    assert "MPs, mps-shared-critic (a variant chosen on test-stage pilots) (5 seeds)" in r.output
