@@ -26,6 +26,11 @@ section; ``hmp.env.background``): SUMO's own vehicles around the host, driven by
 nearest-vehicle half of the observation and for hmp's collision test like the subtask vehicles; the same
 reset seed gives the same traffic (SUMO's ``--seed`` is drawn from ``np_random``). The default,
 ``none``, is the paper's scenario and runs exactly as without the feature.
+
+SUMO backend (``sumo_backend``, :mod:`hmp.sumo.backend`): ``"libsumo"`` (the default, the fast one; one
+per process) or ``"traci"`` (a SUMO process per env, so several envs live in one process: vector envs, an
+evaluation env beside the training one). An env asked for libsumo while another env of the process holds
+it takes TraCI by itself, with a one-time warning. Both give the same episodes, bit for bit.
 """
 
 from __future__ import annotations
@@ -40,6 +45,7 @@ import numpy as np
 
 from hmp.registration import DEFAULT_ENV_ID, ENVS
 from hmp.sumo import BridgeParams, RoadNetwork, SumoBridge, VehicleSpec
+from hmp.sumo.backend import DEFAULT_BACKEND
 from hmp.sumo.bridge import BACKGROUND_ROLE
 
 from .layout import Layout, build_layout
@@ -85,7 +91,8 @@ class IntersectionEnv(gym.Env):
 
     def __init__(self, scenario: str | Path | Scenario | None = None, presence: Mapping[str, float] | None = None,
                  move_probability: Mapping[str, float] | float | None = None, config: EnvConfig | None = None,
-                 sumo_args: tuple[str, ...] = (), background: str | None = None) -> None:
+                 sumo_args: tuple[str, ...] = (), background: str | None = None,
+                 sumo_backend: str = DEFAULT_BACKEND) -> None:
         self.scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario or DEFAULT_SCENARIO)
         self.config = config or EnvConfig()
         self.network = RoadNetwork(self.scenario.net_file)
@@ -94,7 +101,8 @@ class IntersectionEnv(gym.Env):
         self.presence = self._check_probs(presence, "presence", {s.name: s.presence_probability for s in self.scenario.subtasks})
         self.move_probability = self._check_probs(move_probability, "move_probability",
                                                   {s.name: s.move_probability for s in self.scenario.subtasks})
-        self.bridge = SumoBridge(self.network, str(self.scenario.sumocfg), self.config.bridge, tuple(sumo_args))
+        self.bridge = SumoBridge(self.network, str(self.scenario.sumocfg), self.config.bridge, tuple(sumo_args),
+                                 sumo_backend)
         self.set_background(background)
         x0, y0, x1, y1 = self.network.bounds()
         m = self.config.sensing_range_m + 10.0

@@ -17,8 +17,6 @@ import math
 from dataclasses import dataclass
 from xml.sax.saxutils import quoteattr
 
-import libsumo
-
 from .kinematics import VehicleGeometry
 
 CAR_FOLLOW_MODELS = ("Krauss", "IDM")
@@ -125,10 +123,11 @@ class BackgroundReader:
     centre lies ``half_length`` behind the front, so the vehicle whose centre is nearest to the host is
     among those whose front is within twice that of the nearest front (:meth:`candidates`)."""
 
-    __slots__ = ("own", "half_length", "ids", "fronts", "front_dist", "_detail")
+    __slots__ = ("own", "half_length", "vehicle", "ids", "fronts", "front_dist", "_detail")
 
-    def __init__(self, own_ids: set[str], geometry: VehicleGeometry) -> None:
+    def __init__(self, own_ids: set[str], geometry: VehicleGeometry, vehicle) -> None:
         self.own = own_ids
+        self.vehicle = vehicle  # the session's vehicle domain: libsumo.vehicle or a TraCI connection's
         self.half_length = geometry.length_m / 2.0
         self.clear()
 
@@ -140,7 +139,7 @@ class BackgroundReader:
 
     def read(self, x_m: float, y_m: float) -> None:
         """Every background vehicle's front position and its distance to (x_m, y_m) (the host's centre)."""
-        own, gv = self.own, libsumo.vehicle
+        own, gv = self.own, self.vehicle
         gp = gv.getPosition
         self.ids = [v for v in gv.getIDList() if v not in own]
         self.fronts = [gp(v) for v in self.ids]
@@ -161,7 +160,7 @@ class BackgroundReader:
 
     def states(self, vids) -> dict[str, tuple[float, float, float, float, float]]:
         """vid -> (centre x_m, centre y_m, yaw_rad, v_mps, SUMO angle_deg) of ``vids`` (read once per step)."""
-        gv, hl, detail, out = libsumo.vehicle, self.half_length, self._detail, {}
+        gv, hl, detail, out = self.vehicle, self.half_length, self._detail, {}
         index = None
         for vid in vids:
             d = detail.get(vid)

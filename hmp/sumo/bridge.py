@@ -20,7 +20,6 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 
-import libsumo
 import numpy as np
 
 from .background import NO_BACKGROUND, ROLE, BackgroundReader, BackgroundSpec, route_file_xml
@@ -29,6 +28,7 @@ from .kinematics import (LongitudinalLimits, PIDGains, PurePursuitParams, SpeedP
                          bicycle_step, curve_speed_profile, lookahead_m, pure_pursuit_steer)
 from .network import RoadNetwork
 from .path import Path
+from .backend import DEFAULT_BACKEND
 from .session import SumoError, SumoSession
 
 
@@ -108,10 +108,11 @@ class SumoBridge:
     HOST_ID = "host"
 
     def __init__(self, network: RoadNetwork, sumocfg: str, params: BridgeParams = BridgeParams(),
-                 extra_sumo_args: tuple[str, ...] = ()) -> None:
+                 extra_sumo_args: tuple[str, ...] = (), backend: str = DEFAULT_BACKEND) -> None:
         self.network, self.params = network, params
         self.area: DrivableArea = network.drivable_area()
-        self.session = SumoSession(sumocfg, params.step_length_s, extra_sumo_args)
+        self.session = SumoSession(sumocfg, params.step_length_s, extra_sumo_args, backend)
+        self._bind(None)
         self.host: Vehicle | None = None
         self.others: list[Vehicle] = []
         self.background_spec: BackgroundSpec = NO_BACKGROUND
@@ -139,14 +140,17 @@ class SumoBridge:
 
     def reset(self, seed: int, host: VehicleSpec, others: list[VehicleSpec]) -> None:
         self.session.start(seed)  # starts, or reloads a running session
+        if self.session.sim is not self._sim:
+            self._bind(self.session.sim)
         geom = self.params.geometry
         self.host = Vehicle(host, geom)
         self.others = [Vehicle(spec, geom) for spec in others]
         spec = self.background_spec
         if spec.active:
-            libsumo.simulationStep(spec.warmup_s)  # the flows fill the road before the episode starts
+            self._sim_step(spec.warmup_s)  # the flows fill the road before the episode starts
             self._clear_starts(spec.spawn_clearance_m)
-            self.background = BackgroundReader({v.spec.vid for v in (self.host, *self.others)}, geom)
+            self.background = BackgroundReader({v.spec.vid for v in (self.host, *self.others)}, geom,
+                                               self._sim.vehicle)
         else:
             self.background = None
         lim = self.params.limits
@@ -156,12 +160,23 @@ class SumoBridge:
         for veh in [self.host, *self.others]:
             self._add(veh)
         self._place_all()
-        libsumo.simulationStep()
+        self._sim_step()
         self.session.move_pending = False
         self._read_background()
 
+    def _bind(self, sim) -> None:
+        """Bind the session's SUMO API (libsumo or a TraCI connection) and its per-step commands once, so
+        a step looks up no more than it did with libsumo named directly."""
+        self._sim = sim
+        if sim is None:
+            self._sim_step = self._move = self._get_collisions = None
+        else:
+            self._sim_step, self._move = sim.simulationStep, sim.vehicle.moveToXY
+            self._get_collisions = sim.simulation.getCollisions
+
     def close(self) -> None:
         self.session.close()
+        self._bind(None)
         if self._route_dir is not None:
             shutil.rmtree(self._route_dir, ignore_errors=True)
             self._route_dir = None
@@ -170,7 +185,7 @@ class SumoBridge:
         """Remove the background vehicles whose front bumper is within ``clearance_m`` of a bridge-driven
         vehicle's body centre at its start."""
         starts = [v.centre for v in (self.host, *self.others)]
-        r2, gv = clearance_m ** 2, libsumo.vehicle
+        r2, gv = clearance_m ** 2, self._sim.vehicle
         for vid in gv.getIDList():
             fx, fy = gv.getPosition(vid)
             if any((fx - x) ** 2 + (fy - y) ** 2 <= r2 for x, y in starts):
@@ -201,17 +216,19 @@ class SumoBridge:
         spec, geom = veh.spec, self.params.geometry
         edges = list(spec.route_edges) if self.background_spec.active and spec.route_edges else [spec.route_edge]
         route_id = "r_" + "_".join(edges)
+        sim = self._sim
+        gv = sim.vehicle
         try:
-            if route_id not in libsumo.route.getIDList():
-                libsumo.route.add(route_id, edges)
-            libsumo.vehicle.add(spec.vid, route_id, typeID="DEFAULT_VEHTYPE", departSpeed="0")
-            libsumo.vehicle.setLength(spec.vid, geom.length_m)
-            libsumo.vehicle.setWidth(spec.vid, geom.width_m)
-            libsumo.vehicle.setMinGap(spec.vid, 0.0)
-            libsumo.vehicle.setSpeedMode(spec.vid, 0)
-            libsumo.vehicle.setLaneChangeMode(spec.vid, 0)
-            libsumo.vehicle.setColor(spec.vid, spec.color)
-        except libsumo.TraCIException as exc:
+            if route_id not in sim.route.getIDList():
+                sim.route.add(route_id, edges)
+            gv.add(spec.vid, route_id, typeID="DEFAULT_VEHTYPE", departSpeed="0")
+            gv.setLength(spec.vid, geom.length_m)
+            gv.setWidth(spec.vid, geom.width_m)
+            gv.setMinGap(spec.vid, 0.0)
+            gv.setSpeedMode(spec.vid, 0)
+            gv.setLaneChangeMode(spec.vid, 0)
+            gv.setColor(spec.vid, spec.color)
+        except self.session.errors as exc:
             raise SumoError(f"SUMO refused vehicle {spec.vid!r} on edge {spec.route_edge!r}: {exc}") from None
 
     # --- stepping ------------------------------------------------------------------------------------
@@ -241,13 +258,13 @@ class SumoBridge:
             o.x, o.y, o.yaw, o.v = bicycle_step(o.x, o.y, o.yaw, o.v, accel, steer, L, dt, vmax)
             o.idx, o.s, o.lateral = o.path.track(o.x, o.y, o.idx)
         self._place_all()
-        libsumo.simulationStep()
+        self._sim_step()
         self.session.move_pending = False
         self._read_background()
         return self._collisions()
 
     def _place_all(self) -> None:
-        move, thr = libsumo.vehicle.moveToXY, self.params.match_threshold_m
+        move, thr = self._move, self.params.match_threshold_m
         self.session.move_pending = True
         for veh in (self.host, *self.others):
             c, s = math.cos(veh.yaw), math.sin(veh.yaw)
@@ -272,7 +289,7 @@ class SumoBridge:
                     out.collision, out.collided_with = "vehicle", vid
                     break
         if self.params.sumo_crosscheck:
-            for col in libsumo.simulation.getCollisions():
+            for col in self._get_collisions():
                 if self.HOST_ID in (col.collider, col.victim):
                     out.sumo_collision = True
         return out
@@ -280,7 +297,7 @@ class SumoBridge:
     # --- read-outs -----------------------------------------------------------------------------------
     def sumo_poses(self) -> list[tuple[str, float, float, float, float]]:
         """(vid, x_front_m, y_front_m, angle_deg, speed_mps) as SUMO reports them (for tests and replay)."""
-        gv = libsumo.vehicle
+        gv = self._sim.vehicle
         return [(vid, *gv.getPosition(vid), gv.getAngle(vid), gv.getSpeed(vid)) for vid in gv.getIDList()]
 
     def front_pose(self, veh: Vehicle) -> tuple[float, float, float]:
@@ -307,7 +324,7 @@ class SumoBridge:
     def background_lanes(self, vids) -> dict[str, tuple[str, float, tuple[str, ...]]]:
         """For the privileged reference driver: each background vehicle's lane, position on it (m) and the
         lanes it will take next (internal junction lanes included) as SUMO plans them."""
-        gv, out = libsumo.vehicle, {}
+        gv, out = self._sim.vehicle, {}
         for vid in vids:
             lane, pos = gv.getLaneID(vid), gv.getLanePosition(vid)
             links = gv.getNextLinks(vid)

@@ -1,4 +1,4 @@
-"""The committed network equals a fresh netconvert build; the session is one per process."""
+"""The committed network equals a fresh netconvert build; one libsumo session per process, the next one takes TraCI."""
 
 import re
 import shutil
@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 import sumolib
 
-from hmp.sumo import NetworkError, RoadNetwork, SumoError, SumoSession
+from hmp.sumo import NetworkError, RoadNetwork, SumoSession
 
 NET_DIR = Path(__file__).resolve().parents[2] / "sumo_net"
 
@@ -45,15 +45,26 @@ def test_unknown_lane_and_connection_are_clear_errors():
         net.lane_chain(["S2C_0", "C2W_1"])  # the right lane has no left turn
 
 
-def test_one_session_per_process_and_idempotent_lifecycle(make_env):
+def test_one_libsumo_session_per_process_and_idempotent_lifecycle(make_env, monkeypatch):
+    from hmp.sumo import backend
+
+    assert SumoSession._live is None, "a test before this one left a libsumo session open"
+    monkeypatch.setattr(backend, "_warned", False)
     env = make_env(presence=0.0)
     env.reset(seed=1)
+    assert env.bridge.session.active_backend == "libsumo"
     other = SumoSession(NET_DIR / "intersection.sumocfg")
-    with pytest.raises(SumoError, match="already running"):
-        other.start(0)
+    with pytest.warns(RuntimeWarning, match="already runs in this process.*TraCI"):
+        other.start(0)  # libsumo is taken: TraCI, once warned
+    assert other.active_backend == "traci" and SumoSession._live is env.bridge.session
+    other.close()
     env.bridge.session.start(2)  # a second start of the same session is a reload, not a crash
     env.reset(seed=3)
     env.close()
     env.close()  # closing twice is fine
-    other.start(0)  # the process is free again
+    other.start(0)  # the process is free again: libsumo
+    assert other.active_backend == "libsumo"
     other.close()
+    assert other.active_backend is None and SumoSession._live is None
+    with pytest.raises(ValueError, match="sumo_backend 'libtraci'"):
+        SumoSession(NET_DIR / "intersection.sumocfg", backend="libtraci")
