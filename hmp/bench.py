@@ -15,17 +15,20 @@ def machine_line() -> str:
     return f"{cpu_info()['model_name']}, {os.cpu_count()} cores, Python {platform.python_version()}, {platform.system()}"
 
 
-def env_throughput(steps: int = 50_000, seed: int = 0, presence: float = 1.0, background: str | None = None) -> dict:
+def env_throughput(steps: int = 50_000, seed: int = 0, presence: float = 1.0, background: str | None = None,
+                   backend: str = "libsumo") -> dict:
     """Env steps/s with uniform random actions, all subtasks present, resets included, one process;
-    ``background``: a density of SUMO's own traffic (its warm-up is part of each reset)."""
+    ``background``: a density of SUMO's own traffic (its warm-up is part of each reset); ``backend``: the
+    SUMO backend (``hmp.sumo.backend``; the one that ran is ``backend`` in the result)."""
     import numpy as np
 
     from hmp.env import IntersectionEnv
 
-    env = IntersectionEnv(presence=presence, background=background)
+    env = IntersectionEnv(presence=presence, background=background, sumo_backend=backend)
     rng = np.random.default_rng(seed)
     actions = rng.uniform(-1.0, 1.0, (steps, 1)).astype(np.float32)
     env.reset(seed=seed)
+    ran = env.bridge.session.active_backend
     episodes, n_background = 0, 0
     t0 = time.perf_counter()
     for a in actions:
@@ -38,7 +41,7 @@ def env_throughput(steps: int = 50_000, seed: int = 0, presence: float = 1.0, ba
     dt = time.perf_counter() - t0
     env.close()
     return {"steps": steps, "episodes": episodes, "seconds": dt, "steps_per_s": steps / dt,
-            "background": env.background, "mean_background_vehicles": n_background / steps}
+            "background": env.background, "mean_background_vehicles": n_background / steps, "backend": ran}
 
 
 def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: int = 5) -> dict:

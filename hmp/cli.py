@@ -76,21 +76,29 @@ app.command("replay")(_replay)
 def bench_env(steps: int = typer.Option(50_000, min=100, help="Env steps to time."),
               seed: int = typer.Option(0),
               background: Optional[str] = typer.Option(None, help="Also time this density of SUMO's own background "
-                                                                  "traffic (light, dense), after the figure without.")):
+                                                                  "traffic (light, dense), after the figure without."),
+              backend: str = typer.Option("libsumo", help="SUMO backend: libsumo, or traci (then timed after "
+                                                          "libsumo, on the same steps, both printed).")):
     """Env steps/s with random actions and all three subtasks present (one core); with --background the
-    same with SUMO's own traffic, printed beside the figure without it."""
+    same with SUMO's own traffic, printed beside the figure without it; with --backend traci each figure
+    through TraCI too, beside libsumo's."""
     from hmp.bench import env_throughput, machine_line
+    from hmp.sumo import BACKENDS
 
+    if backend not in BACKENDS:
+        fail(f"--backend {backend!r}: choose one of {list(BACKENDS)}")
+    backends = ["libsumo"] if backend == "libsumo" else ["libsumo", backend]
+    densities = [None] + ([background] if background not in (None, "none") else [])
     try:
-        runs = [env_throughput(steps, seed)] + ([env_throughput(steps, seed, background=background)]
-                                                if background not in (None, "none") else [])
+        runs = [env_throughput(steps, seed, background=bg, backend=b) for bg in densities for b in backends]
     except _user_errors() as exc:
         fail(str(exc))
     for r in runs:
         bg = ("no background traffic" if r["background"] == "none" else
               f"background {r['background']} (mean {r['mean_background_vehicles']:.1f} SUMO vehicles)")
-        typer.echo(f"env throughput: {r['steps_per_s']:,.0f} steps/s ({r['steps']} steps, {r['episodes']} resets, "
-                   f"{r['seconds']:.2f} s), all three subtasks present, random actions, {bg}")
+        via = "" if len(backends) == 1 else f"{r['backend']:<7}  "
+        typer.echo(f"env throughput: {via}{r['steps_per_s']:,.0f} steps/s ({r['steps']} steps, {r['episodes']} "
+                   f"resets, {r['seconds']:.2f} s), all three subtasks present, random actions, {bg}")
     typer.echo(f"machine: {machine_line()}")
 
 

@@ -138,3 +138,19 @@ def test_the_comparison_sees_one_ulp_in_one_command(libsumo_free):
     assert first_difference(log, list(log)) is None
     assert first_difference(log, changed) == k
     assert first_difference(log, log[:-1]) == len(log) - 1
+
+
+def test_bench_env_prints_both_backends_and_refuses_an_unknown_one(libsumo_free):
+    from typer.testing import CliRunner
+
+    from cli_helpers import one_error_line
+    from hmp.cli import app
+
+    cli = CliRunner()
+    one_error_line(cli.invoke(app, ["bench", "env", "--backend", "libtraci"]), "--backend 'libtraci'", "traci")
+    out = cli.invoke(app, ["bench", "env", "--steps", "200", "--backend", "traci"])
+    assert out.exit_code == 0, out.output
+    lines = [ln for ln in out.output.splitlines() if ln.startswith("env throughput")]
+    assert [ln.split()[2] for ln in lines] == ["libsumo", "traci"] and "machine:" in out.output
+    with pytest.raises(ValueError, match="sumo_backend 'TraCI'"):
+        IntersectionEnv(sumo_backend="TraCI")
