@@ -53,8 +53,8 @@ CLOSE_TIMEOUT_S = 10.0
 START_LOCK = Path(tempfile.gettempdir()) / f"hmp-traci-start-{os.getuid() if hasattr(os, 'getuid') else 0}.lock"
 FALLBACK_WARNING = (
     "hmp: a libsumo simulation already runs in this process (libsumo allows one), so this environment runs "
-    "SUMO through TraCI instead: the same episodes, bit for bit, at a socket round trip per command "
-    "(about 3-5x fewer env steps/s; `hmp bench env --backend traci` measures both). Pass "
+    "SUMO through TraCI instead: the same episodes, bit for bit, but a socket round trip per command, "
+    "several times fewer env steps/s (`hmp bench env --backend traci` prints both). Pass "
     "sumo_backend=\"traci\" to choose it and silence this warning, or run each env in its own process "
     "(e.g. SB3's SubprocVecEnv) to keep libsumo's speed.")
 

@@ -150,3 +150,26 @@ def test_two_gym_make_envs_alive_at_once(fresh_process_state):
     finally:
         first.close()
         second.close()
+
+
+def test_the_readme_sb3_snippet_runs(fresh_process_state, monkeypatch, tmp_path):
+    """The README's "Use with Stable-Baselines3" code, as printed there, on a tiny budget."""
+    from hmp.paths import REPO_ROOT
+
+    text = (REPO_ROOT / "README.md").read_text()
+    section = text[text.index("## Use with Stable-Baselines3"):]
+    code = section[section.index("```python\n") + len("```python\n"):section.index("```\n")]
+    budget = {"50_000": "100", "n_eval_episodes=20": "n_eval_episodes=1", "eval_freq=10_000": "eval_freq=100"}
+    for big, small in budget.items():
+        assert big in code, big
+        code = code.replace(big, small)
+    monkeypatch.chdir(tmp_path)  # SB3 writes nothing here without a log folder, but just in case
+    scope: dict = {}
+    with pytest.warns(RuntimeWarning) as record:
+        exec(compile(code, "README.md", "exec"), scope)  # noqa: S102 (the README's own code)
+    try:
+        assert _fallback_warnings(record) == 1  # make_vec_env's envs: libsumo is the first env's
+        assert _backends([scope["env"], scope["eval_env"], *scope["vec"].envs]) == ["libsumo"] + ["traci"] * 5
+    finally:
+        for e in (scope["env"], scope["eval_env"], scope["vec"]):
+            e.close()
