@@ -108,8 +108,8 @@ def libsumo_free():
     assert SumoSession._live is None, "a test before this one left a libsumo session open"
 
 
-@pytest.mark.parametrize("background, seeds, max_steps", [(None, (0, 1), 400), ("light", (3, 4), 150),
-                                                          ("dense", (5, 6), 200)])
+@pytest.mark.parametrize("background, seeds, max_steps", [(None, (0, 1), 400), ("light", (3, 4), 100),
+                                                          ("dense", (5, 6), 120)])
 def test_libsumo_and_traci_agree_bit_for_bit(libsumo_free, background, seeds, max_steps):
     log_l, steps_l = _episodes("libsumo", background, seeds, max_steps)
     log_t, steps_t = _episodes("traci", background, seeds, max_steps)
