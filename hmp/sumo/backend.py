@@ -18,7 +18,8 @@ has answered, so two hmp starts never pick the same port at once. SUMO stops lis
 accepted its client, so a later pick of the same port reaches a new listener only. Against programs that
 do not take the lock, each attempt checks that the SUMO that answered is its own (each process gets a
 unique ``--error-log`` path, read back with ``simulation.getOption``) and retries with a new port when
-its SUMO died (port taken) or another one answered, :data:`START_ATTEMPTS` times.
+its SUMO died of a socket error (port taken) or another one answered, :data:`START_ATTEMPTS` times; a
+SUMO that exits for another reason (a bad option or file) is reported at once, with its last error.
 
 A SUMO process never outlives its session: :meth:`TraciLink.close` ends it (TraCI's close, then a
 kill after :data:`CLOSE_TIMEOUT_S`), a ``weakref.finalize`` does the same when the session is garbage
@@ -97,17 +98,30 @@ class TraciLink:
         binary = binary or sumolib.checkBinary("sumo")
         workdir = tempfile.mkdtemp(prefix="hmp-traci-")
         token = os.path.join(workdir, "sumo-errors.log")  # unique: proves which SUMO answered
+        stderr = os.path.join(workdir, "sumo-stderr.log")  # SUMO's messages (the reason it did not start)
         why = "no attempt made"
         try:
             with filelock.FileLock(str(START_LOCK), timeout=LOCK_TIMEOUT_S):
                 for _ in range(START_ATTEMPTS):
                     port = getFreeSocketPort()
-                    proc = subprocess.Popen([binary, *sumo_args, "--remote-port", str(port), "--error-log", token],
-                                            stdin=subprocess.DEVNULL, start_new_session=True)
-                    conn, why = _connect(port, proc, token)
+                    try:
+                        with open(stderr, "wb") as err:  # this attempt's messages only
+                            proc = subprocess.Popen([binary, *sumo_args, "--remote-port", str(port), "--error-log",
+                                                     token], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                                    stderr=err, start_new_session=True)
+                    except OSError as exc:
+                        why = f"cannot run {binary}: {exc}"
+                        break
+                    conn = None
+                    try:
+                        conn, why, again = _connect(port, proc, token, stderr)
+                    finally:
+                        if conn is None:  # this attempt failed, or was interrupted: its SUMO goes
+                            _kill(proc)
                     if conn is not None:
                         return cls(conn, proc, workdir)
-                    _kill(proc)
+                    if not again:
+                        break
         except filelock.Timeout:
             why = f"another hmp process held {START_LOCK} for {LOCK_TIMEOUT_S:.0f} s"
         except BaseException:
@@ -125,12 +139,13 @@ class TraciLink:
         return not self._finalizer.alive
 
 
-def _connect(port: int, proc: subprocess.Popen, token: str):
-    """(connection, "") to ``proc``'s SUMO on ``port``, or (None, why) when this attempt failed."""
+def _connect(port: int, proc: subprocess.Popen, token: str, stderr: str):
+    """(connection, "", False) to ``proc``'s SUMO on ``port``, or (None, why, whether a new port may help)."""
     deadline = time.monotonic() + CONNECT_TIMEOUT_S
     while time.monotonic() < deadline:
-        if proc.poll() is not None:
-            return None, f"sumo exited with code {proc.returncode}" + _last_error(token)
+        if proc.poll() is not None:  # a taken port is worth another try, a bad option or file is not
+            errors = _errors(stderr)
+            return None, f"sumo exited with code {proc.returncode}{errors}", "socket" in errors.lower() or not errors
         try:
             conn = traci.connect(port, numRetries=0, proc=proc)  # numRetries=0: quiet, one try
         except TRACI_ERRORS:
@@ -141,21 +156,23 @@ def _connect(port: int, proc: subprocess.Popen, token: str):
         except TRACI_ERRORS:
             mine = False
         if mine:
-            return conn, ""
+            return conn, "", False
         try:  # another program's SUMO took this port and accepted us: let it go, try a new port
             conn.close(wait=False)
         except TRACI_ERRORS:
             pass
-        return None, f"another SUMO answered on port {port}"
-    return None, f"sumo did not open its TraCI port within {CONNECT_TIMEOUT_S:.0f} s"
+        return None, f"another SUMO answered on port {port}", True
+    return None, f"sumo did not open its TraCI port within {CONNECT_TIMEOUT_S:.0f} s", True
 
 
-def _last_error(token: str) -> str:
+def _errors(path: str) -> str:
+    """": <SUMO's error lines, joined>" from its messages in ``path``, or ""."""
     try:
-        lines = [ln.strip() for ln in Path(token).read_text(errors="replace").splitlines() if ln.strip()]
+        lines = [ln.strip() for ln in Path(path).read_text(errors="replace").splitlines()]
     except OSError:
         return ""
-    return f": {lines[-1]}" if lines else ""
+    errors = [ln.removeprefix("Error: ") for ln in lines if ln.startswith("Error")]
+    return f": {'; '.join(errors)}" if errors else ""
 
 
 def _kill(proc: subprocess.Popen) -> None:

@@ -13,7 +13,10 @@ import textwrap
 import time
 from pathlib import Path
 
+import pytest
+
 from hmp.env import IntersectionEnv
+from hmp.sumo import SumoError
 
 REPO = Path(__file__).resolve().parents[2]
 PROCESSES, ENVS_PER_PROCESS, TIMEOUT_S = 8, 2, 120
@@ -31,7 +34,10 @@ CHILD = textwrap.dedent("""
     if not close:  # registered before the finalizers' exit hook, so it runs after it (last in, first out)
         assert not weakref.finalize._registered_with_atexit
         atexit.register(gone)
-    from hmp.env import IntersectionEnv
+    import pytest
+
+from hmp.env import IntersectionEnv
+from hmp.sumo import SumoError
 
     envs = [IntersectionEnv(presence=1.0, sumo_backend="traci") for _ in range(ENVS)]
     (folder / f"ready-{sys.argv[3]}").touch()
@@ -136,3 +142,22 @@ def test_close_garbage_collection_and_a_dead_sumo_leave_nothing():
     os.kill(env.bridge.session.sumo_pid, signal.SIGKILL)  # SUMO dies under a live env
     env.close()  # SUMO is gone already: close still cleans up
     assert env.bridge.session.sumo_pid is None and not env.bridge.session.running
+
+
+def test_a_sumo_that_cannot_start_is_one_clear_error_after_one_attempt(monkeypatch):
+    from hmp.sumo import backend
+
+    started = []
+    popen = subprocess.Popen
+
+    def counting(*args, **kwargs):
+        started.append(popen(*args, **kwargs))
+        return started[-1]
+
+    monkeypatch.setattr(backend.subprocess, "Popen", counting)
+    env = IntersectionEnv(sumo_args=("--no-such-option", "1"), sumo_backend="traci")
+    with pytest.raises(SumoError, match=r"could not start .*\(TraCI\).*'--no-such-option'"):
+        env.reset(seed=0)
+    assert len(started) == 1  # a bad option is not retried on another port
+    assert started[0].returncode is not None and not env.bridge.session.running
+    env.close()
