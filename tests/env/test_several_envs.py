@@ -86,46 +86,49 @@ def test_sb3_make_vec_env_with_4_envs(fresh_process_state, tmp_path):
         vec.close()
 
 
-def _greedy_success(model, cfg) -> float:
+def _greedy_success(model, env) -> float:
     """Whether the greedy policy reaches the goal on the empty road (every episode there is the same)."""
-    env = gym.make(ENV_ID, presence=0.0, normalize_obs=True, config=cfg, sumo_backend="traci")
-    try:
-        obs, _ = env.reset(seed=123)
-        while True:
-            obs, _, term, trunc, info = env.step(model.predict(obs, deterministic=True)[0])
-            if term or trunc:
-                return float(info["is_success"])
-    finally:
-        env.close()
+    obs, _ = env.reset(seed=123)
+    while True:
+        obs, _, term, trunc, info = env.step(model.predict(obs, deterministic=True)[0])
+        if term or trunc:
+            return float(info["is_success"])
 
 
 def test_sb3_eval_callback_with_its_own_env_reports_a_success_rate(fresh_process_state, tmp_path):
     from stable_baselines3 import TD3
-    from stable_baselines3.common.callbacks import EvalCallback
+    from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
     from stable_baselines3.common.logger import configure
     from stable_baselines3.common.monitor import Monitor
 
     cfg = EnvConfig(max_steps=60)
     train = gym.make(ENV_ID, presence=0.0, normalize_obs=True, config=cfg)
     evaluation = Monitor(gym.make(ENV_ID, presence=0.0, normalize_obs=True, config=cfg))
+    check = gym.make(ENV_ID, presence=0.0, normalize_obs=True, config=cfg, sumo_backend="traci")
+    truth = []
+
+    class Truth(BaseCallback):  # after each evaluation: what the policy evaluated does, driven here
+        def _on_step(self) -> bool:
+            truth.append(_greedy_success(self.model, check))
+            return True
+
     try:
         callback = EvalCallback(evaluation, n_eval_episodes=2, eval_freq=100, deterministic=True, verbose=0,
-                                log_path=str(tmp_path))  # log_path: the callback keeps its success lists
+                                log_path=str(tmp_path), callback_after_eval=Truth())  # log_path: keep the lists
         model = TD3("MlpPolicy", train, learning_starts=50, batch_size=32, seed=0, device="cpu",
                     policy_kwargs={"net_arch": [32, 32]}, verbose=0)
         model.set_logger(configure(str(tmp_path), ["csv"]))
         with pytest.warns(RuntimeWarning) as record:
             model.learn(total_timesteps=200, callback=callback)
         assert _fallback_warnings(record) == 1
-        assert _backends([train, evaluation]) == ["libsumo", "traci"]
+        assert _backends([train, evaluation, check]) == ["libsumo", "traci", "traci"]
         assert [len(s) for s in callback.evaluations_successes] == [2, 2]  # two evaluations of 2 episodes
         with open(tmp_path / "progress.csv") as f:
             rates = [float(r["eval/success_rate"]) for r in csv.DictReader(f) if r.get("eval/success_rate")]
-        assert rates == [float(np.mean(s)) for s in callback.evaluations_successes]
+        assert rates == [float(np.mean(s)) for s in callback.evaluations_successes] == truth
     finally:
-        train.close()
-        evaluation.close()
-    assert rates[-1] == _greedy_success(model, cfg)  # what the callback reported is what the policy does
+        for e in (train, evaluation, check):
+            e.close()
 
 
 def test_two_gym_make_envs_alive_at_once(fresh_process_state):
