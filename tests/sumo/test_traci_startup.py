@@ -34,10 +34,7 @@ CHILD = textwrap.dedent("""
     if not close:  # registered before the finalizers' exit hook, so it runs after it (last in, first out)
         assert not weakref.finalize._registered_with_atexit
         atexit.register(gone)
-    import pytest
-
-from hmp.env import IntersectionEnv
-from hmp.sumo import SumoError
+    from hmp.env import IntersectionEnv
 
     envs = [IntersectionEnv(presence=1.0, sumo_backend="traci") for _ in range(ENVS)]
     (folder / f"ready-{sys.argv[3]}").touch()
