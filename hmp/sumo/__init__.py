@@ -1,7 +1,8 @@
 """hmp.sumo: the only package that imports libsumo/traci (DESIGN §1, §3).
 
 Session lifecycle and its two backends (libsumo, TraCI), network geometry, kinematics (bicycle model,
-throttle/brake map, pure pursuit, PID), collision and off-road geometry, and the bridge that places every vehicle in SUMO each step.
+throttle/brake map, pure pursuit, PID), collision and off-road geometry, and the bridge that places every
+vehicle in SUMO each step.
 """
 
 from .backend import BACKENDS, DEFAULT_BACKEND
