@@ -4,6 +4,7 @@
 * :mod:`hmp.rl.scaling`   - :class:`BoxScaler`: raw SUMO observations -> [-1, 1]
 * :mod:`hmp.rl.buffer`    - :class:`ReplayBuffer` (NumPy ring buffer, SMDP ``k``, option masks)
 * :mod:`hmp.rl.ddpg`      - :class:`DDPG` (execution layer / flat baseline), :func:`soft_update`
+* :mod:`hmp.rl.td3`       - :class:`TD3` (twin delayed DDPG: a reference flat learner, not the paper's)
 * :mod:`hmp.rl.ddqn`      - :class:`DDQN` (decision layer: double DQN over options, growable)
 * :mod:`hmp.rl.schedules` - epsilon schedules and their proposed defaults
 * :mod:`hmp.rl.bench`     - update-time micro-benchmarks
@@ -16,6 +17,7 @@ from hmp.rl.ddpg import DDPG, DDPGConfig, hard_update, seeded_init, soft_update
 from hmp.rl.ddqn import DDQN, DDQNConfig
 from hmp.rl.networks import Actor, Critic, QNetwork
 from hmp.rl.scaling import BoxScaler
+from hmp.rl.td3 import TD3, TD3Config
 from hmp.rl.schedules import (
     DDPG_EPSILON,
     DDQN_EPSILON,
@@ -42,6 +44,8 @@ __all__ = [
     "LinearSchedule",
     "QNetwork",
     "ReplayBuffer",
+    "TD3",
+    "TD3Config",
     "TensorBatch",
     "as_tensors",
     "hard_update",

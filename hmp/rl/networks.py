@@ -63,6 +63,8 @@ class Actor(nn.Module):
         hidden: hidden layer widths, Table I: (400, 300).
         final_init: the output layer's weights and bias are drawn from U(-final_init, final_init)
             (Lillicrap et al.); ``None`` keeps PyTorch's default init.
+        batch_norm: ``False`` drops the BatchNorm layers (``Linear -> ReLU`` per hidden layer, as TD3's
+            actor, :mod:`hmp.rl.td3`).
     """
 
     def __init__(
@@ -72,11 +74,12 @@ class Actor(nn.Module):
         hidden: Sequence[int] = (400, 300),
         *,
         final_init: float | None = DDPG_FINAL_INIT,
+        batch_norm: bool = True,
     ) -> None:
         super().__init__()
         self.obs_dim = int(obs_dim)
         self.act_dim = int(act_dim)
-        self.net = mlp(self.obs_dim, tuple(hidden), self.act_dim, batch_norm=True)
+        self.net = mlp(self.obs_dim, tuple(hidden), self.act_dim, batch_norm=batch_norm)
         _uniform_init_(self.net[-1], final_init)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:

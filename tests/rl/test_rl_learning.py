@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from hmp.rl import DDPG, DDQN, DDPGConfig, DDQNConfig, LinearSchedule, ReplayBuffer
+from hmp.rl import DDPG, DDQN, TD3, DDPGConfig, DDQNConfig, LinearSchedule, ReplayBuffer, TD3Config
 
 # ---------------------------------------------------------------- DDPG: reach a target on a line
 TARGET = 0.5
@@ -16,7 +16,7 @@ def _reach_step(x: float, a: float) -> tuple[float, float]:
     return x2, -abs(x2 - TARGET)
 
 
-def _reach_rollout(agent: DDPG, x0: float) -> float:
+def _reach_rollout(agent: DDPG | TD3, x0: float) -> float:
     x = x0
     for _ in range(HORIZON):
         x, _ = _reach_step(x, float(agent.act(np.array([x], np.float32))[0]))
@@ -37,6 +37,29 @@ def test_ddpg_learns_to_reach_a_target():
         x = rng.uniform(-1, 1)
         for _ in range(HORIZON):
             a = agent.act(np.array([x], np.float32), epsilon=eps(t), rng=rng)
+            x2, r = _reach_step(x, float(a[0]))
+            buf.add(np.array([x]), a, r, np.array([x2]), False)
+            agent.train_from(buf)
+            x, t = x2, t + 1
+    finals = np.array([_reach_rollout(agent, x0) for x0 in STARTS])
+    assert np.all(np.abs(finals - TARGET) < 0.1), finals
+
+
+def test_td3_learns_to_reach_a_target():
+    """The same task with TD3's exploration: uniform actions until learning starts, then Gaussian noise."""
+    cfg = TD3Config(actor_hidden=(64, 64), critic_hidden=(64, 64), actor_lr=1e-3, critic_lr=1e-3,
+                    gamma=0.9, tau=0.01, learning_starts=200)
+    agent = TD3(1, 1, cfg, obs_low=np.array([-1.0]), obs_high=np.array([1.0]), seed=0)
+    untrained = np.array([_reach_rollout(agent, x0) for x0 in STARTS])
+    assert np.sum(np.abs(untrained - TARGET) < 0.1) <= 1
+    buf = ReplayBuffer(10_000, 1, 1, seed=0)
+    rng = np.random.default_rng(0)
+    t = 0
+    while t < 1_500:
+        x = rng.uniform(-1, 1)
+        for _ in range(HORIZON):
+            a = (rng.uniform(-1, 1, 1).astype(np.float32) if t < cfg.learning_starts
+                 else agent.act(np.array([x], np.float32), noise_std=0.2, rng=rng))
             x2, r = _reach_step(x, float(a[0]))
             buf.add(np.array([x]), a, r, np.array([x2]), False)
             agent.train_from(buf)
