@@ -13,7 +13,7 @@ import pandas as pd  # noqa: E402
 
 from .table import METHOD_LABELS, seeds_label  # noqa: E402
 
-COLORS = {"mps": "tab:red", "ddpg": "tab:blue", "qlearning": "tab:green"}
+COLORS = {"mps": "tab:red", "ddpg": "tab:blue", "qlearning": "tab:green", "td3": "tab:purple"}
 OFFLINE_TITLES = {"stage0_empty": "(a) constant speed, empty road", "stage1_lane_change": "(b) other vehicles change lanes",
                   "stage2_left_turn": "(c) left turn, oncoming vehicles", "stage3_u_turn": "(d) other vehicles turn around"}
 

@@ -15,9 +15,9 @@ from scipy.stats import bootstrap
 SUBTASKS = ("lane_change", "left_turn", "u_turn")
 ROW_LABELS = {"lane_change": "Other vehicles change lane", "left_turn": "Unprotected left turn",
               "u_turn": "Other vehicles turn around", "goal": "Goal", "return": "Mean return (eqs. 9-13)"}
-METHOD_LABELS = {"mps": "MPs", "ddpg": "DDPG", "qlearning": "Q Learning",
+METHOD_LABELS = {"mps": "MPs", "ddpg": "DDPG", "qlearning": "Q Learning", "td3": "TD3 (reference learner)",
                  "blind": "Blind cruise (reference)", "privileged": "Privileged yielding (reference)"}
-METHOD_ORDER = ("mps", "ddpg", "qlearning", "blind", "privileged")  # the learners, then the reference drivers
+METHOD_ORDER = ("mps", "ddpg", "qlearning", "td3", "blind", "privileged")  # the learners, then the reference drivers
 PAPER_TABLE2 = {  # He et al., ITSC 2022, Table II (3 runs, 200 evaluation epochs)
     "mps": {"lane_change": 0.71, "left_turn": 0.68, "u_turn": 0.40, "goal": 0.40},
     "ddpg": {"lane_change": 0.50, "left_turn": 0.49, "u_turn": 0.28, "goal": 0.28},

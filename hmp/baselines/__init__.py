@@ -1,7 +1,9 @@
-"""hmp.baselines: flat DDPG and tabular Q-learning (paper III.D), behind the same agent interface."""
+"""hmp.baselines: flat DDPG and tabular Q-learning (paper III.D), and flat TD3 (a reference learner, not the
+paper's), behind the same agent interface."""
 
 from .common import CheckpointError
 from .flat_ddpg import FlatDDPG, FlatDDPGConfig
+from .flat_td3 import FlatTD3, FlatTD3Config
 from .tabular_q import TabularQ, TabularQConfig, discretise
 
-__all__ = ["CheckpointError", "FlatDDPG", "FlatDDPGConfig", "TabularQ", "TabularQConfig", "discretise"]
+__all__ = ["CheckpointError", "FlatDDPG", "FlatDDPGConfig", "FlatTD3", "FlatTD3Config", "TabularQ", "TabularQConfig", "discretise"]

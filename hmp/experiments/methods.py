@@ -1,9 +1,12 @@
 """The methods behind one agent interface (``hmp.hrl.interface``): name -> factory. The paper's three
-learners (mps, ddpg, qlearning) and the reference drivers (blind, privileged; ``hmp.reference``)."""
+learners (mps, ddpg, qlearning), a reference learner of today (td3: ``hmp.baselines.flat_td3``) and the
+reference drivers (blind, privileged; ``hmp.reference``)."""
 
 from __future__ import annotations
 
-LEARNERS = ("mps", "ddpg", "qlearning")  # the paper's three methods
+PAPER_LEARNERS = ("mps", "ddpg", "qlearning")  # the paper's three methods
+REFERENCE_LEARNERS = ("td3",)  # learners that are not the paper's, for Table II to set beside them
+LEARNERS = PAPER_LEARNERS + REFERENCE_LEARNERS
 REFERENCES = ("blind", "privileged")  # reference drivers (hmp.reference): evaluation epochs only, no learning
 METHODS = LEARNERS + REFERENCES
 
@@ -14,6 +17,10 @@ def default_config(method: str):
         from hmp.baselines import FlatDDPGConfig
 
         return FlatDDPGConfig()
+    if method == "td3":
+        from hmp.baselines import FlatTD3Config
+
+        return FlatTD3Config()
     if method == "qlearning":
         from hmp.baselines import TabularQConfig
 
@@ -54,6 +61,10 @@ def make_agent(method: str, env, seed: int, overrides: dict | None = None):
         from hmp.baselines import FlatDDPG
 
         return FlatDDPG(low, high, config, seed=seed)
+    if method == "td3":
+        from hmp.baselines import FlatTD3
+
+        return FlatTD3(low, high, config, seed=seed)
     if method == "qlearning":
         from hmp.baselines import TabularQ
 
@@ -77,6 +88,10 @@ def make_agent_class(method: str) -> type:
         from hmp.baselines import FlatDDPG
 
         return FlatDDPG
+    if method == "td3":
+        from hmp.baselines import FlatTD3
+
+        return FlatTD3
     if method == "qlearning":
         from hmp.baselines import TabularQ
 

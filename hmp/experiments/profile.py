@@ -7,7 +7,7 @@ to record, and the stage-end probes (``probe_episodes`` per task, ``record_probe
 whose learning costs nothing beside the env, so that probes stay a small share of every run). ``extends: full`` plus ``epoch_scale``
 derives a shorter profile from the paper's schedule; ``max_steps`` overrides the 1000-step episode cap.
 ``agents`` changes a method's settings from hmp's defaults, e.g. ``agents: {mps: {update_every_steps:
-4}}`` (keys are the fields of ``HierarchicalConfig``, ``FlatDDPGConfig`` or ``TabularQConfig``; a nested
+4}}`` (keys are the fields of ``HierarchicalConfig``, ``FlatDDPGConfig``, ``FlatTD3Config`` or ``TabularQConfig``; a nested
 mapping changes only the keys it names; a profile that extends another merges per method).
 """
 

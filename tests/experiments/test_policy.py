@@ -22,7 +22,7 @@ from hmp.cli import app
 from cli_helpers import one_error_line
 
 cli = CliRunner()
-METHODS = ("mps", "ddpg", "qlearning", "blind", "privileged")
+METHODS = ("mps", "ddpg", "qlearning", "td3", "blind", "privileged")
 ALL = {"lane_change": 1.0, "left_turn": 1.0, "u_turn": 1.0}
 PROFILE = {
     "extends": "full", "seeds": 1, "checkpoint_every": 1000, "record_eval_episodes": 1, "max_steps": 60,
@@ -53,15 +53,15 @@ def test_a_finished_run_writes_its_policy_without_memories_or_optimisers(runs, m
     assert m["checkpoint"] == "ckpt-000008" and m["env"] == "hmp/Intersection-v1"
     names = set(m["files"])
     assert names == {"mps": {"mp_policy.json", "actors.pt", "classifiers.npz"}, "ddpg": {"actor.pt"},
-                     "qlearning": {"q_table.npz"}, "blind": {"reference.json"},
+                     "td3": {"actor.pt"}, "qlearning": {"q_table.npz"}, "blind": {"reference.json"},
                      "privileged": {"reference.json"}}[method]
-    if method in ("mps", "ddpg"):  # the online actors only: no critic, no target, no optimiser state
-        from hmp.rl import DDPG
+    if method in ("mps", "ddpg", "td3"):  # the online actors only: no critic, no target, no optimiser state
+        from hmp.rl import DDPG, TD3
         from hmp.rl.weights import load_weights
 
         w = load_weights(run / "policy" / ("actors.pt" if method == "mps" else "actor.pt"))
         assert set(w) == ({"fallback"} if method == "mps" else {"actor"})  # this short run made no MP
-        actor = DDPG(8, 1).actor.state_dict()
+        actor = (TD3 if method == "td3" else DDPG)(8, 1).actor.state_dict()
         sd = next(iter(w.values()))
         assert set(sd) == set(actor)
         floats = sum(t.numel() for t in sd.values() if t.is_floating_point())
@@ -96,7 +96,7 @@ def test_the_policy_acts_as_the_trained_agent_and_refuses_to_learn(runs, method,
     assert isinstance(ActingPolicy.load(run / "policy"), ActingPolicy)
 
 
-@pytest.mark.parametrize("method", ("mps", "ddpg", "qlearning"))
+@pytest.mark.parametrize("method", ("mps", "ddpg", "qlearning", "td3"))
 def test_export_from_the_latest_checkpoint_gives_the_runs_own_files(runs, method, tmp_path):
     import shutil
 

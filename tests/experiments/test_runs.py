@@ -23,7 +23,7 @@ def tiny():
     return load_profile("tiny")
 
 
-@pytest.mark.parametrize("method", ["ddpg", "qlearning"])
+@pytest.mark.parametrize("method", ["ddpg", "qlearning", "td3"])
 def test_killed_mid_stage_and_resumed_matches_an_uninterrupted_run(tmp_path, tiny, method):
     whole = run_one(method, 3, tiny, tmp_path / "whole")
     part = tmp_path / "part"

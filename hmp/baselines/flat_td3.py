@@ -1,0 +1,153 @@
+"""Flat TD3 (Fujimoto et al., 2018): a reference learner beside the paper's, not one of them. One
+:class:`hmp.rl.TD3` trained continuously through every stage with one replay buffer, as flat DDPG is
+(:mod:`hmp.baselines.flat_ddpg`), so that Table II can set a learner of today beside the paper's.
+
+Exploration: uniform random actions in [-1, 1] until the buffer holds ``td3.learning_starts``
+transitions (TD3's ``start_timesteps``, SB3's ``learning_starts``), then the actor's action plus
+Gaussian noise of std ``td3.exploration_noise``, clipped to [-1, 1].
+
+A checkpoint is two files, neither of which holds a pickled object: ``flat_td3.pt`` (the learner's
+tensors, counters and RNG states, read with ``torch.load(weights_only=True)``) and ``buffer.npz`` (the
+replay memory's arrays, read with ``np.load(allow_pickle=False)``); each is written atomically, and the
+runner writes a checkpoint directory before it renames it into place.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from hmp.config import config_from_dict, config_to_dict
+from hmp.hrl.interface import Agent
+from hmp.rl import TD3, TD3Config
+from hmp.rl.weights import acting_state, atomic_torch_save, load_acting_state, load_weights, save_weights
+
+from .common import CheckpointError
+
+
+@dataclass(frozen=True)
+class FlatTD3Config:
+    td3: TD3Config = field(default_factory=TD3Config)  # Table I sizes and rates, TD3's own settings (hmp.rl.td3)
+    train_every_steps: int = 4  # as flat DDPG: one update round every 4 env steps (TD3 and SB3: every step);
+    gradient_steps: int = 1  # ... so both flat learners make 0.25 critic updates per env step
+
+    def __post_init__(self) -> None:
+        if self.train_every_steps < 1 or self.gradient_steps < 1:
+            raise ValueError("FlatTD3Config.train_every_steps and gradient_steps must be >= 1")
+
+
+def _atomic_savez(path: Path, arrays: dict) -> None:
+    """``np.savez`` to a temporary file beside ``path``, fsync, then rename over it."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            np.savez(f, **arrays)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+class FlatTD3(Agent):
+    """The agent interface (``hmp.hrl.interface.Agent``) around one :class:`hmp.rl.TD3`."""
+
+    name = "td3"
+    CHECKPOINT, BUFFER = "flat_td3.pt", "buffer.npz"
+
+    def __init__(self, obs_low: np.ndarray, obs_high: np.ndarray, config: FlatTD3Config = FlatTD3Config(),
+                 seed: int = 0) -> None:
+        self.config, self.seed = config, int(seed)
+        self.obs_low, self.obs_high = np.asarray(obs_low, np.float32), np.asarray(obs_high, np.float32)
+        self.td3 = TD3(len(self.obs_low), 1, config.td3, obs_low=self.obs_low, obs_high=self.obs_high, seed=self.seed)
+        self.buffer = self.td3.make_buffer(seed=self.seed + 1)
+        self.steps = 0
+        self._last: dict[str, float] = {}
+
+    def act(self, obs: np.ndarray, explore: bool) -> np.ndarray:
+        if not explore:
+            return self.td3.act(obs)
+        if len(self.buffer) < self.config.td3.learning_starts:
+            return self.td3.rng.uniform(-1.0, 1.0, self.td3.act_dim).astype(np.float32)
+        return self.td3.act(obs, noise_std=self.config.td3.exploration_noise)
+
+    def observe(self, obs, action, reward, next_obs, terminated, truncated, info) -> dict[str, float]:
+        """Store and learn; returns the last update's ``critic_loss``, ``q_mean`` (and ``actor_loss`` on a
+        delayed actor step) when this step updated the networks, else ``{}``."""
+        self.buffer.add(obs, action, reward, next_obs, terminated)
+        self.steps += 1
+        if self.steps % self.config.train_every_steps == 0:
+            m = self.td3.train_from(self.buffer, self.config.gradient_steps)
+            if m:
+                self._last.update(m)
+                return m
+        return {}
+
+    def end_episode(self) -> dict[str, float]:
+        return {"exploration_noise": self.config.td3.exploration_noise, **self._last}
+
+    def metrics(self) -> dict:
+        return {"n_mps": 0, "current_mp": -1, "mps_used": []}
+
+    # --- checkpoints: no pickled objects (module docstring) ---------------------------------------------
+    def save(self, directory: str | Path) -> None:
+        d = Path(directory)
+        d.mkdir(parents=True, exist_ok=True)
+        atomic_torch_save({"config": config_to_dict(self.config), "seed": self.seed,
+                           "obs_low": torch.from_numpy(self.obs_low.copy()),
+                           "obs_high": torch.from_numpy(self.obs_high.copy()),
+                           "td3": self.td3.state_dict(), "steps": self.steps, "last": dict(self._last)},
+                          d / self.CHECKPOINT)
+        _atomic_savez(d / self.BUFFER, self.buffer.state_dict())
+
+    @classmethod
+    def load(cls, directory: str | Path) -> "FlatTD3":
+        d = Path(directory)
+        path = d / cls.CHECKPOINT
+        for p in (path, d / cls.BUFFER):
+            if not p.is_file():
+                raise CheckpointError(f"{p}: checkpoint not found")
+        try:
+            state = torch.load(path, weights_only=True, map_location="cpu")
+            agent = cls(state["obs_low"].numpy(), state["obs_high"].numpy(),
+                        config_from_dict(FlatTD3Config, state["config"]), int(state["seed"]))
+            agent.td3.load_state_dict(state["td3"])
+            agent.steps, agent._last = int(state["steps"]), dict(state["last"])
+        except Exception as exc:  # truncated zip, foreign file, missing keys, wrong sizes
+            raise CheckpointError(f"{path}: corrupt checkpoint ({type(exc).__name__}: {exc})") from None
+        try:
+            with np.load(d / cls.BUFFER, allow_pickle=False) as z:
+                agent.buffer.load_state_dict(z)
+        except Exception as exc:
+            raise CheckpointError(f"{d / cls.BUFFER}: corrupt checkpoint ({type(exc).__name__}: {exc})") from None
+        return agent
+
+    # --- the policy artefact (hmp.experiments.policy): acting only ---------------------------------------
+    POLICY_FILES = ("actor.pt",)
+
+    def save_policy(self, directory: str | Path) -> dict:
+        """The online actor in ``actor.pt``; returns the manifest's agent entry (settings, observation
+        bounds). No critics, targets, optimisers or replay memory."""
+        save_weights({"actor": acting_state(self.td3)}, Path(directory) / "actor.pt")
+        return {"config": config_to_dict(self.config), "seed": self.seed, "obs_low": self.obs_low.tolist(),
+                "obs_high": self.obs_high.tolist(), "steps": self.steps}
+
+    @classmethod
+    def load_policy(cls, directory: str | Path, meta: dict) -> "FlatTD3":
+        """An agent that acts greedily exactly as the one :meth:`save_policy` saved (its critics are untrained)."""
+        path = Path(directory) / "actor.pt"
+        agent = cls(np.asarray(meta["obs_low"], np.float32), np.asarray(meta["obs_high"], np.float32),
+                    config_from_dict(FlatTD3Config, meta["config"]), int(meta["seed"]))
+        load_acting_state(agent.td3, load_weights(path).get("actor", {}), str(path))
+        agent.steps = int(meta["steps"])
+        return agent
+
+
+__all__ = ["FlatTD3", "FlatTD3Config"]
