@@ -80,8 +80,11 @@ def retention(probes: pd.DataFrame) -> pd.DataFrame:
 
 def forgetting(probes: pd.DataFrame, stages: list[dict]) -> pd.DataFrame:
     """Tidy: method, subtask (or ``mean``), against (``offline_end`` | ``test_end``), forgetting (mean
-    over seeds, in goal-rate points as a fraction), ci_low, ci_high, seeds."""
+    over seeds, in goal-rate points as a fraction), ci_low, ci_high, seeds; empty when no stage has a
+    subtask alone (a profile without offline stages, e.g. ``direct``)."""
     own, offline_end, test = subtask_stages(stages)
+    if not own:
+        return pd.DataFrame()
     g = _per_seed(probes, "goal").set_index(["method", "seed", "after_stage", "probe"])["goal"]
     rows = []
     for method in probes["method"].unique():

@@ -157,7 +157,8 @@ def evaluate(run: Optional[Path] = typer.Option(None, "--run", help="A run direc
         _run_phase(run, "eval", None, 0, "", True, False, None)
 
 
-def reproduce(profile: str = typer.Option("full", help="full (the paper's schedule) or quick (minutes)."),
+def reproduce(profile: str = typer.Option("full", help="full (the paper's schedule), quick (minutes), direct (no "
+                                                      "curriculum: the test stage from epoch 0) or a YAML file."),
               out: Optional[Path] = typer.Option(None, help="Where runs and results go (default: experiments/results for "
                                                              "full, experiments/results/<profile> otherwise)."),
               jobs: int = typer.Option(os.cpu_count() or 1, min=1, help="Parallel runs (local pool)."),
@@ -284,20 +285,31 @@ def _write_retention(runs, metrics, out: Path, prov: str) -> None:
     """retention.md/csv, forgetting.csv and fig_retention.png from the runs' probes; reuse.md/csv from the
     test stage's metrics (hmp.analysis.retention)."""
     from hmp.analysis.figures import figure_retention
-    from hmp.analysis.retention import forgetting, load_probes, retention, retention_markdown, reuse, reuse_markdown
+    from hmp.analysis.retention import (forgetting, load_probes, retention, retention_markdown, reuse, reuse_markdown,
+                                        subtask_stages)
 
+    stages = json.loads((runs[0] / "config.json").read_text())["profile"]["stages"]
+    own, offline_end, _ = subtask_stages(stages)
     probes = load_probes(runs)
     if not probes.empty:
-        stages = json.loads((runs[0] / "config.json").read_text())["profile"]["stages"]
         ret, forg = retention(probes), forgetting(probes, stages)
         ret.to_csv(out / "retention.csv", index=False)
         forg.to_csv(out / "forgetting.csv", index=False)
-        (out / "retention.md").write_text(retention_markdown(ret, forg, prov))
+        text = retention_markdown(ret, forg, prov)
+        if not own:
+            text += ("\nForgetting does not apply to these runs: their profile has no learning stage with one subtask "
+                     "alone, so there is nothing learnt earlier to forget.\n")
+        (out / "retention.md").write_text(text)
         figure_retention(ret, out / "fig_retention.png")
     r = reuse(metrics)
     if not r.empty:
         r.to_csv(out / "reuse.csv", index=False)
-        (out / "reuse.md").write_text(reuse_markdown(r, prov))
+        text = reuse_markdown(r, prov)
+        if offline_end is None:
+            text = ("Reuse does not apply to these runs: their profile has no offline stage before the test stage, so "
+                    "every learner starts the test stage from scratch and the numbers below are its first test epochs "
+                    "as such.\n\n" + text)
+        (out / "reuse.md").write_text(text)
 
 
 def _sweep_note(elapsed_s: float | None, jobs: int | None, executor: str | None, ran: int | None, kept: int) -> str:
@@ -310,9 +322,10 @@ def _sweep_note(elapsed_s: float | None, jobs: int | None, executor: str | None,
 
 
 def _write_figures(metrics, runs, out: Path) -> None:
-    from hmp.analysis.figures import figure4, figure5, figure6
+    from hmp.analysis.figures import OFFLINE_TITLES, figure4, figure5, figure6
 
-    figure4(metrics, out / "fig4_offline.png")
+    if set(OFFLINE_TITLES) & set(metrics["stage"]):  # a profile without offline stages (direct) has no Fig. 4
+        figure4(metrics, out / "fig4_offline.png")
     figure5(metrics, out / "fig5_test.png")
     from .rundir import eval_episode_files
 

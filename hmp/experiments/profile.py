@@ -6,6 +6,9 @@ to record, and the stage-end probes (``probe_episodes`` per task, ``record_probe
 ``hmp.experiments.probes``; ``probe_episodes_by_method`` gives a method its own count, e.g. Q-learning,
 whose learning costs nothing beside the env, so that probes stay a small share of every run). ``extends: full`` plus ``epoch_scale``
 derives a shorter profile from the paper's schedule; ``max_steps`` overrides the 1000-step episode cap.
+``epoch_seed_offset`` shifts the env seeds: global epoch ``e`` resets with the seed of epoch ``e + offset``,
+so a profile without the offline stages (``direct.yaml``: offset 1600) draws the same test-stage and
+evaluation episodes as ``full`` does.
 ``agents`` changes a method's settings from hmp's defaults, e.g. ``agents: {mps: {update_every_steps:
 4}}`` (keys are the fields of ``HierarchicalConfig``, ``FlatDDPGConfig``, ``FlatTD3Config`` or ``TabularQConfig``; a nested
 mapping changes only the keys it names; a profile that extends another merges per method).
@@ -57,6 +60,7 @@ class Profile:
     record_probe_episodes: int = 0  # of each subtask probe after the last two learning stages, saved for replay
     keep_stage_checkpoints: bool = False  # keep the checkpoint of every stage end (pilots reload them)
     probe_episodes_by_method: dict[str, int] = field(default_factory=dict)  # method -> its own probe_episodes
+    epoch_seed_offset: int = 0  # epoch e resets the env with the seed of epoch e + offset (module doc)
 
     def probes_for(self, method: str) -> int:
         """Probe episodes per task for ``method``: its entry in ``probe_episodes_by_method``, else
@@ -95,12 +99,13 @@ class Profile:
                    agents=dict(d.get("agents") or {}), env=str(d.get("env", V0_ENV)),
                    probe_episodes=int(d.get("probe_episodes", 0)), record_probe_episodes=int(d.get("record_probe_episodes", 0)),
                    keep_stage_checkpoints=bool(d.get("keep_stage_checkpoints", False)),
-                   probe_episodes_by_method={str(m): int(n) for m, n in (d.get("probe_episodes_by_method") or {}).items()})
+                   probe_episodes_by_method={str(m): int(n) for m, n in (d.get("probe_episodes_by_method") or {}).items()},
+                   epoch_seed_offset=int(d.get("epoch_seed_offset", 0)))
 
 
 _KEYS = {"extends", "seeds", "methods", "checkpoint_every", "record_eval_episodes", "stages", "epoch_scale",
          "max_steps", "agents", "env", "probe_episodes", "record_probe_episodes", "keep_stage_checkpoints",
-         "probe_episodes_by_method"}
+         "probe_episodes_by_method", "epoch_seed_offset"}
 
 
 def available_profiles() -> list[str]:
@@ -151,11 +156,15 @@ def load_profile(name_or_path: str) -> Profile:
         probes["probe_episodes_by_method"] = {str(m): int(n) for m, n in by_method.items()}
         if any(n < 0 for n in probes["probe_episodes_by_method"].values()):
             raise ProfileError(f"{path}: probe_episodes_by_method: episodes must be >= 0, got {by_method!r}")
+        offset = int(merged.get("epoch_seed_offset", 0))
+        if offset < 0:
+            raise ProfileError(f"{path}: epoch_seed_offset must be >= 0, got {offset}")
         return Profile(name=path.stem, stages=stages, seeds=int(merged["seeds"]), methods=methods,
                        checkpoint_every=int(merged["checkpoint_every"]),
                        record_eval_episodes=int(merged.get("record_eval_episodes", 0)),
                        max_steps=int(merged.get("max_steps", 1000)), agents=agents, env=env,
-                       keep_stage_checkpoints=bool(merged.get("keep_stage_checkpoints", False)), **probes)
+                       keep_stage_checkpoints=bool(merged.get("keep_stage_checkpoints", False)),
+                       epoch_seed_offset=offset, **probes)
     except (KeyError, TypeError, ValueError) as exc:
         if isinstance(exc, ProfileError):
             raise

@@ -100,7 +100,7 @@ def evaluate_run(run_dir: str | Path, density: str, episodes: int | None = None,
             epoch = start + k
             recorder = _recorder() if k < record else None
             last: dict = {}
-            row = _run_epoch(env, policy, epoch_seed(seed, epoch), False, recorder, method,
+            row = _run_epoch(env, policy, epoch_seed(seed, epoch + prof.epoch_seed_offset), False, recorder, method,
                              episodes_dir / f"{method}_seed{seed}_{density}_epoch{epoch:05d}.npz", last_info=last)
             hit = str(last.get("collided_with", "")) if row["collision"] else ""
             row.update(background=density, epoch=epoch, stage=stage.name, stage_epoch=k, collided_with=hit,

@@ -153,7 +153,7 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
             if not stage.learn and epoch - eval_start < profile.record_eval_episodes:
                 recorder = _recorder()
             t_epoch = time.perf_counter()
-            row = _run_epoch(env, agent, epoch_seed(seed, epoch), stage.learn, recorder, method,
+            row = _run_epoch(env, agent, epoch_seed(seed, epoch + profile.epoch_seed_offset), stage.learn, recorder, method,
                              run_dir / "episodes" / f"{method}_seed{seed}_epoch{epoch:05d}.npz", log=log)
             row.update(epoch=epoch, stage=stage.name, stage_epoch=stage_epoch)
             writer.append(row)
