@@ -44,9 +44,11 @@ def env_throughput(steps: int = 50_000, seed: int = 0, presence: float = 1.0, ba
 def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: int = 5) -> dict:
     """Steps/s of one env step + one DDPG update (Table I nets, batch 64, one update per env step), beside
     (a) the bare DDPG update on the same networks, (b) Stable-Baselines3's DDPG with the same network
-    sizes, batch size and update ratio on the same env, and (tb) the hmp step with the run's TensorBoard
+    sizes, batch size and update ratio on the same env, (tb) the hmp step with the run's TensorBoard
     logging (:class:`hmp.experiments.tensorboard_log.RunLog`, as the runner calls it: every step, and each
-    episode's end), all in this process on one thread.
+    episode's end), and (td3) one env step + one TD3 update (:class:`hmp.baselines.FlatTD3`, its own
+    defaults but one update per env step) with (td3_bare) its bare update, all in this process on one
+    thread.
 
     The contenders are timed in ``rounds`` interleaved blocks of ``steps // rounds`` (a, hmp, tb, b, a,
     ...), so a slow spell of the machine hits all of them; the figures are the medians over rounds, and
@@ -58,31 +60,43 @@ def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: 
     torch.set_num_threads(1)
     from dataclasses import replace
 
-    from hmp.baselines import FlatDDPG, FlatDDPGConfig
+    from hmp.baselines import FlatDDPG, FlatDDPGConfig, FlatTD3, FlatTD3Config
     from hmp.env import IntersectionEnv
-    from hmp.rl import DDPGConfig
+    from hmp.rl import DDPGConfig, TD3Config
     from hmp.experiments.tensorboard_log import RunLog
-    from hmp.rl.bench import ddpg_update_step
+    from hmp.rl.bench import ddpg_update_step, td3_update_step
 
     block = max(1, steps // rounds)
-    bare = ddpg_update_step(seed=seed)
+    bare, bare_td3 = ddpg_update_step(seed=seed), td3_update_step(seed=seed)
     env = IntersectionEnv(presence=1.0)
     cfg = FlatDDPGConfig(ddpg=replace(DDPGConfig(), learning_starts=warmup // 2), train_every_steps=1, gradient_steps=1)
     agent = FlatDDPG(env.observation_space.low, env.observation_space.high, cfg, seed=seed)
+    td3_cfg = FlatTD3Config(td3=replace(TD3Config(), learning_starts=warmup // 2), train_every_steps=1, gradient_steps=1)
+    td3_agent = FlatTD3(env.observation_space.low, env.observation_space.high, td3_cfg, seed=seed)
+
+    def learner_steps(learner, n: int) -> None:
+        obs = env.reset()[0]  # libsumo runs one simulation per process: every learner shares this env,
+        for _ in range(n):    # and each block starts from a reset of its own
+            a = learner.act(obs, explore=True)
+            nxt, r, term, trunc, info = env.step(a)
+            learner.observe(obs, a, r, nxt, term, trunc, info)
+            obs = nxt if not (term or trunc) else env.reset()[0]
 
     def hmp_steps(n: int) -> None:
-        obs = env.reset()[0]  # libsumo runs one simulation per process: both learners share this env,
-        for _ in range(n):    # and each block starts from a reset of its own
-            a = agent.act(obs, explore=True)
-            nxt, r, term, trunc, info = env.step(a)
-            agent.observe(obs, a, r, nxt, term, trunc, info)
-            obs = nxt if not (term or trunc) else env.reset()[0]
+        learner_steps(agent, n)
+
+    def td3_steps(n: int) -> None:
+        learner_steps(td3_agent, n)
 
     def bare_steps(n: int) -> None:
         for _ in range(n):
             bare()
 
-    timed = {"bare": bare_steps, "hmp": hmp_steps}
+    def td3_bare_steps(n: int) -> None:
+        for _ in range(n):
+            bare_td3()
+
+    timed = {"bare": bare_steps, "hmp": hmp_steps, "td3_bare": td3_bare_steps, "td3": td3_steps}
     tb_dir = tempfile.TemporaryDirectory(prefix="hmp-bench-tb-")
     log = RunLog.open(Path(tb_dir.name), agent, resume=False)
     if log is not None:  # the tensorboard package is installed
@@ -122,6 +136,8 @@ def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: 
     # warm-up: fill the replay memories past learning_starts and let every path run a while
     bare_steps(warmup // 4)
     hmp_steps(warmup)
+    td3_bare_steps(warmup // 4)
+    td3_steps(warmup)
     if "tb" in timed:
         timed["tb"](warmup // 4)
     if "sb3" in timed:
@@ -148,6 +164,10 @@ def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: 
     out["sb3_steps_per_s"] = 1e3 / out["sb3_step_ms"]
     out["hmp_vs_bare"] = float(np.median(ms["bare"] / ms["hmp"]))  # share of the bare update's rate
     out["hmp_vs_sb3"] = float(np.median(ms["sb3"] / ms["hmp"])) if "sb3" in ms else float("nan")
+    out["td3_step_ms"] = float(np.median(ms["td3"]))
+    out["td3_bare_update_ms"] = float(np.median(ms["td3_bare"]))
+    out["td3_vs_ddpg_step"] = float(np.median(ms["td3"] / ms["hmp"]))  # time of a TD3 step per DDPG step
+    out["td3_vs_ddpg_update"] = float(np.median(ms["td3_bare"] / ms["bare"]))
     out["tb_step_ms"] = float(np.median(ms["tb"])) if "tb" in ms else float("nan")
     out["tb_slowdown"] = float(np.median(ms["tb"] / ms["hmp"]) - 1.0) if "tb" in ms else float("nan")
     out["log_us_per_step"] = log_us

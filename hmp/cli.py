@@ -98,7 +98,8 @@ def bench_env(steps: int = typer.Option(50_000, min=100, help="Env steps to time
 def bench_learn(steps: int = typer.Option(2000, min=100, help="Timed learning steps per contender (after a warm-up)."),
                 rounds: int = typer.Option(5, min=1, help="Interleaved timing rounds (medians are reported)."),
                 seed: int = typer.Option(0)):
-    """One env step + one DDPG update, beside the bare update and Stable-Baselines3's DDPG (same nets)."""
+    """One env step + one DDPG update, beside the bare update, Stable-Baselines3's DDPG (same nets) and hmp's
+    TD3 (its step and its bare update)."""
     from hmp.bench import learning_step, machine_line
 
     r = learning_step(steps, seed=seed, rounds=rounds)
@@ -111,7 +112,12 @@ def bench_learn(steps: int = typer.Option(2000, min=100, help="Timed learning st
                f"  -> {100 * r['tb_slowdown']:+.1f}% (noise of the rounds)")
     typer.echo(f"TensorBoard logging alone  : {r['log_us_per_step']:7.1f} us per env step = "
                f"{100 * r['log_share']:.2f}% of the hmp step (target <= 2%)")
-    for name, label in (("bare", "(a)"), ("hmp", "hmp"), ("tb", "tb "), ("sb3", "(b)")):
+    typer.echo(f"hmp env step + TD3 update  : {1e3 / r['td3_step_ms']:7.1f} steps/s ({r['td3_step_ms']:.2f} ms)"
+               f"  -> {r['td3_vs_ddpg_step']:.2f}x the DDPG step's time")
+    typer.echo(f"(c) bare TD3 update        : {1e3 / r['td3_bare_update_ms']:7.1f} updates/s "
+               f"({r['td3_bare_update_ms']:.2f} ms)  -> {r['td3_vs_ddpg_update']:.2f}x the bare DDPG update's time")
+    for name, label in (("bare", "(a)"), ("hmp", "hmp"), ("tb", "tb "), ("sb3", "(b)"), ("td3_bare", "(c)"),
+                        ("td3", "td3")):
         if name in r["per_round"]:
             typer.echo(f"  {label} ms per round: " + " ".join(f"{x:.2f}" for x in r["per_round"][name]))
     typer.echo(f"medians of {r['rounds']} interleaved rounds of {r['block']} steps; networks: actor/critic 400-300, "

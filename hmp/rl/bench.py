@@ -13,8 +13,9 @@ import numpy as np
 from hmp.rl.buffer import ReplayBuffer
 from hmp.rl.ddpg import DDPG, DDPGConfig
 from hmp.rl.ddqn import DDQN, DDQNConfig
+from hmp.rl.td3 import TD3, TD3Config
 
-__all__ = ["ddpg_update_step", "time_ddpg_update", "time_ddqn_update"]
+__all__ = ["ddpg_update_step", "td3_update_step", "time_ddpg_update", "time_ddqn_update"]
 
 
 def _fill(buf: ReplayBuffer, rng: np.random.Generator, n_actions: int | None = None) -> None:
@@ -34,6 +35,20 @@ def ddpg_update_step(obs_dim: int = 8, config: DDPGConfig = DDPGConfig(), seed: 
     buffer + :meth:`DDPG.update`); defaults = Table I nets (400-300)."""
     rng = np.random.default_rng(seed)
     agent = DDPG(obs_dim, 1, config, seed=seed)
+    buf = ReplayBuffer(10_000, obs_dim, 1, seed=seed)
+    _fill(buf, rng)
+
+    def step() -> None:
+        agent.update(buf.sample(config.batch_size))
+
+    return step
+
+
+def td3_update_step(obs_dim: int = 8, config: TD3Config = TD3Config(), seed: int = 0):
+    """A callable doing one TD3 training step, as :func:`ddpg_update_step` (both critics on every call, the
+    actor and targets on every ``policy_delay``-th)."""
+    rng = np.random.default_rng(seed)
+    agent = TD3(obs_dim, 1, config, seed=seed)
     buf = ReplayBuffer(10_000, obs_dim, 1, seed=seed)
     _fill(buf, rng)
 

@@ -71,11 +71,14 @@ def test_learning_step_benchmark_interleaves_rounds_and_reports_medians():
     r = learning_step(steps=60, warmup=200, rounds=3)
     assert r["rounds"] == 3 and r["block"] == 20
     logged = {"tb": 3} if importlib.util.find_spec("tensorboard") else {}  # the [tensorboard] extra
-    assert {k: len(v) for k, v in r["per_round"].items()} == {"bare": 3, "hmp": 3, "sb3": 3, **logged}
+    assert {k: len(v) for k, v in r["per_round"].items()} == {"bare": 3, "hmp": 3, "sb3": 3, "td3": 3, "td3_bare": 3,
+                                                              **logged}
     assert r["hmp_step_ms"] == float(np.median(r["per_round"]["hmp"]))
     ratios = np.asarray(r["per_round"]["bare"]) / np.asarray(r["per_round"]["hmp"])
     assert r["hmp_vs_bare"] == float(np.median(ratios))
     assert 0 < r["hmp_vs_bare"] and 0 < r["hmp_vs_sb3"]
+    td3 = np.asarray(r["per_round"]["td3"]) / np.asarray(r["per_round"]["hmp"])
+    assert r["td3_vs_ddpg_step"] == float(np.median(td3)) > 0
     if logged:
         tb = np.asarray(r["per_round"]["tb"]) / np.asarray(r["per_round"]["hmp"])
         assert r["tb_slowdown"] == float(np.median(tb) - 1.0)
