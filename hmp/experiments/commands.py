@@ -99,6 +99,8 @@ def _run_phase(run: Path, phase: str, method: str | None, seed: int, profile: st
     except _errors() as exc:
         fail(str(exc))
     typer.echo(f"{phase}: {method} seed {seed} -> {run}")
+    if phase == "train" and until == 0:
+        typer.echo(f"profile {prof.name} has no offline stages: nothing to train; `hmp test --run {run}` learns")
 
 
 def train(out: Path = typer.Option(..., "--out", help="Run directory to create."),
@@ -307,8 +309,8 @@ def _write_retention(runs, metrics, out: Path, prov: str) -> None:
         text = reuse_markdown(r, prov)
         if offline_end is None:
             text = ("Reuse does not apply to these runs: their profile has no offline stage before the test stage, so "
-                    "every learner starts the test stage from scratch and the numbers below are its first test epochs "
-                    "as such.\n\n" + text)
+                    "every learner starts the test stage from scratch, and the numbers below describe learning from "
+                    "scratch, not reuse.\n\n" + text)
         (out / "reuse.md").write_text(text)
 
 

@@ -60,3 +60,27 @@ def test_reproduce_direct_runs_and_the_tables_cope_without_offline_stages(tmp_pa
     assert "Forgetting does not apply" in (out / "retention.md").read_text()
     assert "Reuse does not apply" in (out / "reuse.md").read_text()
     assert (out / "fig5_test.png").is_file() and not (out / "fig4_offline.png").exists()
+    episode = out / "runs" / "td3" / "seed0" / "episodes" / "td3_seed0_epoch00005.npz"  # the recorded evaluation
+    fcd = tmp_path / "td3.fcd.xml"
+    r = subprocess.run([sys.executable, "-m", "hmp.cli", "replay", str(episode), "--fcd", str(fcd)], capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "<fcd-export" in fcd.read_text()
+
+
+def test_train_test_eval_of_td3_on_direct_from_the_command_line(tmp_path, tiny_direct):
+    run = tmp_path / "td3"
+
+    def hmp(*args):
+        r = subprocess.run([sys.executable, "-m", "hmp.cli", *args], capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr[-2000:]
+        return r.stdout
+
+    assert "no offline stages: nothing to train" in hmp("train", "--method", "td3", "--profile", str(tiny_direct),
+                                                          "--out", str(run))
+    hmp("test", "--run", str(run))
+    assert set(pd.read_csv(run / "metrics.csv")["stage"]) == {"test"} and not (run / "DONE").exists()
+    hmp("eval", "--run", str(run))
+    m = pd.read_csv(run / "metrics.csv")
+    assert list(m["stage"]) == ["test"] * 5 + ["eval"] and (run / "DONE").is_file()
+    assert (run / "policy" / "actor.pt").is_file() and (run / "checkpoints" / "LATEST").is_file()
