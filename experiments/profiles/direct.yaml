@@ -4,7 +4,7 @@
 # it shows what the 1600 offline epochs buy. The env seeds are shifted by full's 1600 offline epochs, so
 # the 1000 learning epochs are full's test-stage episodes and the evaluation epochs are full's.
 extends: full
-methods: [mps, ddpg, qlearning, td3, blind, privileged]
+methods: [ddpg, td3]          # the issue's runs; `--methods mps,qlearning,...` runs any other method on it
 epoch_seed_offset: 1600       # = full's four offline stages of 400 epochs
 stages:
   - {name: test, epochs: 1000, learn: true, presence: {lane_change: 0.5, left_turn: 0.5, u_turn: 0.5}}
