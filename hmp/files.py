@@ -21,7 +21,7 @@ import json
 import os
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO, Callable
 
 import numpy as np
 
@@ -107,13 +107,15 @@ def load_json(path: str | os.PathLike) -> Any:
         raise UnsafeOrCorruptFile(f"{path}: corrupt ({one_line(exc)})") from None
 
 
-def atomic_savez(path: str | os.PathLike, **arrays: np.ndarray) -> None:
-    """``np.savez`` to a temporary file in the same directory, fsync, then rename over ``path``."""
+def atomic_write(path: str | os.PathLike, write: Callable[[BinaryIO], None]) -> None:
+    """``write(f)`` into a temporary file in ``path``'s directory, fsync, then rename it over ``path``: a
+    reader sees the old file or the whole new one, never a part (a kill leaves no temporary file behind
+    but on a crash of the machine)."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as f:
-            np.savez(f, **arrays)
+            write(f)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
@@ -123,5 +125,11 @@ def atomic_savez(path: str | os.PathLike, **arrays: np.ndarray) -> None:
         raise
 
 
-__all__ = ["UnsafeOrCorruptFile", "atomic_savez", "load_array", "load_arrays", "load_json", "load_tensors",
+def atomic_savez(path: str | os.PathLike, arrays: dict[str, np.ndarray], compressed: bool = False) -> None:
+    """``np.savez`` (or ``np.savez_compressed``) of ``arrays`` to ``path``, atomically (:func:`atomic_write`)."""
+    save = np.savez_compressed if compressed else np.savez
+    atomic_write(path, lambda f: save(f, **arrays))
+
+
+__all__ = ["UnsafeOrCorruptFile", "atomic_savez", "atomic_write", "load_array", "load_arrays", "load_json", "load_tensors",
            "one_line", "unsafe_globals"]

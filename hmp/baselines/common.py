@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from hmp.files import UnsafeOrCorruptFile, load_tensors, unsafe_globals
+from hmp.files import UnsafeOrCorruptFile, load_arrays, load_tensors, unsafe_globals
 
 
 class CheckpointError(RuntimeError):
@@ -30,4 +30,18 @@ def load_torch(path: Path):
         if found and found <= _OLD_FORMAT_GLOBALS and any(g.startswith("numpy") for g in found):
             raise CheckpointError(f"{path}: a checkpoint of hmp's old format (NumPy arrays pickled inside, before "
                                   "2026-12-18), which hmp no longer unpickles; start the run again with --force") from None
-        raise CheckpointError(str(exc).replace(f"{path}: ", f"{path}: corrupt checkpoint: ", 1)) from None
+        raise CheckpointError(_named(exc, path)) from None
+
+
+def load_checkpoint_arrays(path: Path) -> dict:
+    """A checkpoint's ``.npz`` arrays (``allow_pickle=False``); ``CheckpointError`` (one line) if it is missing,
+    corrupt or holds pickled objects."""
+    try:
+        return load_arrays(path)
+    except UnsafeOrCorruptFile as exc:
+        raise CheckpointError(_named(exc, Path(path))) from None
+
+
+def _named(exc: UnsafeOrCorruptFile, path: Path) -> str:
+    """``<path>: corrupt checkpoint: <why>`` from hmp.files' ``<path>: <why>``."""
+    return str(exc).replace(f"{path}: ", f"{path}: corrupt checkpoint: ", 1)

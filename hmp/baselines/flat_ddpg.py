@@ -10,11 +10,11 @@ import numpy as np
 
 from hmp.hrl.interface import Agent
 from hmp.config import config_from_dict, config_to_dict
-from hmp.files import UnsafeOrCorruptFile, atomic_savez, load_arrays, one_line
+from hmp.files import atomic_savez, one_line
 from hmp.rl import DDPG, DDPG_EPSILON, DDPGConfig, EpsilonConfig
 from hmp.rl.weights import acting_state, atomic_torch_save, load_acting_state, load_weights, save_weights
 
-from .common import CheckpointError, load_torch
+from .common import CheckpointError, load_checkpoint_arrays, load_torch
 
 
 @dataclass(frozen=True)
@@ -73,7 +73,7 @@ class FlatDDPG(Agent):
         ``buffer.npz``: the replay memory as NumPy arrays. Both written atomically."""
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
-        atomic_savez(d / "buffer.npz", **self.buffer.state_dict())
+        atomic_savez(d / "buffer.npz", self.buffer.state_dict())
         atomic_torch_save({"format": self.CHECKPOINT_FORMAT, "config": config_to_dict(self.config), "seed": self.seed,
                            "obs_low": self.obs_low.tolist(), "obs_high": self.obs_high.tolist(),
                            "ddpg": self.ddpg.state_dict(), "steps": self.steps}, d / "flat_ddpg.pt")
@@ -92,10 +92,9 @@ class FlatDDPG(Agent):
         except (AttributeError, KeyError, TypeError, ValueError, RuntimeError) as exc:
             raise CheckpointError(f"{path}: corrupt checkpoint ({one_line(exc)})") from None
         buffer = Path(directory) / "buffer.npz"
+        arrays = load_checkpoint_arrays(buffer)
         try:
-            agent.buffer.load_state_dict(load_arrays(buffer))
-        except UnsafeOrCorruptFile as exc:
-            raise CheckpointError(f"corrupt checkpoint: {exc}") from None
+            agent.buffer.load_state_dict(arrays)
         except (KeyError, TypeError, ValueError) as exc:
             raise CheckpointError(f"{buffer}: corrupt checkpoint ({one_line(exc)})") from None
         return agent

@@ -14,8 +14,6 @@ runner writes a checkpoint directory before it renames it into place.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -23,11 +21,12 @@ import numpy as np
 import torch
 
 from hmp.config import config_from_dict, config_to_dict
+from hmp.files import atomic_savez, one_line
 from hmp.hrl.interface import Agent
 from hmp.rl import TD3, TD3Config
 from hmp.rl.weights import acting_state, atomic_torch_save, load_acting_state, load_weights, save_weights
 
-from .common import CheckpointError
+from .common import CheckpointError, load_checkpoint_arrays, load_torch
 
 
 @dataclass(frozen=True)
@@ -39,21 +38,6 @@ class FlatTD3Config:
     def __post_init__(self) -> None:
         if self.train_every_steps < 1 or self.gradient_steps < 1:
             raise ValueError("FlatTD3Config.train_every_steps and gradient_steps must be >= 1")
-
-
-def _atomic_savez(path: Path, arrays: dict) -> None:
-    """``np.savez`` to a temporary file beside ``path``, fsync, then rename over it."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            np.savez(f, **arrays)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 class FlatTD3(Agent):
@@ -105,7 +89,7 @@ class FlatTD3(Agent):
                            "obs_high": torch.from_numpy(self.obs_high.copy()),
                            "td3": self.td3.state_dict(), "steps": self.steps, "last": dict(self._last)},
                           d / self.CHECKPOINT)
-        _atomic_savez(d / self.BUFFER, self.buffer.state_dict())
+        atomic_savez(d / self.BUFFER, self.buffer.state_dict())
 
     @classmethod
     def load(cls, directory: str | Path) -> "FlatTD3":
@@ -114,19 +98,19 @@ class FlatTD3(Agent):
         for p in (path, d / cls.BUFFER):
             if not p.is_file():
                 raise CheckpointError(f"{p}: checkpoint not found")
+        state = load_torch(path)  # tensors and plain data only (hmp.files)
         try:
-            state = torch.load(path, weights_only=True, map_location="cpu")
             agent = cls(state["obs_low"].numpy(), state["obs_high"].numpy(),
                         config_from_dict(FlatTD3Config, state["config"]), int(state["seed"]))
             agent.td3.load_state_dict(state["td3"])
             agent.steps, agent._last = int(state["steps"]), dict(state["last"])
-        except Exception as exc:  # truncated zip, foreign file, missing keys, wrong sizes
-            raise CheckpointError(f"{path}: corrupt checkpoint ({type(exc).__name__}: {exc})") from None
+        except Exception as exc:  # missing keys, wrong sizes
+            raise CheckpointError(f"{path}: corrupt checkpoint ({one_line(exc)})") from None
+        arrays = load_checkpoint_arrays(d / cls.BUFFER)
         try:
-            with np.load(d / cls.BUFFER, allow_pickle=False) as z:
-                agent.buffer.load_state_dict(z)
+            agent.buffer.load_state_dict(arrays)
         except Exception as exc:
-            raise CheckpointError(f"{d / cls.BUFFER}: corrupt checkpoint ({type(exc).__name__}: {exc})") from None
+            raise CheckpointError(f"{d / cls.BUFFER}: corrupt checkpoint ({one_line(exc)})") from None
         return agent
 
     # --- the policy artefact (hmp.experiments.policy): acting only ---------------------------------------

@@ -44,7 +44,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -52,6 +51,7 @@ from typing import Any
 import numpy as np
 
 from hmp.config import json_default
+from hmp.files import atomic_savez
 from hmp.paths import resolve_stored
 
 FORMAT = "hmp-episode"
@@ -202,19 +202,7 @@ class EpisodeRecord:
                   "mp": np.asarray(self.mp)}
         for k, v in self.info.items():
             arrays[_INFO_PREFIX + k] = np.asarray(v)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as f:
-                np.savez_compressed(f, **arrays)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            try:
-                os.unlink(tmp)
-            except FileNotFoundError:
-                pass
-            raise
+        atomic_savez(path, arrays, compressed=True)
         return path
 
     @classmethod

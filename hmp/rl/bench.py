@@ -30,11 +30,11 @@ def _fill(buf: ReplayBuffer, rng: np.random.Generator, n_actions: int | None = N
     )
 
 
-def ddpg_update_step(obs_dim: int = 8, config: DDPGConfig = DDPGConfig(), seed: int = 0):
+def ddpg_update_step(obs_dim: int = 8, config: DDPGConfig = DDPGConfig(), seed: int = 0, learner=DDPG):
     """A callable doing one DDPG training step (sample a batch of ``config.batch_size`` from a filled 10k
-    buffer + :meth:`DDPG.update`); defaults = Table I nets (400-300)."""
+    buffer + :meth:`DDPG.update`); defaults = Table I nets (400-300). ``learner``: the class (DDPG or TD3)."""
     rng = np.random.default_rng(seed)
-    agent = DDPG(obs_dim, 1, config, seed=seed)
+    agent = learner(obs_dim, 1, config, seed=seed)
     buf = ReplayBuffer(10_000, obs_dim, 1, seed=seed)
     _fill(buf, rng)
 
@@ -45,17 +45,9 @@ def ddpg_update_step(obs_dim: int = 8, config: DDPGConfig = DDPGConfig(), seed: 
 
 
 def td3_update_step(obs_dim: int = 8, config: TD3Config = TD3Config(), seed: int = 0):
-    """A callable doing one TD3 training step, as :func:`ddpg_update_step` (both critics on every call, the
-    actor and targets on every ``policy_delay``-th)."""
-    rng = np.random.default_rng(seed)
-    agent = TD3(obs_dim, 1, config, seed=seed)
-    buf = ReplayBuffer(10_000, obs_dim, 1, seed=seed)
-    _fill(buf, rng)
-
-    def step() -> None:
-        agent.update(buf.sample(config.batch_size))
-
-    return step
+    """:func:`ddpg_update_step` for TD3 (both critics on every call, the actor and targets on every
+    ``policy_delay``-th)."""
+    return ddpg_update_step(obs_dim, config, seed, learner=TD3)
 
 
 def time_ddpg_update(n: int = 200, obs_dim: int = 8, config: DDPGConfig = DDPGConfig(), warmup: int = 10) -> float:

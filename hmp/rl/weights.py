@@ -10,12 +10,11 @@ networks, no optimiser state, no replay memory.
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import torch
 
-from hmp.files import UnsafeOrCorruptFile, load_tensors
+from hmp.files import UnsafeOrCorruptFile, atomic_write, load_tensors
 
 
 class WeightsError(ValueError):
@@ -23,19 +22,8 @@ class WeightsError(ValueError):
 
 
 def atomic_torch_save(obj, path: str | os.PathLike) -> None:
-    """``torch.save`` to a temporary file in the same directory, fsync, then rename over ``path``."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            torch.save(obj, f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """``torch.save`` to ``path`` atomically (:func:`hmp.files.atomic_write`)."""
+    atomic_write(path, lambda f: torch.save(obj, f))
 
 
 def save_weights(weights: dict[str, dict[str, torch.Tensor]], path: str | os.PathLike) -> Path:
