@@ -106,10 +106,11 @@ def figure_retention(ret: pd.DataFrame, path: Path) -> Path:
     methods = [m for m in ("mps", "ddpg", "qlearning") if m in set(ret["method"])] + \
               sorted(set(ret["method"]) - {"mps", "ddpg", "qlearning"})
     probes = list(dict.fromkeys(ret["probe"]))
-    fig, axes = plt.subplots(1, len(methods), figsize=(3.6 * len(methods) + 0.8, 3.4), squeeze=False)
-    for ax, method in zip(axes[0], methods):
+    stages = list(dict.fromkeys(ret["after_stage"]))  # one row order for every panel: labels on the first only
+    fig, axes = plt.subplots(1, len(methods), figsize=(3.2 * len(methods) + 2.2, 3.4), squeeze=False,
+                             sharey=True, layout="constrained")
+    for k, (ax, method) in enumerate(zip(axes[0], methods)):
         r = ret[ret["method"] == method]
-        stages = list(dict.fromkeys(r["after_stage"]))
         grid = np.full((len(stages), len(probes)), np.nan)
         for row in r.itertuples():
             grid[stages.index(row.after_stage), probes.index(row.probe)] = row.goal
@@ -119,7 +120,8 @@ def figure_retention(ret: pd.DataFrame, path: Path) -> Path:
                 if not np.isnan(grid[i, j]):
                     ax.text(j, i, f"{100 * grid[i, j]:.0f}", ha="center", va="center", fontsize=8)
         ax.set_xticks(range(len(probes)), probes, rotation=30, fontsize=7)
-        ax.set_yticks(range(len(stages)), stages, fontsize=7)
+        if k == 0:  # sharey: the other panels show the same rows, unlabelled
+            ax.set_yticks(range(len(stages)), stages, fontsize=7)
         ax.set_title(f"{METHOD_LABELS.get(method, method)} ({seeds_label(int(r['seeds'].max()))})", fontsize=9)
     fig.colorbar(im, ax=axes[0].tolist(), shrink=0.8, label="goal %")
     fig.suptitle("Retention: probe goal rate after each learning stage (greedy, no learning)", fontsize=10)
