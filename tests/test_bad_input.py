@@ -8,25 +8,16 @@ import math
 from pathlib import Path
 
 import pytest
-import yaml
 from typer.testing import CliRunner
 
 from hmp.cli import app
-from hmp.env import DEFAULT_SCENARIO
 
 from cli_helpers import one_error_line, snapshot
+from scenario_helpers import write_scenario
 
 cli = CliRunner()
 
 
-def _scenario(tmp_path: Path, mutate) -> Path:
-    """The default scenario with its network as absolute paths, changed by ``mutate(raw)``."""
-    raw = yaml.safe_load(DEFAULT_SCENARIO.read_text())
-    raw["network"] = {k: str((DEFAULT_SCENARIO.parent / v).resolve()) for k, v in raw["network"].items()}
-    mutate(raw)
-    f = tmp_path / "scenario.yaml"
-    f.write_text(yaml.safe_dump(raw))
-    return f
 
 
 @pytest.fixture
@@ -49,18 +40,18 @@ def test_malformed_scenario_file(tmp_path, precious):
     broken = tmp_path / "broken.yaml"
     broken.write_text("network: [unclosed\n")
     one_error_line(_train(broken, precious), "broken.yaml", "not valid YAML")
-    typo = _scenario(tmp_path, lambda r: r["subtasks"]["left_turn"]["vehicle"].update(sped_mps=3))
+    typo = write_scenario(tmp_path, lambda r: r["subtasks"]["left_turn"]["vehicle"].update(sped_mps=3))
     one_error_line(_train(typo, precious), "scenario.yaml: subtasks.left_turn.vehicle: unknown key(s) ['sped_mps']")
     assert snapshot(precious) == before
 
 
 def test_missing_or_unreadable_network_file(tmp_path, precious):
     before = snapshot(precious)
-    f = _scenario(tmp_path, lambda r: r["network"].update(net_file="nowhere.net.xml"))
+    f = write_scenario(tmp_path, lambda r: r["network"].update(net_file="nowhere.net.xml"))
     one_error_line(_train(f, precious), "scenario.yaml: network.net_file: file not found", "nowhere.net.xml")
     garbage = tmp_path / "garbage.net.xml"
     garbage.write_text("this is not XML\n")
-    f = _scenario(tmp_path, lambda r: r["network"].update(net_file=str(garbage)))
+    f = write_scenario(tmp_path, lambda r: r["network"].update(net_file=str(garbage)))
     one_error_line(_train(f, precious), "garbage.net.xml", "not a readable SUMO network")
     assert snapshot(precious) == before
 
@@ -70,7 +61,7 @@ def test_a_lane_the_network_does_not_have(tmp_path, precious, lane):
     """S2C_9: an existing edge and a lane index it lacks (sumolib raised IndexError); S2C_-1 was
     sumolib's last lane of S2C; S2C has no lane index; W2X is no edge at all."""
     before = snapshot(precious)
-    f = _scenario(tmp_path, lambda r: r["subtasks"]["u_turn"]["vehicle"]["legs"][0].update(lanes=[lane]))
+    f = write_scenario(tmp_path, lambda r: r["subtasks"]["u_turn"]["vehicle"]["legs"][0].update(lanes=[lane]))
     one_error_line(_train(f, precious), f"subtasks.u_turn.vehicle.legs[0].lanes: lane '{lane}' does not exist")
     assert snapshot(precious) == before
 

@@ -5,7 +5,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
+from hmp.config import config_from_dict, config_to_dict
 from hmp.files import UnsafeOrCorruptFile, load_arrays, load_tensors, unsafe_globals
+from hmp.rl.weights import acting_state, load_acting_state, load_weights, save_weights
 
 
 class CheckpointError(RuntimeError):
@@ -45,3 +49,30 @@ def load_checkpoint_arrays(path: Path) -> dict:
 def _named(exc: UnsafeOrCorruptFile, path: Path) -> str:
     """``<path>: corrupt checkpoint: <why>`` from hmp.files' ``<path>: <why>``."""
     return str(exc).replace(f"{path}: ", f"{path}: corrupt checkpoint: ", 1)
+
+
+class ActorPolicyArtefact:
+    """The policy artefact of a flat actor-critic agent (``hmp.experiments.policy``): its online actor in
+    ``actor.pt`` (with BatchNorm's statistics where it has them) and the manifest entry to rebuild it; no
+    critic, targets, optimisers or replay memory. A subclass names its learner's attribute (``LEARNER``)
+    and its config class (``CONFIG``) and has ``config``, ``seed``, ``obs_low``, ``obs_high``, ``steps``."""
+
+    POLICY_FILES = ("actor.pt",)
+    LEARNER: str
+    CONFIG: type
+
+    def save_policy(self, directory: str | Path) -> dict:
+        """The online actor in ``actor.pt``; returns the manifest's agent entry (settings, observation bounds)."""
+        save_weights({"actor": acting_state(getattr(self, self.LEARNER))}, Path(directory) / "actor.pt")
+        return {"config": config_to_dict(self.config), "seed": self.seed, "obs_low": self.obs_low.tolist(),
+                "obs_high": self.obs_high.tolist(), "steps": self.steps}
+
+    @classmethod
+    def load_policy(cls, directory: str | Path, meta: dict):
+        """An agent that acts greedily exactly as the one :meth:`save_policy` saved (its critics are untrained)."""
+        path = Path(directory) / "actor.pt"
+        agent = cls(np.asarray(meta["obs_low"], np.float32), np.asarray(meta["obs_high"], np.float32),
+                    config_from_dict(cls.CONFIG, meta["config"]), int(meta["seed"]))
+        load_acting_state(getattr(agent, cls.LEARNER), load_weights(path).get("actor", {}), str(path))
+        agent.steps = int(meta["steps"])
+        return agent

@@ -12,9 +12,9 @@ from hmp.hrl.interface import Agent
 from hmp.config import config_from_dict, config_to_dict
 from hmp.files import atomic_savez, one_line
 from hmp.rl import DDPG, DDPG_EPSILON, DDPGConfig, EpsilonConfig
-from hmp.rl.weights import acting_state, atomic_torch_save, load_acting_state, load_weights, save_weights
+from hmp.rl.weights import atomic_torch_save
 
-from .common import CheckpointError, load_checkpoint_arrays, load_torch
+from .common import ActorPolicyArtefact, CheckpointError, load_checkpoint_arrays, load_torch
 
 
 @dataclass(frozen=True)
@@ -29,8 +29,10 @@ class FlatDDPGConfig:
             raise ValueError("FlatDDPGConfig.train_every_steps must be >= 1")
 
 
-class FlatDDPG(Agent):
+class FlatDDPG(ActorPolicyArtefact, Agent):
     """The agent interface (``hmp.hrl.interface.Agent``) around one :class:`hmp.rl.DDPG`."""
+
+    LEARNER, CONFIG = "ddpg", FlatDDPGConfig  # the policy artefact: this learner's actor (ActorPolicyArtefact)
 
     name = "ddpg"
 
@@ -97,26 +99,6 @@ class FlatDDPG(Agent):
             agent.buffer.load_state_dict(arrays)
         except (KeyError, TypeError, ValueError) as exc:
             raise CheckpointError(f"{buffer}: corrupt checkpoint ({one_line(exc)})") from None
-        return agent
-
-    # --- the policy artefact (hmp.experiments.policy): acting only ---------------------------------------
-    POLICY_FILES = ("actor.pt",)
-
-    def save_policy(self, directory: str | Path) -> dict:
-        """The online actor (with its BatchNorm statistics) in ``actor.pt``; returns the manifest's agent
-        entry (settings, observation bounds). No critic, targets, optimisers or replay memory."""
-        save_weights({"actor": acting_state(self.ddpg)}, Path(directory) / "actor.pt")
-        return {"config": config_to_dict(self.config), "seed": self.seed, "obs_low": self.obs_low.tolist(),
-                "obs_high": self.obs_high.tolist(), "steps": self.steps}
-
-    @classmethod
-    def load_policy(cls, directory: str | Path, meta: dict) -> "FlatDDPG":
-        """An agent that acts greedily exactly as the one :meth:`save_policy` saved (its critic is untrained)."""
-        path = Path(directory) / "actor.pt"
-        agent = cls(np.asarray(meta["obs_low"], np.float32), np.asarray(meta["obs_high"], np.float32),
-                    config_from_dict(FlatDDPGConfig, meta["config"]), int(meta["seed"]))
-        load_acting_state(agent.ddpg, load_weights(path).get("actor", {}), str(path))
-        agent.steps = int(meta["steps"])
         return agent
 
 

@@ -24,9 +24,9 @@ from hmp.config import config_from_dict, config_to_dict
 from hmp.files import atomic_savez, one_line
 from hmp.hrl.interface import Agent
 from hmp.rl import TD3, TD3Config
-from hmp.rl.weights import acting_state, atomic_torch_save, load_acting_state, load_weights, save_weights
+from hmp.rl.weights import atomic_torch_save
 
-from .common import CheckpointError, load_checkpoint_arrays, load_torch
+from .common import ActorPolicyArtefact, CheckpointError, load_checkpoint_arrays, load_torch
 
 
 @dataclass(frozen=True)
@@ -40,8 +40,10 @@ class FlatTD3Config:
             raise ValueError("FlatTD3Config.train_every_steps and gradient_steps must be >= 1")
 
 
-class FlatTD3(Agent):
+class FlatTD3(ActorPolicyArtefact, Agent):
     """The agent interface (``hmp.hrl.interface.Agent``) around one :class:`hmp.rl.TD3`."""
+
+    LEARNER, CONFIG = "td3", FlatTD3Config  # the policy artefact: this learner's actor (ActorPolicyArtefact)
 
     name = "td3"
     CHECKPOINT, BUFFER = "flat_td3.pt", "buffer.npz"
@@ -111,26 +113,6 @@ class FlatTD3(Agent):
             agent.buffer.load_state_dict(arrays)
         except Exception as exc:
             raise CheckpointError(f"{d / cls.BUFFER}: corrupt checkpoint ({one_line(exc)})") from None
-        return agent
-
-    # --- the policy artefact (hmp.experiments.policy): acting only ---------------------------------------
-    POLICY_FILES = ("actor.pt",)
-
-    def save_policy(self, directory: str | Path) -> dict:
-        """The online actor in ``actor.pt``; returns the manifest's agent entry (settings, observation
-        bounds). No critics, targets, optimisers or replay memory."""
-        save_weights({"actor": acting_state(self.td3)}, Path(directory) / "actor.pt")
-        return {"config": config_to_dict(self.config), "seed": self.seed, "obs_low": self.obs_low.tolist(),
-                "obs_high": self.obs_high.tolist(), "steps": self.steps}
-
-    @classmethod
-    def load_policy(cls, directory: str | Path, meta: dict) -> "FlatTD3":
-        """An agent that acts greedily exactly as the one :meth:`save_policy` saved (its critics are untrained)."""
-        path = Path(directory) / "actor.pt"
-        agent = cls(np.asarray(meta["obs_low"], np.float32), np.asarray(meta["obs_high"], np.float32),
-                    config_from_dict(FlatTD3Config, meta["config"]), int(meta["seed"]))
-        load_acting_state(agent.td3, load_weights(path).get("actor", {}), str(path))
-        agent.steps = int(meta["steps"])
         return agent
 
 

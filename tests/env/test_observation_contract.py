@@ -12,12 +12,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
-from hmp.env import DEFAULT_SCENARIO, IntersectionEnv, ScenarioError, load_scenario
+from hmp.env import IntersectionEnv, ScenarioError, load_scenario
 from hmp.env.contracts import observation_violations
 from hmp.sumo.background import VType, route_file_xml
 from hmp.sumo.kinematics import LongitudinalLimits, VehicleGeometry
+from scenario_helpers import write_scenario
 
 CHECK = Path(__file__).resolve().parents[2] / "experiments" / "check_observation_space.py"
 V_MAX = LongitudinalLimits().v_max_mps
@@ -72,19 +72,12 @@ def test_route_file_caps_every_vtype():
     assert '<vType id="a"' in xml and 'maxSpeed="12.0"' in xml and 'maxSpeed="20.0"' in xml
 
 
-def _write(tmp_path, mutate) -> Path:
-    raw = yaml.safe_load(DEFAULT_SCENARIO.read_text())
-    raw["network"] = {k: str((DEFAULT_SCENARIO.parent / v).resolve()) for k, v in raw["network"].items()}
-    mutate(raw)
-    f = tmp_path / "scenario.yaml"
-    f.write_text(yaml.safe_dump(raw))
-    return f
 
 
 def test_max_speed_is_read_from_the_file_and_checked(tmp_path):
-    f = _write(tmp_path, lambda r: r["background"]["vtypes"]["krauss"].update(max_speed_mps=15.0))
+    f = write_scenario(tmp_path, lambda r: r["background"]["vtypes"]["krauss"].update(max_speed_mps=15.0))
     assert {t.id: t.max_speed_mps for t in load_scenario(f).background["dense"].vtypes}["krauss"] == 15.0
-    f = _write(tmp_path, lambda r: r["background"]["vtypes"]["krauss"].update(max_speed_mps=0))
+    f = write_scenario(tmp_path, lambda r: r["background"]["vtypes"]["krauss"].update(max_speed_mps=0))
     with pytest.raises(ScenarioError, match=r"background\.vtypes\.krauss\.max_speed_mps"):
         load_scenario(f)
 
@@ -96,4 +89,4 @@ def test_max_speed_is_read_from_the_file_and_checked(tmp_path):
 def test_speeds_above_the_top_speed_are_refused(tmp_path, field, mutate):
     """The bridge caps every vehicle at v_max: a file that asks for more is an error, not a silent clip."""
     with pytest.raises(ScenarioError, match=re.escape(f"scenario.yaml: {field}: ") + ".* exceeds"):
-        IntersectionEnv(scenario=_write(tmp_path, mutate))
+        IntersectionEnv(scenario=write_scenario(tmp_path, mutate))
