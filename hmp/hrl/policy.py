@@ -27,7 +27,8 @@ import numpy as np
 
 from hmp.config import config_from_dict, config_to_dict
 from hmp.files import UnsafeOrCorruptFile, load_arrays, one_line
-from hmp.hrl.agent import HierarchicalAgent, HierarchicalConfig
+from hmp.hrl.agent import HierarchicalAgent
+from hmp.hrl.config import HierarchicalConfig, upgrade_saved_config
 from hmp.hrl.library import MPLibrary
 from hmp.options.classifier import InitiationClassifier
 from hmp.options.option import CreationInfo, Option, OptionStats, Phase, TerminationKind
@@ -104,7 +105,7 @@ def load_mp_policy(directory: str | Path) -> HierarchicalAgent:
     d = Path(directory)
     meta = read_mp_policy_meta(d)
     try:
-        config = config_from_dict(HierarchicalConfig, meta["config"], "config")
+        config = config_from_dict(HierarchicalConfig, upgrade_saved_config(meta["config"]), "config")
         low = None if meta["obs_low"] is None else np.asarray(meta["obs_low"], dtype=np.float32)
         high = None if meta["obs_high"] is None else np.asarray(meta["obs_high"], dtype=np.float32)
         agent = HierarchicalAgent(int(meta["obs_dim"]), low, high, config, int(meta["seed"]))

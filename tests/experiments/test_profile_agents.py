@@ -25,9 +25,11 @@ def test_config_replace_changes_only_the_named_keys():
     from hmp.hrl import HierarchicalConfig
 
     base = HierarchicalConfig()
-    cfg = config_replace(base, {"update_every_steps": 5, "upper_epsilon": {"end": 0.1},
+    cfg = config_replace(base, {"mp_schedule": {"every_steps": 5}, "upper_epsilon": {"end": 0.1},
                                 "manager": {"max_mps": 7}})
-    assert cfg.update_every_steps == 5 and cfg.manager.max_mps == 7
+    assert cfg.mp_schedule.every_steps == 5 and cfg.manager.max_mps == 7
+    assert cfg.mp_schedule.gradient_steps == base.mp_schedule.gradient_steps
+    assert cfg.fallback_schedule == base.fallback_schedule
     # the nested instance keeps its other values (not EpsilonConfig's class defaults)
     assert cfg.upper_epsilon == dataclasses.replace(base.upper_epsilon, end=0.1)
     assert cfg.manager.novelty_window == base.manager.novelty_window
@@ -44,24 +46,24 @@ def test_check_choice_names_the_field_and_every_allowed_value():
     check_choice(cfg, "mp_critic", ("own", "fallback"))  # the default is allowed: no error
     with pytest.raises(ValueError, match=r"^HierarchicalConfig\.mp_critic must be 'fallback'$"):
         check_choice(cfg, "mp_critic", ("fallback",))
-    with pytest.raises(ValueError, match=r"^HierarchicalConfig\.mp_learning must be 'always', 'own_stage' or 'until_trained'$"):
-        HierarchicalConfig(mp_learning="sometimes")
+    with pytest.raises(ValueError, match=r"^HierarchicalConfig\.fallback_update_mode must be 'always' or 'uncovered'$"):
+        HierarchicalConfig(fallback_update_mode="sometimes")
 
 
 def test_agents_entry_is_validated_and_merged_through_extends(tmp_path):
-    base = _write(tmp_path, "extends: tiny\nagents: {mps: {update_every_steps: 5}, ddpg: {train_every_steps: 2}}\n",
+    base = _write(tmp_path, "extends: tiny\nagents: {mps: {max_mp_updates_per_step: 5}, ddpg: {train_every_steps: 2}}\n",
                   "base.yaml")
-    child = _write(tmp_path, f"extends: {base}\nagents: {{mps: {{update_every_steps: 3}}}}\n")
+    child = _write(tmp_path, f"extends: {base}\nagents: {{mps: {{max_mp_updates_per_step: 3}}}}\n")
     p = load_profile(child)
-    assert p.agents == {"mps": {"update_every_steps": 3}, "ddpg": {"train_every_steps": 2}}
+    assert p.agents == {"mps": {"max_mp_updates_per_step": 3}, "ddpg": {"train_every_steps": 2}}
     assert load_profile("tiny").agents == {}
     for text, message in [("agents: {sarsa: {}}", "unknown method 'sarsa'"),
                           ("agents: {mps: {update_every: 3}}", r"unknown key\(s\) \['update_every'\]"),
                           ("agents: [mps]", "expected a mapping"),
                           ("agents: {ddpg: {ddpg: 3}}", "ddpg.ddpg: expected a mapping, got int"),
-                          ("agents: {mps: {update_every_steps: fast}}", "expected int, got 'fast'"),
+                          ("agents: {mps: {max_mp_updates_per_step: fast}}", "expected int, got 'fast'"),
                           ("agents: {qlearning: {alpha: true}}", "expected float, got True"),
-                          ("agents: {mps: {update_every_steps: 0}}", "update_every_steps must be >= 1"),
+                          ("agents: {mps: {mp_schedule: {every_steps: 0}}}", "every_steps must be an integer >= 1"),
                           ("agents: {ddpg: {train_every_steps: 0}}", "train_every_steps must be >= 1")]:
         with pytest.raises(ProfileError, match=message):
             load_profile(_write(tmp_path, f"extends: tiny\n{text}\n", "bad.yaml"))
@@ -70,14 +72,14 @@ def test_agents_entry_is_validated_and_merged_through_extends(tmp_path):
 def test_a_profile_override_is_the_run_the_same_config_by_hand_gives(tmp_path):
     from hmp.hrl import HierarchicalAgent
 
-    profile = load_profile(_write(tmp_path, "extends: tiny\nagents: {mps: {update_every_steps: 2}}\n"))
+    profile = load_profile(_write(tmp_path, "extends: tiny\nagents: {mps: {fallback_schedule: {every_steps: 2}}}\n"))
     by_profile = run_one("mps", 0, profile, tmp_path / "profile", stop_after=3)
-    cfg = agent_config("mps", {"update_every_steps": 2})
+    cfg = agent_config("mps", {"fallback_schedule": {"every_steps": 2}})
     by_hand = run_one("mps", 0, load_profile("tiny"), tmp_path / "hand", stop_after=3,
                       agent_factory=lambda env, seed: HierarchicalAgent.from_env(env, cfg, seed))
     recorded = json.loads((by_profile / "config.json").read_text())
-    assert recorded["agent_config"]["update_every_steps"] == 2
-    assert recorded["profile"]["agents"] == {"mps": {"update_every_steps": 2}}
+    assert recorded["agent_config"]["fallback_schedule"] == {"every_steps": 2, "gradient_steps": 1}
+    assert recorded["profile"]["agents"] == {"mps": {"fallback_schedule": {"every_steps": 2}}}
     a, b = pd.read_csv(by_profile / "metrics.csv"), pd.read_csv(by_hand / "metrics.csv")
     assert len(a) == 3
     pd.testing.assert_frame_equal(a, b)

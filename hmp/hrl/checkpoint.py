@@ -1,0 +1,108 @@
+"""The hierarchical agent's save format: everything to act identically and, with the replay memories, to
+resume learning exactly (``agent.json`` + the library, the fallback, the DDQN and the buffers).
+
+Files in a directory::
+
+    agent.json             format, settings, observation bounds, seed, counters, RNG state, the manager's
+                           counters and events, the gathering MP's entry
+    library/               the MPs (:meth:`hmp.hrl.library.MPLibrary.save`)
+    gathering/             the MP gathering data, if any
+    fallback.pt, ddqn.pt   the fallback's and the DDQN's networks and optimisers
+    fallback_buffer.npz, upper_buffer.npz   the replay memories (checkpoints only)
+
+A config saved by an earlier hmp version loads through :func:`hmp.hrl.config.upgrade_saved_config`.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+import torch
+
+from hmp.config import config_from_dict, config_to_dict, json_default
+from hmp.files import load_arrays, load_json, load_tensors
+from hmp.hrl.config import HierarchicalConfig, upgrade_saved_config
+from hmp.hrl.library import MPLibrary, load_option, save_option
+from hmp.options.option import Phase
+from hmp.rl import DDQN
+
+if TYPE_CHECKING:
+    from hmp.hrl.agent import HierarchicalAgent
+
+__all__ = ["FORMAT", "save_agent", "load_agent"]
+
+FORMAT = "hmp.hierarchical/1"
+
+
+def save_agent(agent: HierarchicalAgent, directory: str | Path, include_buffers: bool = False) -> None:
+    """Library, fallback, DDQN, counters (and, with ``include_buffers``, every replay memory)."""
+    d = Path(directory)
+    d.mkdir(parents=True, exist_ok=True)
+    mgr = agent.manager
+    agent.library.save(d / "library", include_buffers)
+    torch.save(mgr.fallback.state_dict(), d / "fallback.pt")
+    if agent.ddqn is not None:
+        torch.save(agent.ddqn.state_dict(), d / "ddqn.pt")
+    g = mgr.chain.gathering
+    gathering = save_option(g, d / "gathering", include_buffers) if g is not None else None
+    if include_buffers:
+        np.savez(d / "fallback_buffer.npz", **mgr.fallback_buffer.state_dict())
+        if mgr.upper_buffer is not None:
+            np.savez(d / "upper_buffer.npz", **mgr.upper_buffer.state_dict())
+    meta = {
+        "format": FORMAT,
+        "config": config_to_dict(agent.config),
+        "obs_dim": agent.obs_dim,
+        "obs_low": None if agent.obs_low is None else agent.obs_low.tolist(),
+        "obs_high": None if agent.obs_high is None else agent.obs_high.tolist(),
+        "seed": agent.seed,
+        "counters": {"epoch": agent.epoch, "step": agent.step, "n_decisions": agent.n_decisions,
+                     "decisions_at_new_mp": agent.decisions_at_new_mp, "fallback_steps": agent.fallback_steps},
+        "rng_state": agent.rng.bit_generator.state,
+        "manager": mgr.state(),
+        "gathering": gathering,
+    }
+    (d / "agent.json").write_text(json.dumps(meta, indent=2, default=json_default))
+
+
+def load_agent(cls: type[HierarchicalAgent], directory: str | Path) -> HierarchicalAgent:
+    """The agent :func:`save_agent` wrote to ``directory``."""
+    d = Path(directory)
+    meta = load_json(d / "agent.json")
+    if meta.get("format") != FORMAT:
+        raise ValueError(f"{d / 'agent.json'}: format {meta.get('format')!r}, expected {FORMAT!r}")
+    config = config_from_dict(HierarchicalConfig, upgrade_saved_config(meta["config"]), "config")
+    low = None if meta["obs_low"] is None else np.asarray(meta["obs_low"], dtype=np.float32)
+    high = None if meta["obs_high"] is None else np.asarray(meta["obs_high"], dtype=np.float32)
+    agent = cls(int(meta["obs_dim"]), low, high, config, int(meta["seed"]))
+    mgr = agent.manager
+    lib = MPLibrary.load(d / "library")
+    lib.feature_map = mgr.chain.feature_map
+    for o in lib:
+        o.classifier.feature_map = mgr.chain.feature_map
+    mgr.library = lib
+    mgr.fallback.load_state_dict(load_tensors(d / "fallback.pt"))
+    if (d / "ddqn.pt").exists():
+        sd = load_tensors(d / "ddqn.pt")
+        mgr.ddqn = DDQN(agent.obs_dim, int(sd["n_actions"]), config.manager.ddqn, low, high, seed=agent.seed + 3)
+        mgr.ddqn.load_state_dict(sd)
+        mgr.upper_buffer = mgr.ddqn.make_buffer(seed=agent.seed + 4)
+        if (d / "upper_buffer.npz").exists():
+            mgr.upper_buffer.load_state_dict(load_arrays(d / "upper_buffer.npz"))
+    if (d / "fallback_buffer.npz").exists():
+        mgr.fallback_buffer.load_state_dict(load_arrays(d / "fallback_buffer.npz"))
+    mgr.load_state(meta["manager"])
+    if meta.get("gathering") is not None:
+        by_id = {o.id: o for o in lib}
+        g = load_option(meta["gathering"], d / "gathering", mgr.chain.feature_map, config.chain.classifier, by_id)
+        g.phase = Phase.GATHERING
+        mgr.chain.gathering = g
+    c = meta["counters"]
+    agent.epoch, agent.step = int(c["epoch"]), int(c["step"])
+    agent.n_decisions, agent.fallback_steps = int(c["n_decisions"]), int(c["fallback_steps"])
+    agent.decisions_at_new_mp = c["decisions_at_new_mp"]
+    agent.rng.bit_generator.state = meta["rng_state"]
+    return agent

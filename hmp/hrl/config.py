@@ -1,0 +1,125 @@
+"""Settings of the hierarchical agent: :class:`HierarchicalConfig`, one :class:`LearnSchedule` per learner.
+
+The config holds the paper's method (II.A-E, Table I) with hmp's choices where the paper names none, and
+the two variants a committed profile runs (``experiments/profiles/mps-shared-critic.yaml``):
+``mp_critic`` and ``fallback_update_mode``, plus the manager's ``novelty_cooldown_episodes`` and
+``grow_radius`` (:class:`~hmp.hrl.manager.ManagerConfig`).
+
+The pilots' other variants left the core (issue 29). A saved config of an earlier version (a committed
+run's ``agent.json`` or ``mp_policy.json``) still loads through :func:`upgrade_saved_config`: its timing
+fields become the schedules, and a removed variant's field is dropped where it holds its default (the
+run did not use the variant) and refused where it does not, naming the commit whose code runs it
+(``experiments/results/pilots/README.md``, "Variants that left the core").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from hmp.config import check_choice
+from hmp.hrl.manager import ManagerConfig
+from hmp.options.chain import ChainConfig
+from hmp.rl import EpsilonConfig
+
+__all__ = ["LearnSchedule", "HierarchicalConfig", "upgrade_saved_config", "VARIANTS_COMMIT"]
+
+# The last commit whose code runs every variant of the pilots (experiments/pilots/mp_pilot.py's VARIANTS)
+VARIANTS_COMMIT = "ff75e50"
+
+
+@dataclass(frozen=True)
+class LearnSchedule:
+    """When one learner learns: ``gradient_steps`` updates on every ``every_steps``-th env step."""
+
+    every_steps: int = 8
+    gradient_steps: int = 1
+
+    def __post_init__(self) -> None:
+        for name in ("every_steps", "gradient_steps"):
+            value = getattr(self, name)
+            low = 1 if name == "every_steps" else 0
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise ValueError(f"LearnSchedule.{name} must be an integer >= {low}, got {value!r}")
+
+    def due(self, step: int) -> bool:
+        """Whether env step ``step`` (counted from 1) is one to learn on."""
+        return step % self.every_steps == 0
+
+
+@dataclass(frozen=True)
+class HierarchicalConfig:
+    """Settings of :class:`~hmp.hrl.agent.HierarchicalAgent` (its module docstring explains each)."""
+
+    chain: ChainConfig = field(default_factory=ChainConfig)
+    manager: ManagerConfig = field(default_factory=ManagerConfig)
+    upper_epsilon: EpsilonConfig = EpsilonConfig("linear", 1.0, 0.05, 2_000)  # per decision
+    upper_epsilon_after_new_mp: EpsilonConfig = EpsilonConfig("linear", 0.5, 0.05, 500)  # per decision
+    mp_epsilon: EpsilonConfig = EpsilonConfig("linear", 0.2, 0.02, 10_000)  # per env step of that MP
+    fallback_epsilon: EpsilonConfig = EpsilonConfig("linear", 0.5, 0.05, 20_000)  # per fallback step
+    # Where the fallback learns: "uncovered" (steps it drives, or whose state no MP covers) or "always"
+    fallback_update_mode: str = "uncovered"
+    # Which critic an MP's actor ascends: "own" (its DDPG's) or "fallback" (the fallback's, learned from
+    # every step; the MP then takes actor steps only)
+    mp_critic: str = "own"
+    # Not in the paper. Every 8 env steps, not flat DDPG's 4: the MP agent trains a fallback, MPs and a DDQN;
+    # at 4 its full run took 48 min against DDPG's 34 and the sweep 3.5 h, at 8 27 min and 2.6 h, with the
+    # evaluation goal 78% -> 75% over 5 seeds (experiments/results/)
+    fallback_schedule: LearnSchedule = LearnSchedule()
+    mp_schedule: LearnSchedule = LearnSchedule()  # each learning MP (running MP first)
+    ddqn_schedule: LearnSchedule = LearnSchedule()
+    max_mp_updates_per_step: int = 2  # MPs that learn on one step: the running MP, then others containing s
+
+    def __post_init__(self) -> None:
+        check_choice(self, "fallback_update_mode", ("always", "uncovered"))
+        check_choice(self, "mp_critic", ("own", "fallback"))
+        if self.max_mp_updates_per_step < 0:
+            raise ValueError("HierarchicalConfig.max_mp_updates_per_step must be >= 0")
+
+
+# Fields of earlier versions whose variant left the core: the value that means "not used" (ANY: no value
+# of it did anything without the variant's other field)
+ANY = object()
+_RETIRED_AGENT = {
+    "interrupt_outside_own": False, "mp_learning": "always", "critic_next_action": "fallback",
+    "mp_update_every_steps": None, "ddqn_update_every_steps": None, "new_mp_exploration": "uniform",
+    "mp_replay": "own", "share_transitions": True, "interrupt_on_novel": True,
+}
+_RETIRED_CHAIN = {"initiation": "one_class"}
+_RETIRED_FEATURES = {"position_off_within_m": None, "position_on_beyond_m": ANY, "rel_fade_start_m": None,
+                     "rel_fade_end_m": ANY}
+_RETIRED_CLASSIFIER = {"svc_c": ANY, "optimistic_margin": ANY}  # the two-class set's settings
+# Timing fields of earlier versions -> (schedule, its field)
+_TIMING = {"update_every_steps": (("fallback_schedule", "mp_schedule", "ddqn_schedule"), "every_steps"),
+           "fallback_updates_per_step": (("fallback_schedule",), "gradient_steps"),
+           "mp_updates_per_step": (("mp_schedule",), "gradient_steps"),
+           "ddqn_updates_per_step": (("ddqn_schedule",), "gradient_steps")}
+
+
+def _drop_retired(d: dict, retired: dict[str, Any], where: str) -> dict:
+    out = dict(d)
+    for name, unused in retired.items():
+        if name in out:
+            value = out.pop(name)
+            if unused is not ANY and value != unused:
+                raise ValueError(f"{where}.{name} = {value!r}: a pilot variant that left hmp's core (issue 29); "
+                                 f"the code of commit {VARIANTS_COMMIT} runs it (experiments/results/pilots/README.md)")
+    return out
+
+
+def upgrade_saved_config(d: dict, where: str = "config") -> dict:
+    """A saved :class:`HierarchicalConfig` dict of any hmp version in this version's form (module docstring)."""
+    out = _drop_retired(d, _RETIRED_AGENT, where)
+    for old, (schedules, key) in _TIMING.items():
+        if old in out:
+            value = out.pop(old)
+            for s in schedules:
+                out[s] = {**out.get(s, {}), key: value}
+    if "chain" in out:
+        chain = _drop_retired(out["chain"], _RETIRED_CHAIN, f"{where}.chain")
+        if "features" in chain:
+            chain["features"] = _drop_retired(chain["features"], _RETIRED_FEATURES, f"{where}.chain.features")
+        if "classifier" in chain:
+            chain["classifier"] = _drop_retired(chain["classifier"], _RETIRED_CLASSIFIER, f"{where}.chain.classifier")
+        out["chain"] = chain
+    return out
