@@ -14,7 +14,13 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["check_choice", "config_to_dict", "config_from_dict", "config_replace", "json_default", "yaml_problem"]
+__all__ = ["check_choice", "config_to_dict", "config_from_dict", "config_replace", "drop_retired", "json_default",
+           "yaml_problem", "ANY", "RETIRED_VARIANTS_COMMIT"]
+
+# The last commit whose code runs every pilot variant that left the core (issue 29;
+# experiments/results/pilots/README.md, "Variants that left the core")
+RETIRED_VARIANTS_COMMIT = "ff75e50"
+ANY = object()  # drop_retired: no value of this field did anything on its own
 
 
 def check_choice(cfg: Any, name: str, choices: tuple[str, ...]) -> None:
@@ -23,6 +29,20 @@ def check_choice(cfg: Any, name: str, choices: tuple[str, ...]) -> None:
         quoted = [f"'{c}'" for c in choices]
         allowed = quoted[0] if len(quoted) == 1 else ", ".join(quoted[:-1]) + " or " + quoted[-1]
         raise ValueError(f"{type(cfg).__name__}.{name} must be {allowed}")
+
+
+def drop_retired(d: dict, retired: dict[str, Any], where: str) -> dict:
+    """``d`` (a saved config) without the fields of ``retired``: each maps a field of an earlier version to
+    the value that meant "variant not used" (or :data:`ANY`). Such a field is dropped where it holds that
+    value; any other value is refused (``ValueError`` at ``where``, naming the commit whose code runs it)."""
+    out = dict(d)
+    for name, unused in retired.items():
+        if name in out:
+            value = out.pop(name)
+            if unused is not ANY and value != unused:
+                raise ValueError(f"{where}.{name} = {value!r}: a pilot variant that left hmp's core (issue 29); the "
+                                 f"code of commit {RETIRED_VARIANTS_COMMIT} runs it (experiments/results/pilots/README.md)")
+    return out
 
 
 def json_default(o: Any) -> Any:

@@ -35,30 +35,32 @@ from pathlib import Path
 
 import pandas as pd
 
-VARIANTS = ("as_run", "frozen_mps", "frozen_ddqn", "frozen_fallback", "no_new_mps", "no_eps_boost", "no_interrupt",
-            "no_sharing", "greedy")
+VARIANTS = ("as_run", "frozen_mps", "frozen_ddqn", "frozen_fallback", "no_new_mps", "no_eps_boost", "greedy")
+# no_interrupt and no_sharing switched off mechanisms whose switches left hmp's core in issue 29 (an MP is
+# always interrupted in an uncovered state, and every MP whose set contains s receives the transition); the
+# code of commit ff75e50 runs them
+LEFT_THE_CORE = ("no_interrupt", "no_sharing")
 
 
 def apply(agent, variant: str) -> bool:
     """Switch one mechanism off in ``agent`` (in place); returns whether the test stage explores."""
     from hmp.rl import EpsilonConfig
 
+    if variant in LEFT_THE_CORE:
+        raise SystemExit(f"variant {variant!r} left hmp's core (issue 29); the code of commit ff75e50 runs it")
     c = agent.config
+    frozen = lambda schedule: dataclasses.replace(schedule, gradient_steps=0)  # noqa: E731
     if variant == "frozen_mps":
-        agent.config = dataclasses.replace(c, mp_updates_per_step=0)
+        agent.config = dataclasses.replace(c, mp_schedule=frozen(c.mp_schedule))
     elif variant == "frozen_ddqn":
-        agent.config = dataclasses.replace(c, ddqn_updates_per_step=0)
+        agent.config = dataclasses.replace(c, ddqn_schedule=frozen(c.ddqn_schedule))
     elif variant == "frozen_fallback":
-        agent.config = dataclasses.replace(c, fallback_updates_per_step=0)
+        agent.config = dataclasses.replace(c, fallback_schedule=frozen(c.fallback_schedule))
     elif variant == "no_new_mps":
         agent.manager.config = dataclasses.replace(agent.manager.config, max_mps=max(1, agent.manager.n_mps))
         agent.manager.chain.gathering = None
     elif variant == "no_eps_boost":
         agent._upper_eps_new = EpsilonConfig("linear", 0.0, 0.0, 1).make()
-    elif variant == "no_interrupt":
-        agent.config = dataclasses.replace(c, interrupt_on_novel=False)
-    elif variant == "no_sharing":
-        agent.config = dataclasses.replace(c, share_transitions=False)
     elif variant not in ("as_run", "greedy"):
         raise SystemExit(f"unknown variant {variant!r}; known: {', '.join(VARIANTS)}")
     return variant != "greedy"

@@ -33,85 +33,41 @@ from hmp.hrl import HierarchicalAgent, HierarchicalConfig
 
 HERE = Path(__file__).resolve().parent
 
+# Every layer learning every 4 env steps, flat DDPG's rate (hmp's default is 8)
+EVERY_4 = {"fallback_schedule": {"every_steps": 4}, "mp_schedule": {"every_steps": 4}, "ddqn_schedule": {"every_steps": 4}}
+
 # rest-grow-shared-critic-4, the best variant (2026-12-17), which later variants extend; the profile
 # experiments/profiles/mps-shared-critic.yaml runs the same settings through the full schedule
-RSC4 = {"mp_critic": "fallback", "fallback_update_mode": "always", "update_every_steps": 4,
+RSC4 = {"mp_critic": "fallback", "fallback_update_mode": "always", **EVERY_4,
         "manager": {"novelty_cooldown_episodes": 80, "grow_radius": 2.0}}
 
 VARIANTS: dict[str, dict] = {
     "current": {},  # hmp's defaults when the pilot was written (2026-12-15)
-    # novelty MPs run while their situation lasts, with a K that spans it, and grow before a new one starts
-    "situation": {"manager": {"novelty_termination": "situation", "novelty_k_steps": 400, "grow_radius": 1.0}},
-    # ... a new MP rests the novelty test 30 episodes (it grows first), a wider growth radius, and every
-    # layer learns every 4 env steps (flat DDPG's rate) or every 8 (hmp's default)
-    "situation-rest-grow-4": {"manager": {"novelty_termination": "situation", "novelty_k_steps": 400, "grow_radius": 2.0,
-                                          "novelty_cooldown_episodes": 30}, "update_every_steps": 4},
-    "situation-rest-grow-8": {"manager": {"novelty_termination": "situation", "novelty_k_steps": 400, "grow_radius": 2.0,
-                                          "novelty_cooldown_episodes": 30}},
-    # ... and the classifiers see the host's position at 30 m per unit instead of 10 m
-    "situation-coarse": {"manager": {"novelty_termination": "situation", "novelty_k_steps": 400, "grow_radius": 1.0},
-                         "chain": {"features": {"pos_scale_m": 30.0}}},
-    # Protect what is learned (2026-12-15, after the v1 sweep): an MP's replay memory holds only its own
-    # executions (share_transitions off), so later stages' fallback data cannot retrain it ...
-    "own-data": {"share_transitions": False},
-    # ... and the library keeps room for the later subtasks: after each new MP the novelty test rests 80
-    # episodes (at most about 3 new MPs in a 250-epoch stage), and uncovered states near a novelty MP's
-    # positives grow it instead of starting another
-    "own-data-rest-grow": {"share_transitions": False,
-                           "manager": {"novelty_cooldown_episodes": 80, "grow_radius": 2.0}},
-    # ... with every layer learning every 4 env steps, as flat DDPG does (are the MPs under-trained?)
-    "own-data-rest-grow-4": {"share_transitions": False, "update_every_steps": 4,
-                             "manager": {"novelty_cooldown_episodes": 80, "grow_radius": 2.0}},
-    # The small library, with MPs that learn from all the data: each MP's DDPG samples the fallback's
-    # memory of every step (is it the MPs' narrow data that makes them drive worse than the fallback?)
-    "rest-grow-all-data": {"mp_replay": "fallback",
-                           "manager": {"novelty_cooldown_episodes": 80, "grow_radius": 2.0}},
-    # The small library, with MPs whose actors ascend the fallback's critic (learned from every step, and
-    # trained on every learning step): is it the MPs' own critics, learned from narrow data, that make
-    # them drive worse than the fallback? (2026-12-17)
+    # The small library: after each new MP the novelty test rests 80 episodes (at most about 3 new MPs in a
+    # 250-epoch stage), and uncovered states near a novelty MP's positives grow it instead of starting another;
+    # the MPs' actors ascend the fallback's critic (learned from every step, and trained on every learning
+    # step): is it the MPs' own critics, learned from narrow data, that make them drive worse than the
+    # fallback? (2026-12-17)
     "rest-grow-shared-critic": {"mp_critic": "fallback", "fallback_update_mode": "always",
                                 "manager": {"novelty_cooldown_episodes": 80, "grow_radius": 2.0}},
     # ... learning every 4 env steps, flat DDPG's rate (the shared critic then learns as often as DDPG's)
     "rest-grow-shared-critic-4": RSC4,
     # ... and the shared critic alone, with hmp's default library (no rest, no growth): which of the two helps?
     "shared-critic": {"mp_critic": "fallback", "fallback_update_mode": "always"},
-    # The best so far (rest-grow-shared-critic-4), and a running MP hands over when it leaves its own
-    # initiation set for a state another MP covers: in its pilots (seeds 0-1) the MPs drove the left-turn
-    # probe worse than their own fallback (70% against 100%; fallback_only.py, probe seeds), and an MP
-    # whose termination set is not reached drives on through situations other MPs were made for
-    # (2026-12-17)
-    "rsc4-handover": {**RSC4, "interrupt_outside_own": True},
-    # The best so far, and an MP's policy learns only in the stage it was created in, frozen after: with the
-    # MPs' policies frozen, erasure_pilot.py's rerun of the test stage kept the left turn and the U-turn at
-    # 100% where the run lost 33-43 points; here they freeze at their stage's end, not at the test's start,
-    # so the later subtasks' stages cannot erode them either (2026-12-17)
-    "rsc4-own-stage": {**RSC4, "mp_learning": "own_stage"},
-    # The best so far, and the shared critic values the hierarchy, not the fallback: its target at s' takes
-    # the action of whoever drives there (the running MP, or the DDQN's greedy MP), so the MPs' actors ascend
-    # the value of the policy that actually drives three quarters of the steps (2026-12-17)
-    "rsc4-hier-critic": {**RSC4, "critic_next_action": "hierarchy"},
     # The best so far, with the MPs' actors and the DDQN learning at half its rate (every 8 env steps) while
     # the fallback, whose critic the MPs ascend, keeps flat DDPG's 4: is the shared critic's rate what made
     # rest-grow-shared-critic-4 better than -shared-critic, and can the variant's run then cost what a DDPG
     # run does (issue 12, condition 6; its MP actor steps and DDQN updates took a third of the time)?
-    "rsc4-upper-8": {**RSC4, "mp_update_every_steps": 8, "ddqn_update_every_steps": 8},
-    # The best so far, and a new MP's raised exploration tries that MP where it is available instead of
-    # drawing among all the MPs: every new MP (1-4 of them in the test stage of the mps-shared-critic runs)
-    # raised the DDQN's epsilon to 0.5 for 500 decisions, re-randomising the choices among MPs that
-    # already worked (issue 12: "exploration after the switch ... must not re-randomise choices among MPs
-    # that already work") (2026-12-17)
-    "rsc4-try-new": {**RSC4, "new_mp_exploration": "newest"},
-    # The best so far, and two classifiers per MP (Bagaria et al., IJCAI 2021): the one-class SVM stays the
-    # pessimistic set others chain to, and a two-class SVM of positives against negatives, refit every 10
-    # executions for the MP's whole life, widens where the MP may execute; coverage and the novelty test
-    # use the wider sets (issue 12, "Break the narrow-set circle") (2026-12-17)
-    "rsc4-two-class": {**RSC4, "chain": {"initiation": "two_class"}},
-    # The best so far, and situation features: while a real vehicle is within 20 m the classifiers do not
-    # see the host's position (all of it within 20 m, none of it beyond 40 m), so a novelty MP's set is
-    # where a vehicle is and how it moves relative to the host, wherever along the route that happens, and
-    # the chain's empty-road sets are as before (issue 12, "Situation features") (2026-12-17)
-    "rsc4-situation-pos": {**RSC4, "chain": {"features": {"position_off_within_m": 20.0, "position_on_beyond_m": 40.0}}},
+    "rsc4-upper-8": {**RSC4, "mp_schedule": {"every_steps": 8}, "ddqn_schedule": {"every_steps": 8}},
 }
+
+# Variants whose mechanism left hmp's core in issue 29 (experiments/results/pilots/README.md, "Variants that
+# left the core"): the code of commit LEFT_AT runs each of them with this script; their summaries stay
+# committed beside this file's
+LEFT_AT = "ff75e50"
+LEFT_THE_CORE = ("situation", "situation-rest-grow-4", "situation-rest-grow-8", "situation-coarse", "own-data",
+                 "own-data-rest-grow", "own-data-rest-grow-4", "rest-grow-all-data", "rsc4-handover",
+                 "rsc4-own-stage", "rsc4-hier-critic", "rsc4-try-new", "rsc4-two-class", "rsc4-situation-pos")
 
 
 def summary(run: Path) -> str:
@@ -145,7 +101,7 @@ def summary(run: Path) -> str:
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("variant", choices=sorted(VARIANTS))
+    ap.add_argument("variant", choices=sorted(VARIANTS) + sorted(LEFT_THE_CORE))
     ap.add_argument("out", type=Path)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--method", default="mps", choices=["mps", "ddpg"])
@@ -153,6 +109,9 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--against-dir", type=Path, default=HERE.parent / "results" / "pilots",
                     help="the pilot summaries (the DDPG pilot's among them) to compare this run with")
     args = ap.parse_args(argv)
+    if args.variant in LEFT_THE_CORE:
+        raise SystemExit(f"variant {args.variant!r} left hmp's core (issue 29); run it with the code of commit "
+                         f"{LEFT_AT}: git worktree add /tmp/hmp-{LEFT_AT} {LEFT_AT}")
     prof = load_profile(args.profile)
     factory = None
     if args.method == "mps":

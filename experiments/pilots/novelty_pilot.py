@@ -5,15 +5,14 @@ vehicle, 60 greedy evaluation epochs with it) in one of these variants, and prin
 evaluation goal and collision rates and the stage-1 goal rate of its last 100 epochs:
 
 * ``default``    - hmp's defaults of 2026-12-14 (the full sweep's settings then): learning every 4 env
-  steps; since then hmp learns every 8 (``HierarchicalConfig.update_every_steps``), so this variant
-  pins 4 to stay the run it was;
-* ``fade-rest``  - relative features faded into "nothing near" between 20 and 35 m
-  (``FeatureConfig.rel_fade_*``) and a 30-episode rest of the novelty test after each new MP
-  (``ManagerConfig.novelty_cooldown_episodes``);
-* ``fade-rest-8``- as ``fade-rest``, learning every 8 env steps instead of 4 (about flat DDPG's
-  update budget);
+  steps; since then hmp learns every 8 (``HierarchicalConfig``'s schedules), so this variant pins 4 to
+  stay the run it was;
 * ``fallback-always`` - as ``default``, but the fallback (which drives wherever no MP is available)
   learns from every step, not only from uncovered ones (``fallback_update_mode="always"``).
+
+``fade-rest`` and ``fade-rest-8`` (relative features faded into "nothing near" between 20 and 35 m, and a
+30-episode rest of the novelty test) left hmp's core with the fade in issue 29; the code of commit ff75e50
+runs them.
 
 Usage (from the repository root, with the venv)::
 
@@ -32,24 +31,21 @@ import pandas as pd
 from hmp.experiments.profile import load_profile
 from hmp.experiments.runner import run_one
 from hmp.hrl import HierarchicalAgent, HierarchicalConfig
+from hmp.hrl.config import LearnSchedule
 
 HERE = Path(__file__).resolve().parent
 
 
 def variant_config(name: str) -> HierarchicalConfig:
-    cfg = HierarchicalConfig(update_every_steps=4)  # the defaults these variants were run with
+    every_4 = LearnSchedule(every_steps=4)  # the defaults these variants were run with
+    cfg = HierarchicalConfig(fallback_schedule=every_4, mp_schedule=every_4, ddqn_schedule=every_4)
     if name == "default":
         return cfg
     if name == "fallback-always":
         return dataclasses.replace(cfg, fallback_update_mode="always")
-    features = dataclasses.replace(cfg.chain.features, rel_fade_start_m=20.0, rel_fade_end_m=35.0)
-    cfg = dataclasses.replace(cfg, chain=dataclasses.replace(cfg.chain, features=features),
-                              manager=dataclasses.replace(cfg.manager, novelty_cooldown_episodes=30))
-    if name == "fade-rest":
-        return cfg
-    if name == "fade-rest-8":
-        return dataclasses.replace(cfg, update_every_steps=8)
-    raise SystemExit(f"unknown variant {name!r}; known: default, fade-rest, fade-rest-8, fallback-always")
+    if name in ("fade-rest", "fade-rest-8"):
+        raise SystemExit(f"variant {name!r} left hmp's core (issue 29); the code of commit ff75e50 runs it")
+    raise SystemExit(f"unknown variant {name!r}; known: default, fallback-always")
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -3,7 +3,11 @@
 * :mod:`hmp.hrl.interface` - :class:`Agent`, the one interface of every method, and :func:`run_episode`
 * :mod:`hmp.hrl.library`   - :class:`MPLibrary`: the MPs in DDQN order; save / load / describe
 * :mod:`hmp.hrl.manager`   - :class:`MPManager`: covered or new (novelty test), MP lifecycle, DDQN growth
-* :mod:`hmp.hrl.agent`     - :class:`HierarchicalAgent`: DDQN over available MPs, SMDP updates
+* :mod:`hmp.hrl.agent`     - :class:`HierarchicalAgent`: the paper's loop (decide, execute, store/learn/advance)
+* :mod:`hmp.hrl.config`    - :class:`HierarchicalConfig`, :class:`LearnSchedule`; saved configs of earlier versions
+* :mod:`hmp.hrl.strategies` - the kept variants (where the fallback learns, which critic an MP ascends)
+* :mod:`hmp.hrl.checkpoint` - the agent's save format (act identically, resume exactly)
+* :mod:`hmp.hrl.policy`    - the acting-only policy artefact
 """
 
 from hmp.hrl.agent import FALLBACK, HierarchicalAgent, HierarchicalConfig

@@ -15,17 +15,15 @@ run did not use the variant) and refused where it does not, naming the commit wh
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
-
-from hmp.config import check_choice
+from hmp.config import RETIRED_VARIANTS_COMMIT, check_choice, drop_retired
+from hmp.hrl.manager import RETIRED as MANAGER_RETIRED
 from hmp.hrl.manager import ManagerConfig
-from hmp.options.chain import ChainConfig
+from hmp.options.chain import ChainConfig, upgrade_saved_chain_config
 from hmp.rl import EpsilonConfig
 
 __all__ = ["LearnSchedule", "HierarchicalConfig", "upgrade_saved_config", "VARIANTS_COMMIT"]
 
-# The last commit whose code runs every variant of the pilots (experiments/pilots/mp_pilot.py's VARIANTS)
-VARIANTS_COMMIT = "ff75e50"
+VARIANTS_COMMIT = RETIRED_VARIANTS_COMMIT  # the commit whose code runs every pilot variant
 
 
 @dataclass(frozen=True)
@@ -77,18 +75,12 @@ class HierarchicalConfig:
             raise ValueError("HierarchicalConfig.max_mp_updates_per_step must be >= 0")
 
 
-# Fields of earlier versions whose variant left the core: the value that means "not used" (ANY: no value
-# of it did anything without the variant's other field)
-ANY = object()
-_RETIRED_AGENT = {
+# Fields of earlier versions whose variant left the core: the value that meant "not used"
+_RETIRED = {
     "interrupt_outside_own": False, "mp_learning": "always", "critic_next_action": "fallback",
     "mp_update_every_steps": None, "ddqn_update_every_steps": None, "new_mp_exploration": "uniform",
     "mp_replay": "own", "share_transitions": True, "interrupt_on_novel": True,
 }
-_RETIRED_CHAIN = {"initiation": "one_class"}
-_RETIRED_FEATURES = {"position_off_within_m": None, "position_on_beyond_m": ANY, "rel_fade_start_m": None,
-                     "rel_fade_end_m": ANY}
-_RETIRED_CLASSIFIER = {"svc_c": ANY, "optimistic_margin": ANY}  # the two-class set's settings
 # Timing fields of earlier versions -> (schedule, its field)
 _TIMING = {"update_every_steps": (("fallback_schedule", "mp_schedule", "ddqn_schedule"), "every_steps"),
            "fallback_updates_per_step": (("fallback_schedule",), "gradient_steps"),
@@ -96,30 +88,16 @@ _TIMING = {"update_every_steps": (("fallback_schedule", "mp_schedule", "ddqn_sch
            "ddqn_updates_per_step": (("ddqn_schedule",), "gradient_steps")}
 
 
-def _drop_retired(d: dict, retired: dict[str, Any], where: str) -> dict:
-    out = dict(d)
-    for name, unused in retired.items():
-        if name in out:
-            value = out.pop(name)
-            if unused is not ANY and value != unused:
-                raise ValueError(f"{where}.{name} = {value!r}: a pilot variant that left hmp's core (issue 29); "
-                                 f"the code of commit {VARIANTS_COMMIT} runs it (experiments/results/pilots/README.md)")
-    return out
-
-
 def upgrade_saved_config(d: dict, where: str = "config") -> dict:
     """A saved :class:`HierarchicalConfig` dict of any hmp version in this version's form (module docstring)."""
-    out = _drop_retired(d, _RETIRED_AGENT, where)
+    out = drop_retired(d, _RETIRED, where)
     for old, (schedules, key) in _TIMING.items():
         if old in out:
             value = out.pop(old)
             for s in schedules:
                 out[s] = {**out.get(s, {}), key: value}
-    if "chain" in out:
-        chain = _drop_retired(out["chain"], _RETIRED_CHAIN, f"{where}.chain")
-        if "features" in chain:
-            chain["features"] = _drop_retired(chain["features"], _RETIRED_FEATURES, f"{where}.chain.features")
-        if "classifier" in chain:
-            chain["classifier"] = _drop_retired(chain["classifier"], _RETIRED_CLASSIFIER, f"{where}.chain.classifier")
-        out["chain"] = chain
+    if isinstance(out.get("manager"), dict):
+        out["manager"] = drop_retired(out["manager"], MANAGER_RETIRED, f"{where}.manager")
+    if isinstance(out.get("chain"), dict):
+        out["chain"] = upgrade_saved_chain_config(out["chain"], f"{where}.chain")
     return out

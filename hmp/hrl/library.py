@@ -8,7 +8,6 @@ Directory layout written by :meth:`MPLibrary.save` (no pickle anywhere)::
                               phase, termination, parent_id, timeout, creation metadata (epoch, step,
                               stage, reason, kind, wall time), counters, DDPG constructor arguments
     mp_<id>/classifier.npz    support vectors, dual coefficients, offset, threshold (InitiationClassifier)
-    mp_<id>/optimistic.npz    the same for the optimistic set (only with two classifiers per MP)
     mp_<id>/samples.npz       stored positive / negative samples
     mp_<id>/policy.pt         DDPG.state_dict() (torch.save; loads with weights_only=True)
     mp_<id>/buffer.npz        replay memory (only with include_buffers=True)
@@ -23,8 +22,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from hmp.config import config_from_dict, config_to_dict
+from hmp.config import RETIRED_VARIANTS_COMMIT, config_from_dict, config_to_dict, drop_retired
 from hmp.files import load_arrays, load_json, load_tensors
+from hmp.options.classifier import RETIRED as CLASSIFIER_RETIRED
 from hmp.options.classifier import ClassifierConfig, DecisionStack, InitiationClassifier
 from hmp.options.features import FeatureMap
 from hmp.options.option import CreationInfo, Option, OptionStats, Phase, TerminationKind
@@ -44,7 +44,6 @@ class MPLibrary:
         self.options: list[Option] = []
         self._index: dict[int, int] = {}  # option id -> library index
         self._stack: DecisionStack | None = None  # all initiation sets at once (rebuilt when one changes)
-        self._empty = InitiationClassifier(feature_map, classifier_config)  # stands in for a missing optimistic set
 
     # ------------------------------------------------------------------ container
     def add(self, option: Option) -> int:
@@ -73,28 +72,16 @@ class MPLibrary:
         return self.options[self._index[int(option_id)]]
 
     # ------------------------------------------------------------------ sets
-    def membership(self, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(inside, executes)``, ``(n,)`` bool each: ``state`` in each option's initiation set ``I``, and
-        where each may execute (``I`` or its optimistic set; the same array with one classifier per MP).
-        Features computed once, all sets in one :class:`DecisionStack` pass."""
-        n = len(self.options)
-        if not n:
-            return np.zeros(0, dtype=bool), np.zeros(0, dtype=bool)
-        f = self.feature_map.one(state)
+    def inside(self, state: np.ndarray) -> np.ndarray:
+        """``(n,)`` bool: ``state`` in each option's initiation set ``I``. Features computed once, all sets
+        in one :class:`DecisionStack` pass."""
+        if not self.options:
+            return np.zeros(0, dtype=bool)
         classifiers = [o.classifier for o in self.options]
-        two = any(o.optimistic is not None for o in self.options)
-        if two:
-            classifiers += [o.optimistic or self._empty for o in self.options]
         key = tuple(c.version for c in classifiers)
         if self._stack is None or self._stack.key != key:
             self._stack = DecisionStack(classifiers)
-        d = self._stack.decisions(f) >= 0.0
-        inside = d[:n]
-        return inside, (inside | d[n:]) if two else inside
-
-    def inside(self, state: np.ndarray) -> np.ndarray:
-        """``(n,)`` bool: ``state`` in each option's initiation set (features computed once)."""
-        return self.membership(state)[0]
+        return self._stack.decisions(self.feature_map.one(state)) >= 0.0
 
     def terminal_from_inside(self, i: int, inside: np.ndarray) -> bool:
         """Whether the state whose membership vector is ``inside`` is in option ``i``'s termination set
@@ -105,25 +92,24 @@ class MPLibrary:
             j = self._index.get(o.parent.id)
             in_parent = j is not None and bool(inside[j])
         in_others = bool(inside.sum() - int(inside[i]) > 0)
-        return bool(o.termination.ends(bool(inside[i]), in_parent, in_others))
+        return bool(o.termination.ends(in_parent, in_others))
 
     def evaluate(self, state: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
         """``(inside, available, covered)`` for one state: membership of ``I`` per option, the mask of
-        options that may start here (they execute in ``s``, :meth:`membership`, and ``s not in beta``), and
-        whether any option may execute in ``s``."""
-        inside, executes = self.membership(state)
-        avail = executes.copy()
-        for i in np.flatnonzero(executes):
+        options that may start here (``s in I`` and ``s not in beta``), and whether any ``I`` contains ``s``."""
+        inside = self.inside(state)
+        avail = inside.copy()
+        for i in np.flatnonzero(inside):
             if self.terminal_from_inside(int(i), inside):
                 avail[i] = False
-        return inside, avail, bool(executes.any())
+        return inside, avail, bool(inside.any())
 
     def availability(self, state: np.ndarray) -> np.ndarray:
         return self.evaluate(state)[1]
 
     def covered(self, state: np.ndarray) -> bool:
-        """Some option may execute in ``state``."""
-        return bool(self.membership(state)[1].any())
+        """Some option's initiation set contains ``state``."""
+        return bool(self.inside(state).any())
 
     def covered_batch(self, states: np.ndarray) -> np.ndarray:
         """``(B,)`` bool, vectorised."""
@@ -134,8 +120,6 @@ class MPLibrary:
         feats = self.feature_map(states)
         for o in self.options:
             out |= o.classifier._decision(feats) >= 0.0
-            if o.optimistic is not None:
-                out |= o.optimistic._decision(feats) >= 0.0
         return out
 
     # ------------------------------------------------------------------ acting / inspection
@@ -163,7 +147,6 @@ class MPLibrary:
                 "reason": o.created.reason,
                 "classifier": o.classifier.mode,
                 "n_support": o.classifier.n_support,
-                "optimistic_support": None if o.optimistic is None else o.optimistic.n_support,
                 "n_positives": len(o.positives),
                 "n_negatives": len(o.negatives),
                 "negatives_inside": neg_inside,
@@ -172,7 +155,6 @@ class MPLibrary:
                 "steps_executed": st.steps_executed,
                 "ddpg_updates": o.policy.n_updates,
                 "init_gradient_steps": st.init_gradient_steps,
-                "k_steps": o.k_steps,
                 "grown_positives": st.grown_positives,
             })
         return rows
@@ -201,7 +183,8 @@ class MPLibrary:
         if meta.get("format") != FORMAT:
             raise ValueError(f"{directory / 'library.json'}: format {meta.get('format')!r}, expected {FORMAT!r}")
         fmap = FeatureMap.from_dict(meta["features"])
-        ccfg = config_from_dict(ClassifierConfig, meta["classifier"], "classifier")
+        ccfg = config_from_dict(ClassifierConfig, drop_retired(meta["classifier"], CLASSIFIER_RETIRED, "classifier"),
+                                "classifier")
         lib = cls(fmap, ccfg)
         by_id: dict[int, Option] = {}
         for entry in meta["options"]:
@@ -229,8 +212,6 @@ def save_option(o: Option, directory: Path, include_buffers: bool = False) -> di
     """Write one option's arrays and networks to ``directory``; returns its JSON entry."""
     directory.mkdir(parents=True, exist_ok=True)
     np.savez(directory / "classifier.npz", **o.classifier.state_dict())
-    if o.optimistic is not None:
-        np.savez(directory / "optimistic.npz", **o.optimistic.state_dict())
     np.savez(directory / "samples.npz", positives=o.positives.data, negatives=o.negatives.data,
              positives_seen=o.positives.seen, negatives_seen=o.negatives.seen)
     torch.save(o.policy.state_dict(), directory / "policy.pt")
@@ -254,6 +235,7 @@ def save_option(o: Option, directory: Path, include_buffers: bool = False) -> di
 def load_option(entry: dict, directory: Path, fmap: FeatureMap, ccfg: ClassifierConfig,
                 by_id: dict[int, Option], include_buffers: bool = True) -> Option:
     """Rebuild an option from its JSON entry and ``directory`` (``by_id``: already loaded parents)."""
+    check_entry(entry, directory)
     pi = entry["policy_init"]
     low = None if pi["obs_low"] is None else np.asarray(pi["obs_low"], dtype=np.float32)
     high = None if pi["obs_high"] is None else np.asarray(pi["obs_high"], dtype=np.float32)
@@ -273,16 +255,23 @@ def load_option(entry: dict, directory: Path, fmap: FeatureMap, ccfg: Classifier
         id=int(entry["id"]), classifier=clf, policy=policy, buffer=buffer,
         termination=TerminationKind(entry["termination"]), parent=parent,
         timeout_steps=int(entry["timeout_steps"]), created=created, phase=Phase(entry["phase"]),
-        name=entry["name"], max_samples=int(entry.get("max_samples", 2000)), k_steps=entry.get("k_steps"),
+        name=entry["name"], max_samples=int(entry.get("max_samples", 2000)),
     )
     o.stats = OptionStats(**entry["stats"])
     o.n_policy_steps = int(entry.get("n_policy_steps", 0))
-    if (directory / "optimistic.npz").exists():
-        o.optimistic = _read_classifier(directory / "optimistic.npz", fmap, ccfg)
     z = load_arrays(directory / "samples.npz")
     o.positives.set(z["positives"], int(z["positives_seen"]))
     o.negatives.set(z["negatives"], int(z["negatives_seen"]))
     return o
+
+
+def check_entry(entry: dict, where: Path) -> None:
+    """Refuse a saved MP of a pilot variant that left the core (issue 29): a "situation" termination, an
+    own K (the manager's novelty_k_steps) or an optimistic set (ChainConfig's two-class initiation)."""
+    if entry.get("termination") == "situation" or entry.get("k_steps") is not None \
+            or entry.get("optimistic") is not None:
+        raise ValueError(f"{where}: an MP of a pilot variant that left hmp's core (issue 29); the code of commit "
+                         f"{RETIRED_VARIANTS_COMMIT} runs it (experiments/results/pilots/README.md)")
 
 
 def _read_classifier(path: Path, fmap: FeatureMap, ccfg: ClassifierConfig) -> InitiationClassifier:

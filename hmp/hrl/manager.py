@@ -29,15 +29,15 @@ Why this separates the intersection's subtasks: stage-0 MPs were fit on states w
 the virtual one 100 m ahead (relative features clipped to 50 m straight ahead, zero relative speed;
 :mod:`hmp.options.features`). A real vehicle within ~20 m is several RBF length scales away from every
 stage-0 sample, so those states are uncovered, episode after episode, while the subtask is on (so is
-one up to ~40 m away, unless the features' optional fade maps it to "nothing near").
+one up to ~40 m away).
 
 A new MP enters the library (and the DDQN) only when its classifier is fit, i.e. after ``N`` positives
 from ``min_hits`` episodes (or ``min_fit_samples`` by ``max_gathering_episodes``); a gathering MP that
 gets neither is discarded. ``max_mps`` caps the library. The novelty window is cleared when an MP is
-added or started, so each decision sees fresh evidence. ``novelty_cooldown_episodes`` (default 0, an
-experiment) rests the test for that many episodes after each new MP, so that the decision layer learns
-to use it before the manager judges what is still uncovered: the runs of 2026-12-13 added a novelty MP
-every 5-20 episodes of stage 1 until the cap.
+added or started, so each decision sees fresh evidence. ``novelty_cooldown_episodes`` (default 0; the
+``mps-shared-critic`` profile's 80) rests the test for that many episodes after each new MP, so that the
+decision layer learns to use it before the manager judges what is still uncovered: the runs of 2026-12-13
+added a novelty MP every 5-20 episodes of stage 1 until the cap.
 """
 
 from __future__ import annotations
@@ -47,13 +47,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hmp.config import check_choice
 from hmp.hrl.library import MPLibrary
 from hmp.options.chain import ChainConfig, SkillChain, Trajectory, label_trajectory
 from hmp.options.option import CreationInfo, Option, TerminationKind, initiation_matrix
 from hmp.rl import DDPG, DDPGConfig, DDQN, DDQNConfig, ReplayBuffer
 
-__all__ = ["ManagerConfig", "MPManager"]
+__all__ = ["ManagerConfig", "MPManager", "RETIRED"]
+
+# ManagerConfig fields of earlier versions whose pilot variant (novelty MPs that run while their situation
+# lasts, with their own K) left the core in issue 29 -> their "not used" value
+RETIRED = {"novelty_termination": "covered", "novelty_k_steps": None}
 
 
 @dataclass(frozen=True)
@@ -65,10 +68,6 @@ class ManagerConfig:
     novelty_min_episodes: int = 3  # novel episodes in the window that start a new MP
     novelty_window: int = 10  # episodes
     novelty_cooldown_episodes: int = 0  # after an MP is added, episodes before the novelty test runs again
-    # How novelty MPs end (module docstring): "covered" (in any other MP's set; the first design) or
-    # "situation" (outside its own set and in another's: it runs while its situation lasts)
-    novelty_termination: str = "covered"
-    novelty_k_steps: int | None = None  # K of novelty MPs (None: the chain's K); their timeout scales with it
     # Grow before create (None: off): an episode's uncovered states that reach a novelty MP's termination
     # within its K and lie within grow_radius (feature units) of its positives become its positives; it
     # refits once grow_min_new have come in. Only the uncovered states left over count for the novelty test.
@@ -86,9 +85,6 @@ class ManagerConfig:
             raise ValueError("ManagerConfig.novelty_min_steps must be >= 1")
         if self.novelty_cooldown_episodes < 0:
             raise ValueError("ManagerConfig.novelty_cooldown_episodes must be >= 0")
-        check_choice(self, "novelty_termination", ("covered", "situation"))
-        if self.novelty_k_steps is not None and self.novelty_k_steps < 1:
-            raise ValueError("ManagerConfig.novelty_k_steps must be >= 1")
         if self.grow_radius is not None and not self.grow_radius > 0:
             raise ValueError("ManagerConfig.grow_radius must be > 0")
         if self.grow_min_new < 1:
@@ -158,14 +154,11 @@ class MPManager:
             parent = self.chain.chain[-1] if self.chain.chain else None
             term = TerminationKind.GOAL if parent is None else TerminationKind.PARENT
         elif kind == "novelty":
-            kind_after = (TerminationKind.SITUATION if self.config.novelty_termination == "situation"
-                          else TerminationKind.COVERED)
-            parent, term = None, (kind_after if self.n_mps else TerminationKind.GOAL)
+            parent, term = None, (TerminationKind.COVERED if self.n_mps else TerminationKind.GOAL)
         else:
             raise ValueError(f"kind must be 'chain' or 'novelty', got {kind!r}")
         created = CreationInfo(epoch=int(epoch), step=int(step), reason=reason, kind=kind, stage=self.stage)
-        option = self.chain.new_option(term, parent, created, donor=None,
-                                       k_steps=self.config.novelty_k_steps if kind == "novelty" else None)
+        option = self.chain.new_option(term, parent, created, donor=None)
         self.n_started += 1
         self.window.clear()
         self._event("started", option, epoch, step, reason=reason)
@@ -249,7 +242,7 @@ class MPManager:
         if not novelty or len(traj) == 0:
             return {}
         matrix = initiation_matrix(options, traj.obs)
-        covered = self.chain.covered_matrix(options, traj.obs, matrix).any(axis=1)
+        covered = matrix.any(axis=1)
         unc = np.flatnonzero(~covered[:-1])
         if not len(unc):
             return {}
@@ -259,7 +252,7 @@ class MPManager:
         owner = np.full(len(unc), -1)
         for ci, o in enumerate(novelty):
             in_term = self.chain.termination_mask(o, traj.obs, options, matrix)
-            labels = label_trajectory(in_term, traj.goal, covered[:-1], self.chain.k_of(o))[unc]
+            labels = label_trajectory(in_term, traj.goal, covered[:-1], self.chain.config.k_steps)[unc]
             pos = np.flatnonzero(labels == 1)
             if not len(pos) or not len(o.positives):
                 continue
@@ -278,8 +271,6 @@ class MPManager:
             if o.stats.grow_pending >= self.config.grow_min_new and o.classifier.fit(o.positives.data):
                 o.stats.grow_pending = 0
                 o.stats.grow_refits += 1
-                if o.optimistic is not None:
-                    o.optimistic.fit_two_class(o.positives.data, o.negatives.data)
                 self._event("grown", o, epoch, step, positives=len(o.positives))
         return grown
 

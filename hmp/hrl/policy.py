@@ -29,7 +29,7 @@ from hmp.config import config_from_dict, config_to_dict
 from hmp.files import UnsafeOrCorruptFile, load_arrays, one_line
 from hmp.hrl.agent import HierarchicalAgent
 from hmp.hrl.config import HierarchicalConfig, upgrade_saved_config
-from hmp.hrl.library import MPLibrary
+from hmp.hrl.library import MPLibrary, check_entry
 from hmp.options.classifier import InitiationClassifier
 from hmp.options.option import CreationInfo, Option, OptionStats, Phase, TerminationKind
 from hmp.rl import DDPG, DDPGConfig, DDQN, ReplayBuffer
@@ -60,8 +60,6 @@ def save_mp_policy(agent: HierarchicalAgent, directory: str | Path) -> dict:
         weights[f"mp_{o.id}"] = acting_state(o.policy)
         for k, v in o.classifier.state_dict().items():
             arrays[f"mp_{o.id}__{k}"] = np.asarray(v)
-        for k, v in (o.optimistic.state_dict().items() if o.optimistic is not None else ()):
-            arrays[f"optimistic_{o.id}__{k}"] = np.asarray(v)
         pol = o.policy
         entries.append({"id": o.id, "name": o.name, "phase": o.phase.value, "termination": o.termination.value,
                         "parent_id": None if o.parent is None else o.parent.id, "timeout_steps": o.timeout_steps,
@@ -137,6 +135,7 @@ def load_mp_policy(directory: str | Path) -> HierarchicalAgent:
 
 
 def _option(e: dict, weights: dict, arrays: dict, lib: MPLibrary, low, high, by_id: dict, d: Path) -> Option:
+    check_entry(e, d / "mp_policy.json")
     oid = int(e["id"])
     pi = e["policy_init"]
     policy = DDPG(int(pi["obs_dim"]), int(pi["act_dim"]), config_from_dict(DDPGConfig, pi["config"], "ddpg"), low, high,
@@ -152,7 +151,7 @@ def _option(e: dict, weights: dict, arrays: dict, lib: MPLibrary, low, high, by_
     o.stats = OptionStats(**e["stats"])
     o.n_policy_steps = int(e["n_policy_steps"])
     if any(k.startswith(f"optimistic_{oid}__") for k in arrays):
-        o.optimistic = _classifier(lib, arrays, f"optimistic_{oid}__")
+        check_entry({"optimistic": True}, d / "classifiers.npz")  # refused: a variant that left the core
     return o
 
 

@@ -34,17 +34,6 @@ Procedure (one option gathers data at a time, :attr:`SkillChain.gathering`):
 A gathering option that does not reach ``N`` positives within ``max_gathering_episodes`` episodes is
 fit anyway if it has ``min_fit_samples`` positives, else discarded (``SkillChain.abandon``).
 
-**Two classifiers** (``initiation = "two_class"``, an experiment of issue 12; Bagaria et al., "Robustly
-Learning Composable Options in Deep RL", IJCAI 2021). The one-class SVM on the positives stays the
-option's initiation set ``I``: the *pessimistic* set, which a later chain MP terminates in, which
-``COVERED``/``SITUATION`` terminations test, and which freezes when the option is TRAINED. A second,
-*optimistic* classifier, a two-class SVM of the stored positives against the negatives, is fit with it
-and refit every ``refit_every`` executions for the option's whole life (never frozen): the option may
-execute in ``I`` or in the optimistic set, so it is tried beyond the states it was fit on, and the
-executions there label more positives (success) or negatives (failure) that move the optimistic
-boundary. Coverage (the states the chain does not label, the start-state test, the MP manager's
-novelty test) is where some option may execute. With ``"one_class"`` (the default) the two sets are one.
-
 Defaults (:class:`ChainConfig`) target the intersection: a 150-180 m route driven at ~5 m/s, 0.1 s
 steps. ``K = 120`` steps is 12 s, ~60 m at 5 m/s (~48 m at 4 m/s), so about 3-4 options cover the
 route (K = 20 would make ~15). ``nu = 0.1``, ``gamma = 1`` on features with fixed scales (10 m,
@@ -62,13 +51,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hmp.config import check_choice
+from hmp.config import drop_retired
+from hmp.options.classifier import RETIRED as CLASSIFIER_RETIRED
 from hmp.options.classifier import ClassifierConfig, InitiationClassifier
+from hmp.options.features import RETIRED as FEATURES_RETIRED
 from hmp.options.features import FeatureConfig, FeatureMap
 from hmp.options.option import CreationInfo, Option, Phase, TerminationKind, initiation_matrix
 from hmp.rl import DDPG, DDPGConfig, ReplayBuffer
 
-__all__ = ["ChainConfig", "Trajectory", "TrajectoryRecorder", "label_trajectory", "SkillChain"]
+__all__ = ["ChainConfig", "Trajectory", "TrajectoryRecorder", "label_trajectory", "SkillChain",
+           "upgrade_saved_chain_config"]
+
+# ChainConfig fields of earlier versions whose pilot variant left the core (issue 29) -> their "not used" value
+RETIRED = {"initiation": "one_class"}
 
 
 @dataclass(frozen=True)
@@ -87,7 +82,6 @@ class ChainConfig:
     start_window: int = 20  # episode start states remembered for the completion test
     start_cover_fraction: float = 0.9  # complete when this share of them is covered
     max_samples: int = 2000  # positives and negatives kept per option (reservoir)
-    initiation: str = "one_class"  # "one_class" or "two_class" (module docstring: an optimistic set too)
     option_buffer_size: int = 50_000  # replay memory of each intra-option DDPG (transitions)
     classifier: ClassifierConfig = field(default_factory=ClassifierConfig)
     features: FeatureConfig = field(default_factory=FeatureConfig)
@@ -106,7 +100,17 @@ class ChainConfig:
             raise ValueError("ChainConfig.refit_every must be >= 1")
         if not 0.0 < self.start_cover_fraction <= 1.0:
             raise ValueError("ChainConfig.start_cover_fraction must be in (0, 1]")
-        check_choice(self, "initiation", ("one_class", "two_class"))
+
+
+def upgrade_saved_chain_config(d: dict, where: str = "chain") -> dict:
+    """A saved :class:`ChainConfig` dict of an earlier version without the fields of removed variants
+    (:func:`hmp.config.drop_retired`; also those of its features and classifier)."""
+    out = drop_retired(d, RETIRED, where)
+    if isinstance(out.get("features"), dict):
+        out["features"] = drop_retired(out["features"], FEATURES_RETIRED, f"{where}.features")
+    if isinstance(out.get("classifier"), dict):
+        out["classifier"] = drop_retired(out["classifier"], CLASSIFIER_RETIRED, f"{where}.classifier")
+    return out
 
 
 @dataclass
@@ -232,10 +236,8 @@ class SkillChain:
         parent: Option | None,
         created: CreationInfo,
         donor: DDPG | None = None,
-        k_steps: int | None = None,
     ) -> Option:
-        """A new GATHERING option (becomes :attr:`gathering`). ``donor``: policy to copy (else fresh);
-        ``k_steps``: its own K (else the chain's), its timeout scaled with it."""
+        """A new GATHERING option (becomes :attr:`gathering`). ``donor``: policy to copy (else fresh)."""
         if self.gathering is not None:
             raise RuntimeError(f"{self.gathering.name} is still gathering; one option gathers at a time")
         oid = self.next_id
@@ -248,14 +250,10 @@ class SkillChain:
             buffer=ReplayBuffer(self.config.option_buffer_size, self.obs_dim, 1, seed=seed),
             termination=termination,
             parent=parent,
-            timeout_steps=(self.config.timeout_steps if k_steps is None
-                           else max(1, round(self.config.timeout_steps * k_steps / self.config.k_steps))),
+            timeout_steps=self.config.timeout_steps,
             created=created,
             max_samples=self.config.max_samples,
-            k_steps=k_steps,
         )
-        if self.config.initiation == "two_class":
-            option.optimistic = InitiationClassifier(self.feature_map, self.config.classifier, seed=seed + 7)
         self.gathering = option
         return option
 
@@ -265,10 +263,6 @@ class SkillChain:
         return DDPG(self.obs_dim, 1, self.config.ddpg, self.obs_low, self.obs_high, seed=seed)
 
     # ------------------------------------------------------------------ labelling
-    def k_of(self, option: Option) -> int:
-        """The option's K (its own, or the chain's)."""
-        return self.config.k_steps if option.k_steps is None else option.k_steps
-
     def termination_mask(self, option: Option, states: np.ndarray, options: Sequence[Option],
                          matrix: np.ndarray | None = None) -> np.ndarray:
         """``(T,)`` bool: states in ``option``'s termination set (the goal is handled by the caller)."""
@@ -279,22 +273,7 @@ class SkillChain:
         in_parent = matrix[:, parent[0]].copy() if parent else none  # a parent not executable: empty set
         others = [j for j, o in enumerate(options) if o is not option]
         in_others = matrix[:, others].any(axis=1) if others else none
-        own = [j for j, o in enumerate(options) if o is option]
-        if own:
-            in_own = matrix[:, own[0]]
-        elif option.termination is TerminationKind.SITUATION and option.executable:
-            in_own = option.classifier.predict(states)
-        else:
-            in_own = none
-        return option.termination.ends(in_own, in_parent, in_others)
-
-    def covered_matrix(self, options: Sequence[Option], states: np.ndarray,
-                       matrix: np.ndarray | None = None) -> np.ndarray:
-        """``(T, n)`` bool: where each option may execute (``matrix``: their initiation matrix, reused
-        with one classifier, where the two are the same)."""
-        if self.config.initiation == "one_class":
-            return initiation_matrix(options, states) if matrix is None else matrix
-        return initiation_matrix(options, states, execution=True)
+        return option.termination.ends(in_parent, in_others)
 
     def gather(self, traj: Trajectory, options: Sequence[Option]) -> dict:
         """Label ``traj`` for the gathering option; store its samples and positive transitions.
@@ -306,9 +285,9 @@ class SkillChain:
         if option is None or len(traj) == 0:
             return {"positives": 0, "negatives": 0, "ready": False}
         matrix = initiation_matrix(options, traj.obs)
-        covered = self.covered_matrix(options, traj.obs, matrix).any(axis=1)
+        covered = matrix.any(axis=1)
         in_term = self.termination_mask(option, traj.obs, options, matrix)
-        labels = label_trajectory(in_term, traj.goal, covered[:-1], self.k_of(option))
+        labels = label_trajectory(in_term, traj.goal, covered[:-1], self.config.k_steps)
         pos = np.flatnonzero(labels == 1)
         neg = np.flatnonzero(labels == 0)
         option.positives.add(traj.obs[pos])
@@ -344,8 +323,6 @@ class SkillChain:
         """
         if not option.classifier.fit(option.positives.data):
             return {"fitted": False, "init_gradient_steps": 0}
-        if option.optimistic is not None:
-            option.optimistic.fit_two_class(option.positives.data, option.negatives.data)
         if donor is not None:
             option.policy = donor.clone(seed=self.seed + 1000 * (option.id + 1))
         bs = option.policy.config.batch_size
@@ -374,14 +351,12 @@ class SkillChain:
         st.executions += 1
         if success:
             st.successes += 1
-            option.positives.add(states[-self.k_of(option):])
+            option.positives.add(states[-self.config.k_steps:])
         else:
             st.failures += 1
             if len(states):
                 option.negatives.add(states[:1])
         out = {"refit": False, "trained": False}
-        if option.optimistic is not None and st.executions % self.config.refit_every == 0:
-            out["optimistic_refit"] = option.optimistic.fit_two_class(option.positives.data, option.negatives.data)
         if option.phase is Phase.TRAINING:
             if st.executions % self.config.refit_every == 0 and len(option.positives):
                 out["refit"] = option.classifier.fit(option.positives.data)
@@ -399,11 +374,11 @@ class SkillChain:
             self.start_states.append(np.asarray(start_state, dtype=np.float32).copy())
         if self.complete or not self.start_states or not any(o.executable for o in options):
             return self.complete
-        covered = self.covered_matrix(options, np.asarray(self.start_states)).any(axis=1)
+        covered = initiation_matrix(options, np.asarray(self.start_states)).any(axis=1)
         self.complete = bool(covered.mean() >= self.config.start_cover_fraction)
         return self.complete
 
     def start_coverage(self, options: Sequence[Option]) -> float:
         if not self.start_states:
             return 0.0
-        return float(self.covered_matrix(options, np.asarray(self.start_states)).any(axis=1).mean())
+        return float(initiation_matrix(options, np.asarray(self.start_states)).any(axis=1).mean())

@@ -15,14 +15,6 @@ Degenerate data never crashes:
   (feature units) around the sample (``mode == "ball"``).
 * if libsvm fails for any other reason: the union of balls around (up to ``max_fit_samples``) samples.
 
-**Two-class fit** (:meth:`InitiationClassifier.fit_two_class`; the *optimistic* classifier of Bagaria et
-al., "Robustly Learning Composable Options in Deep RL", IJCAI 2021): scikit-learn ``SVC(kernel="rbf",
-gamma, C=svc_c, class_weight="balanced")`` on positives (1) against negatives (0). Away from all data an
-RBF SVC's decision value tends to its intercept ``b``; where ``b > -optimistic_margin`` the threshold is
-raised to ``b + optimistic_margin``, so that far from every sample the value is ``-optimistic_margin`` and
-the set stays bounded (``mode == "svc"``). Fewer than 2 samples of either class, or a failed fit, leave the
-classifier as it was and return ``False``.
-
 Evaluation does not call scikit-learn: the RBF decision function ``sum_i a_i exp(-gamma |f - sv_i|^2)
 - offset - threshold`` is computed with NumPy from the stored support vectors, so a fitted classifier
 is plain arrays (saved with :meth:`state_dict`) and one state costs ~10-20 us (:meth:`contains`).
@@ -38,9 +30,14 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from hmp.config import ANY
 from hmp.options.features import FeatureMap
 
-__all__ = ["ClassifierConfig", "InitiationClassifier", "DecisionStack"]
+__all__ = ["ClassifierConfig", "InitiationClassifier", "DecisionStack", "RETIRED"]
+
+# ClassifierConfig fields of earlier versions: the settings of the two-class (optimistic) set, a pilot
+# variant that left the core in issue 29 (ChainConfig's ``initiation``); no value of them did anything alone
+RETIRED = {"svc_c": ANY, "optimistic_margin": ANY}
 
 _VERSIONS = itertools.count(1)  # one counter for all classifiers: a version names one set, once
 
@@ -55,8 +52,6 @@ class ClassifierConfig:
     ball_radius: float = 0.5  # feature units; the set around fewer than 2 distinct samples
     max_fit_samples: int = 2000  # uniform subsample (seeded) above this many samples
     tol: float = 1e-3  # libsvm tolerance
-    svc_c: float = 1.0  # two-class fit (the optimistic set): SVC's C
-    optimistic_margin: float = 0.1  # two-class fit: far from all data the decision value is <= -this
 
     def __post_init__(self) -> None:
         if not 0.0 < self.nu <= 1.0:
@@ -69,10 +64,6 @@ class ClassifierConfig:
             raise ValueError("ClassifierConfig.ball_radius must be > 0")
         if self.max_fit_samples < 2:
             raise ValueError("ClassifierConfig.max_fit_samples must be >= 2")
-        if not self.svc_c > 0:
-            raise ValueError("ClassifierConfig.svc_c must be > 0")
-        if not self.optimistic_margin > 0:
-            raise ValueError("ClassifierConfig.optimistic_margin must be > 0")
 
 
 class InitiationClassifier:
@@ -83,7 +74,7 @@ class InitiationClassifier:
         config: SVM settings.
         seed: seeds the subsampling of large sample sets.
 
-    Attributes: ``mode`` (``"empty" | "ball" | "svm" | "svc"``), ``n_fit_samples``, ``n_fits``, ``version``
+    Attributes: ``mode`` (``"empty" | "ball" | "svm"``), ``n_fit_samples``, ``n_fits``, ``version``
     (changes whenever the set does, unique over all classifiers: what :class:`DecisionStack` caches by).
     """
 
@@ -155,39 +146,6 @@ class InitiationClassifier:
         states = np.asarray(states, dtype=np.float64).reshape(-1, FeatureMap.STATE_DIM)
         feats = self.feature_map(states) if len(states) else np.zeros((0, self.feature_map.dim))
         return feats[np.all(np.isfinite(feats), axis=1)]
-
-    def fit_two_class(self, positives: np.ndarray, negatives: np.ndarray) -> bool:
-        """Fit the optimistic set: an RBF SVC of positives against negatives ``(n, 8)`` each (module doc).
-        Returns whether the set changed; with fewer than 2 finite samples in either class it does not."""
-        pos, neg = self._features(positives), self._features(negatives)
-        if len(pos) < 2 or len(neg) < 2:
-            return False
-        cfg = self.config
-        half = cfg.max_fit_samples // 2
-        pos = pos[self.rng.choice(len(pos), half, replace=False)] if len(pos) > half else pos
-        neg = neg[self.rng.choice(len(neg), half, replace=False)] if len(neg) > half else neg
-        x = np.concatenate([pos, neg])
-        y = np.concatenate([np.ones(len(pos), dtype=int), np.zeros(len(neg), dtype=int)])
-        try:
-            from sklearn.svm import SVC
-
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                svc = SVC(kernel="rbf", gamma=cfg.gamma, C=cfg.svc_c, class_weight="balanced", tol=cfg.tol).fit(x, y)
-            sv = np.asarray(svc.support_vectors_, dtype=np.float64)
-            coef = np.asarray(svc.dual_coef_, dtype=np.float64).reshape(-1)  # > 0 for class 1 (classes_ = [0, 1])
-            b = float(np.asarray(svc.intercept_).reshape(-1)[0])
-            if len(sv) == 0 or not np.all(np.isfinite(coef)) or not np.isfinite(b):
-                return False
-        except Exception:  # noqa: BLE001 - never crash on odd data; keep the previous set
-            return False
-        self.mode = "svc"
-        self._sv, self._coef, self._offset = sv, coef, -b
-        self._threshold = max(0.0, b + cfg.optimistic_margin)
-        self.n_fit_samples = int(len(x))
-        self.n_fits += 1
-        self.version = next(_VERSIONS)
-        return True
 
     def _set_balls(self, centres: np.ndarray) -> None:
         self.mode = "ball"
@@ -314,7 +272,7 @@ class DecisionStack:
         rbf = np.exp(self._neg_gamma * d2)
         out = [-math.inf] * len(self._parts)
         for k, (mode, a, b, coef, offset, threshold, r2) in enumerate(self._parts):
-            if mode in ("svm", "svc"):
+            if mode == "svm":
                 val = float(rbf[a:b] @ coef) - offset - threshold
             elif mode == "ball":
                 val = r2 - float(d2[a:b].min())

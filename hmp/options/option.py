@@ -1,10 +1,6 @@
 """A motion primitive as an option ``(I, pi, beta)`` (paper II.B), as explicit data.
 
 * ``I``: :class:`~hmp.options.classifier.InitiationClassifier` (``option.classifier``);
-  with two classifiers (``ChainConfig.initiation = "two_class"``, Bagaria et al. 2021) ``I`` is the
-  *pessimistic* set, the target other options chain to and terminate in, and ``option.optimistic`` (a
-  two-class SVM of the positives against the negatives) widens where the option may *execute*:
-  :meth:`Option.executes` is ``I`` or the optimistic set. With one classifier the two are the same;
 * ``pi``: an intra-option :class:`~hmp.rl.DDPG` (``option.policy``) with its own replay memory
   (``option.buffer``);
 * ``beta``: the termination set, :class:`TerminationKind` plus a reference to the parent option:
@@ -14,9 +10,6 @@
     MP be equal to the initiation set of the first MP"); ``option.parent`` is that :class:`Option`;
   - ``COVERED``: the initiation set of any *other* executable option (an MP created by the MP manager
     for a new situation ends as soon as a known situation is back). ``option.parent`` is ``None``.
-  - ``SITUATION``: states *outside its own* initiation set that another executable option covers: the
-    MP runs for as long as its situation lasts and hands over where a known one takes over. Unlike
-    ``COVERED``, an overlap with another MP's set neither ends it nor makes it unavailable.
 
   Every option also ends at the goal, at its timeout (``timeout_steps``) and at the episode's end.
 
@@ -52,21 +45,18 @@ class TerminationKind(str, Enum):
     GOAL = "goal"
     PARENT = "parent"
     COVERED = "covered"
-    SITUATION = "situation"
 
-    def ends(self, in_own, in_parent, in_others):
+    def ends(self, in_parent, in_others):
         """The termination rule, the one place it is written (the goal excluded: an event, not a state).
 
-        Arguments are membership of the state(s): in the option's own initiation set, in its parent's,
-        and in any *other* executable option's; bools or equal-shape bool arrays (one per state). Returns
+        Arguments are membership of the state(s): in the option's parent's initiation set and in any
+        *other* executable option's; bools or equal-shape bool arrays (one per state). Returns
         whether each state is in ``beta`` (module docstring).
         """
         if self is TerminationKind.PARENT:
             return in_parent
         if self is TerminationKind.COVERED:
             return in_others
-        if self is TerminationKind.SITUATION:
-            return np.logical_and(in_others, np.logical_not(in_own))
         return np.zeros_like(in_others)
 
 
@@ -148,8 +138,6 @@ class Option:
         timeout_steps: an execution longer than this ends as a failure (a negative sample).
         created: creation metadata.
         max_samples: cap of the stored positive and negative samples each.
-        k_steps: this option's K (a state is positive when its termination is reached within K steps);
-            ``None``: the chain's ``ChainConfig.k_steps``.
     """
 
     def __init__(
@@ -165,7 +153,6 @@ class Option:
         phase: Phase = Phase.GATHERING,
         name: str | None = None,
         max_samples: int = 2000,
-        k_steps: int | None = None,
     ) -> None:
         termination = TerminationKind(termination)
         if termination is TerminationKind.PARENT and parent is None:
@@ -186,8 +173,6 @@ class Option:
         self.positives = SampleStore(max_samples, seed=self.id * 2 + 1)
         self.negatives = SampleStore(max_samples, seed=self.id * 2 + 2)
         self.n_policy_steps = 0  # env steps this option's epsilon schedule has counted
-        self.k_steps = None if k_steps is None else int(k_steps)
-        self.optimistic: InitiationClassifier | None = None  # two-class mode: where it may execute, beyond I
 
     # ------------------------------------------------------------------ sets
     @property
@@ -198,26 +183,18 @@ class Option:
         """``s in I`` (False while GATHERING)."""
         return self.executable and self.classifier.contains(state)
 
-    def executes(self, state: np.ndarray) -> bool:
-        """Where the option may run: ``s in I``, or in its optimistic set (two-class mode)."""
-        return self.initiation(state) or (
-            self.executable and self.optimistic is not None and self.optimistic.contains(state))
-
     def is_terminal(self, state: np.ndarray, goal: bool = False, others: Sequence[Option] = ()) -> bool:
         """``s in beta``: the goal, or the parent's / another executable option's initiation set."""
         if goal:
             return True
         kind = self.termination
         in_parent = kind is TerminationKind.PARENT and bool(self.parent.initiation(state))
-        in_own = kind is TerminationKind.SITUATION and bool(self.initiation(state))
-        in_others = kind in (TerminationKind.COVERED, TerminationKind.SITUATION) and any(
-            o is not self and o.initiation(state) for o in others)
-        return bool(kind.ends(in_own, in_parent, in_others))
+        in_others = kind is TerminationKind.COVERED and any(o is not self and o.initiation(state) for o in others)
+        return bool(kind.ends(in_parent, in_others))
 
     def can_start(self, state: np.ndarray, others: Sequence[Option] = ()) -> bool:
-        """Available in ``s``: it executes there (:meth:`executes`) and ``s not in beta`` (an option never
-        starts where it ends)."""
-        return self.executes(state) and not self.is_terminal(state, False, others)
+        """Available in ``s``: ``s in I`` and ``s not in beta`` (an option never starts where it ends)."""
+        return self.initiation(state) and not self.is_terminal(state, False, others)
 
     # ------------------------------------------------------------------ acting
     def act(self, obs: np.ndarray, epsilon: float = 0.0, rng: np.random.Generator | None = None) -> np.ndarray:
@@ -237,13 +214,9 @@ class Option:
             "stats": asdict(self.stats),
             "classifier": {"mode": self.classifier.mode, "n_support": self.classifier.n_support,
                            "n_fit_samples": self.classifier.n_fit_samples},
-            "optimistic": None if self.optimistic is None else {
-                "mode": self.optimistic.mode, "n_support": self.optimistic.n_support,
-                "n_fit_samples": self.optimistic.n_fit_samples, "n_fits": self.optimistic.n_fits},
             "n_positives": len(self.positives),
             "n_negatives": len(self.negatives),
             "n_policy_steps": self.n_policy_steps,
-            "k_steps": self.k_steps,
             "ddpg_updates": self.policy.n_updates,
         }
 
@@ -252,8 +225,6 @@ class Option:
             return f"I({self.parent.name})"
         if self.termination is TerminationKind.COVERED:
             return "I(any other MP)"
-        if self.termination is TerminationKind.SITUATION:
-            return "outside own I, in another MP's I"
         return "goal"
 
     def __repr__(self) -> str:
@@ -261,9 +232,8 @@ class Option:
                 f"{self.classifier!r})")
 
 
-def initiation_matrix(options: Sequence[Option], states: np.ndarray, execution: bool = False) -> np.ndarray:
-    """``(T, n_options)`` bool: ``states[t] in I(options[j])`` (False for non-executable options); with
-    ``execution``, where ``options[j]`` may execute (:meth:`Option.executes`: ``I`` or its optimistic set)."""
+def initiation_matrix(options: Sequence[Option], states: np.ndarray) -> np.ndarray:
+    """``(T, n_options)`` bool: ``states[t] in I(options[j])`` (False for non-executable options)."""
     states = np.asarray(states, dtype=np.float64).reshape(-1, 8)
     out = np.zeros((len(states), len(options)), dtype=bool)
     if len(states) == 0:
@@ -271,6 +241,4 @@ def initiation_matrix(options: Sequence[Option], states: np.ndarray, execution: 
     for j, o in enumerate(options):
         if o.executable:
             out[:, j] = o.classifier.predict(states)
-            if execution and o.optimistic is not None and o.optimistic.fitted:
-                out[:, j] |= o.optimistic.predict(states)
     return out

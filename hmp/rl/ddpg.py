@@ -215,7 +215,7 @@ class DDPG:
     def compute_targets(self, batch: Batch | TensorBatch, next_action: torch.Tensor | None = None) -> torch.Tensor:
         """Eq. 2 with SMDP duration: ``y = r + gamma**k * (1 - terminated) * Q'(s', a')``, ``(B,)``, with
         ``a' = pi'(s')`` or, where given, ``next_action`` ``(B, act_dim)``: the action another policy takes
-        at ``s'`` (the MP agent's critic of its whole hierarchy, ``HierarchicalConfig.critic_next_action``)."""
+        at ``s'`` (a hierarchy's critic: the pilot variant ``critic_next_action: hierarchy`` of commit ff75e50)."""
         b = as_tensors(batch)
         next_obs = self._scale(b.next_obs)
         if next_action is None:

@@ -31,8 +31,18 @@ def test_each_variant_builds_a_config(name):
     assert isinstance(cfg, HierarchicalConfig)
     if overrides:
         assert cfg != HierarchicalConfig()  # a variant changes something
-    if "share_transitions" in overrides:
-        assert cfg.share_transitions is overrides["share_transitions"]
+    if "mp_schedule" in overrides:
+        assert cfg.mp_schedule.every_steps == overrides["mp_schedule"]["every_steps"]
+
+
+def test_a_variant_that_left_the_core_names_the_commit_that_runs_it():
+    mod = _script("mp_pilot")
+    assert not set(mod.LEFT_THE_CORE) & set(mod.VARIANTS)
+    with pytest.raises(SystemExit, match=f"rsc4-handover.*left hmp's core.*{mod.LEFT_AT}"):
+        mod.main(["rsc4-handover", "/nonexistent/out"])
+    erasure = _script("erasure_pilot")
+    with pytest.raises(SystemExit, match="no_sharing.*left hmp's core.*ff75e50"):
+        erasure.apply(None, "no_sharing")
 
 
 def test_the_mps_shared_critic_profile_runs_the_best_pilot_variant():

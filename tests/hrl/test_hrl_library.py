@@ -2,6 +2,7 @@ import json
 import math
 
 import numpy as np
+import pytest
 
 from hmp.hrl import HierarchicalAgent, MPLibrary
 from hmp.options import PointMassRoadEnv, TerminationKind
@@ -106,31 +107,19 @@ def test_bench_membership_times_both_paths_on_a_committed_run_and_refuses_other_
     one_error_line(cli.invoke(app, ["bench", "membership", str(tmp_path)]), "not a run directory")
 
 
-def test_an_optimistic_set_widens_where_an_mp_may_start_and_survives_every_save(plain_agent_dir, tmp_path):
-    """Two classifiers per MP: a state outside every initiation set but in MP 0's optimistic set is
-    covered and MP 0 may start there, while ``inside`` (the chaining target) stays False; the library,
-    the agent checkpoint and the acting policy all keep the optimistic set."""
-    from hmp.hrl.policy import load_mp_policy, save_mp_policy
-    from hmp.options import InitiationClassifier
-    from hmp.options.chain import Trajectory
+def test_a_saved_mp_of_a_variant_that_left_the_core_is_refused(plain_agent_dir, tmp_path):
+    """An MP saved with a "situation" termination, its own K or an optimistic set (pilot variants that
+    left the core in issue 29) is refused with one line naming the commit that runs it; the plain
+    library, whose entries record those as unused, loads."""
+    from hmp.config import RETIRED_VARIANTS_COMMIT
 
     agent = HierarchicalAgent.load(plain_agent_dir)
-    lib = agent.library
-    S = probe_states(60, seed=4)
-    s = next(x for x in S if not lib.covered(x))
-    opt = InitiationClassifier(lib.feature_map, lib.classifier_config)
-    opt.fit(s[None])  # a ball around s
-    lib[0].optimistic = opt
-    inside, avail, covered = lib.evaluate(s)
-    assert not inside.any() and avail.tolist() == [True] + [False] * (len(lib) - 1) and covered
-    assert lib.covered_batch(s[None]).tolist() == [True] and lib.covered(s)
-    one_step = Trajectory(np.stack([s, s]), np.zeros((1, 1), np.float32), np.zeros(1, np.float32),
-                          np.zeros(1, bool), np.zeros(1, bool))
-    assert agent.manager.uncovered_steps(one_step) == 0
-    agent.save(tmp_path / "ckpt")
-    save_mp_policy(agent, tmp_path / "policy")
-    for copy in (HierarchicalAgent.load(tmp_path / "ckpt"), load_mp_policy(tmp_path / "policy")):
-        assert copy.library[0].optimistic is not None and copy.library[1].optimistic is None
-        for x in S:
-            for a, b in zip(copy.library.evaluate(x), lib.evaluate(x)):
-                np.testing.assert_array_equal(a, b)
+    agent.library.save(tmp_path / "lib")
+    meta = json.loads((tmp_path / "lib" / "library.json").read_text())
+    assert len(MPLibrary.load(tmp_path / "lib")) == len(agent.library)
+    for change in ({"termination": "situation"}, {"k_steps": 400}, {"optimistic": {"mode": "svc"}}):
+        bad = json.loads(json.dumps(meta))
+        bad["options"][0].update(change)
+        (tmp_path / "lib" / "library.json").write_text(json.dumps(bad))
+        with pytest.raises(ValueError, match=rf"left hmp's core .*commit {RETIRED_VARIANTS_COMMIT}"):
+            MPLibrary.load(tmp_path / "lib")

@@ -139,7 +139,7 @@ def test_grow_before_create_gives_nearby_uncovered_states_to_the_novelty_mp():
         before = len(nov.positives)
         grown = mgr._grow(traj, 0, 0)
         if expect_growth:
-            assert set(grown) == {nov.id} and 0 < grown[nov.id] <= mgr.chain.k_of(nov)
+            assert set(grown) == {nov.id} and 0 < grown[nov.id] <= mgr.chain.config.k_steps
             assert len(nov.positives) == before + grown[nov.id]
         else:
             assert grown == {} and len(nov.positives) == before

@@ -122,32 +122,3 @@ def test_learning_check_agent_chains_on_the_point_mass():
     assert all(m["goal"] for m in last)  # greedy MPs drive from start to goal
     assert all(m["mps_used"] for m in last)
     assert results[-1]["fallback_steps"] <= 5  # the chain covers (almost) every state
-
-
-def test_two_classifiers_the_optimistic_set_refits_for_life_and_the_initiation_set_freezes():
-    """``initiation="two_class"``: the optimistic set is fit at initialisation from the gathered positives
-    and negatives, and refit every ``refit_every`` executions, also once TRAINED froze ``I``."""
-    base = dict(training_executions=4, refit_every=2, k_steps=5, features=FeatureConfig(names=("host_x",)),
-                ddpg=DDPGConfig(actor_hidden=(8, 8), critic_hidden=(8, 8)))
-    assert SkillChain(ChainConfig(**base), seed=0).new_option(
-        TerminationKind.GOAL, None, CreationInfo(0, 0, "test", "chain")).optimistic is None
-    chain = SkillChain(ChainConfig(initiation="two_class", **base), seed=0)
-    o = chain.new_option(TerminationKind.GOAL, None, CreationInfo(0, 0, "test", "chain"))
-    S = np.zeros((80, 8), np.float32)
-    S[:, 0] = np.linspace(0, 40, 80)
-    o.positives.add(S[:40])  # x in [0, 20) m
-    o.negatives.add(S[60:])  # x in [30, 40] m
-    chain.initialise(o, None, 0)
-    assert o.optimistic.mode == "svc" and o.optimistic.n_fits == 1
-    beyond = np.zeros(8, np.float32)
-    beyond[0] = -6.0  # behind the positives, away from the negatives
-    assert o.executes(beyond) and not o.initiation(beyond) and o.can_start(beyond)
-    assert initiation_matrix([o], beyond[None]).tolist() == [[False]]
-    assert initiation_matrix([o], beyond[None], execution=True).tolist() == [[True]]
-    assert chain.covered_matrix([o], beyond[None]).tolist() == [[True]]
-    for _ in range(4):
-        chain.record_execution(o, S[50:52], success=False, epoch=1)  # negatives at x = 25 m
-    assert o.phase is Phase.TRAINED and o.optimistic.n_fits == 3
-    frozen = o.classifier.version
-    out = [chain.record_execution(o, S[50:52], success=False, epoch=2) for _ in range(2)]
-    assert out[1]["optimistic_refit"] and o.optimistic.n_fits == 4 and o.classifier.version == frozen
