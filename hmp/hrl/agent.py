@@ -60,14 +60,9 @@ LIBRARY_DESCRIPTION_FORMAT = "hmp.mplibrary-description/1"
 
 
 class HierarchicalAgent(Agent):
-    """MPs + MP manager + DDQN behind the :class:`~hmp.hrl.interface.Agent` interface.
-
-    Args:
-        obs_dim: state size (8).
-        obs_low, obs_high: finite observation bounds used to scale network inputs (both or neither).
-        config: settings.
-        seed: seeds every network, buffer and exploration draw.
-    """
+    """MPs + MP manager + DDQN behind the :class:`~hmp.hrl.interface.Agent` interface. ``obs_low``/``obs_high``:
+    finite observation bounds that scale network inputs (both or neither); ``seed`` seeds every network,
+    buffer and exploration draw."""
 
     name = "mps"
 
@@ -207,6 +202,7 @@ class HierarchicalAgent(Agent):
         return None
 
     def _advance_unobserved(self, obs: np.ndarray) -> None:
+        """``act`` twice without ``observe`` (evaluation): the running MP counts the step and may end."""
         self._pending = False
         if self._cur is None:
             return

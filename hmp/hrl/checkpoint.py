@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 import torch
@@ -29,8 +29,7 @@ from hmp.hrl.library import MPLibrary, load_option, save_option
 from hmp.options.option import Phase
 from hmp.rl import DDQN
 
-if TYPE_CHECKING:
-    from hmp.hrl.agent import HierarchicalAgent
+HierarchicalAgent = Any  # hmp.hrl.agent.HierarchicalAgent (not imported: the agent imports this module)
 
 __all__ = ["FORMAT", "save_agent", "load_agent"]
 
@@ -68,7 +67,7 @@ def save_agent(agent: HierarchicalAgent, directory: str | Path, include_buffers:
     (d / "agent.json").write_text(json.dumps(meta, indent=2, default=json_default))
 
 
-def load_agent(cls: type[HierarchicalAgent], directory: str | Path) -> HierarchicalAgent:
+def load_agent(cls: type, directory: str | Path) -> HierarchicalAgent:
     """The agent :func:`save_agent` wrote to ``directory``."""
     d = Path(directory)
     meta = load_json(d / "agent.json")

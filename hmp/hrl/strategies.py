@@ -10,15 +10,14 @@ by string on every step.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Callable
+from typing import Any, Callable
 
 import numpy as np
 
 from hmp.options.option import Option
 from hmp.rl import DDPG, Batch
 
-if TYPE_CHECKING:
-    from hmp.hrl.agent import HierarchicalAgent
+HierarchicalAgent = Any  # hmp.hrl.agent.HierarchicalAgent (not imported: the agent imports this module)
 
 __all__ = ["FALLBACK_UPDATE_RULES", "MP_UPDATES"]
 
