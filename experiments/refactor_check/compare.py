@@ -1,0 +1,54 @@
+"""Compare two bitcheck trees: byte-identical data files; JSON files equal once the fields that
+issue 29 removed (and provenance: code version, export time) are taken out."""
+import hashlib, json, sys
+from pathlib import Path
+
+a, b = Path(sys.argv[1]), Path(sys.argv[2])
+REMOVED = {"interrupt_outside_own", "mp_learning", "critic_next_action", "mp_update_every_steps",
+           "ddqn_update_every_steps", "new_mp_exploration", "mp_replay", "share_transitions", "interrupt_on_novel",
+           "novelty_termination", "novelty_k_steps", "initiation", "rel_fade_start_m", "rel_fade_end_m",
+           "position_off_within_m", "position_on_beyond_m", "svc_c", "optimistic_margin", "optimistic_support",
+           "k_steps", "optimistic", "newest_mps",
+           # the seven timing fields, now three schedules
+           "update_every_steps", "fallback_updates_per_step", "mp_updates_per_step", "ddqn_updates_per_step",
+           "fallback_schedule", "mp_schedule", "ddqn_schedule"}
+PROVENANCE = {"run_code_version", "exported_by", "exported", "code_version", "files", "bytes", "run", "wall_time"}
+
+def strip(o):
+    if isinstance(o, dict):
+        return {k: strip(v) for k, v in o.items() if k not in REMOVED | PROVENANCE}
+    if isinstance(o, list):
+        return [strip(v) for v in o]
+    return o
+
+def schedules(cfg):
+    """The old timing fields or the new schedules as one comparable tuple."""
+    if "fallback_schedule" in cfg:
+        f, m, d = cfg["fallback_schedule"], cfg["mp_schedule"], cfg["ddqn_schedule"]
+        return (f["every_steps"], f["gradient_steps"], m["every_steps"], m["gradient_steps"], d["every_steps"], d["gradient_steps"])
+    e = cfg["update_every_steps"]
+    return (e, cfg["fallback_updates_per_step"], cfg.get("mp_update_every_steps") or e, cfg["mp_updates_per_step"],
+            cfg.get("ddqn_update_every_steps") or e, cfg["ddqn_updates_per_step"])
+
+ok = True
+files = sorted(p.relative_to(a) for p in a.rglob("*") if p.is_file() and "/runs/" in str(p)
+               and (p.name in ("metrics.csv", "probes.csv", "greedy_evals.csv", "mp_library.json") or p.parent.name == "policy"))
+for rel in files:
+    x, y = a / rel, b / rel
+    if not y.exists():
+        print("MISSING", rel); ok = False; continue
+    if x.suffix == ".json":
+        jx, jy = json.loads(x.read_text()), json.loads(y.read_text())
+        same = strip(jx) == strip(jy)
+        if "config" in jx and isinstance(jx["config"], dict) and "manager" in jx["config"]:
+            same = same and schedules(jx["config"]) == schedules(jy["config"])
+        how = "equal without the removed fields and provenance" if same else "DIFFERENT"
+        bytes_same = x.read_bytes() == y.read_bytes()
+        print(f"{'OK ' if same else 'BAD'} {rel}: {'byte-identical' if bytes_same else how}")
+    else:
+        hx, hy = (hashlib.sha256(p.read_bytes()).hexdigest() for p in (x, y))
+        same = hx == hy
+        print(f"{'OK ' if same else 'BAD'} {rel}: {'byte-identical ' + hx[:16] if same else hx[:16] + ' != ' + hy[:16]}")
+    ok = ok and same
+print("ALL EQUAL" if ok else "DIFFERENCES FOUND")
+sys.exit(0 if ok else 1)
