@@ -52,10 +52,10 @@ def agent_config(method: str, overrides: dict | None = None):
         raise ValueError(f"{method}: {exc}") from None
 
 
-def make_agent(method: str, env, seed: int, overrides: dict | None = None):
-    """A fresh agent for ``env`` (an ``IntersectionEnv``), seeded, with its default settings changed by
-    ``overrides`` (a profile's ``agents`` entry for ``method``; see :func:`agent_config`)."""
-    config = agent_config(method, overrides)
+def make_agent(method: str, env, seed: int, config=None):
+    """A fresh agent for ``env`` (an ``IntersectionEnv``), seeded, with ``config``, ``method``'s settings
+    dataclass (a profile's ``Profile.agent_config(method)``, built when it was loaded); None: the defaults."""
+    config = default_config(method) if config is None else config
     low, high = env.observation_space.low, env.observation_space.high
     if method == "ddpg":
         from hmp.baselines import FlatDDPG

@@ -11,7 +11,10 @@ so a profile without the offline stages (``direct.yaml``: offset 1600) draws the
 evaluation episodes as ``full`` does.
 ``agents`` changes a method's settings from hmp's defaults, e.g. ``agents: {mps: {update_every_steps:
 4}}`` (keys are the fields of ``HierarchicalConfig``, ``FlatDDPGConfig``, ``FlatTD3Config`` or ``TabularQConfig``; a nested
-mapping changes only the keys it names; a profile that extends another merges per method).
+mapping changes only the keys it names; a profile that extends another merges per method). The Profile
+keeps them as written (``agents``, what a run's config.json records) and holds each method's settings
+dataclass built from them once, when it is made (``agent_config(method)``), so that the runner and every
+worker it is pickled to use that object instead of validating the overrides again.
 ``greedy_evals: {every_test_epochs: 100, episodes: 40, episodes_by_method: {qlearning: 15}}`` turns on the
 greedy checkpoint evaluations of the test stage (``hmp.experiments.greedy_evals``); absent or ``null``:
 none. A profile that extends another changes only the keys it names there.
@@ -22,6 +25,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 import yaml
 
@@ -30,7 +34,7 @@ from hmp.config import yaml_problem
 from hmp.registration import DEFAULT_ENV_ID, ENVS
 
 from .greedy_evals import TEST_STAGE
-from .methods import METHODS, agent_config
+from .methods import METHODS, agent_config, default_config
 
 PROFILE_DIR = Path(__file__).resolve().parents[2] / "experiments" / "profiles"
 DEFAULT_ENV = DEFAULT_ENV_ID
@@ -79,6 +83,19 @@ class Profile:
     probe_episodes_by_method: dict[str, int] = field(default_factory=dict)  # method -> its own probe_episodes
     greedy_evals: GreedyEvals | None = None  # greedy checkpoint evaluations in the test stage; None: none
     epoch_seed_offset: int = 0  # epoch e resets the env with the seed of epoch e + offset (module doc)
+    # method -> its settings dataclass: ``agents``' overrides on hmp's defaults, built in __post_init__ (an
+    # override the settings reject raises ProfileError there); not recorded: to_dict keeps ``agents``
+    agent_configs: dict[str, Any] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "agent_configs", _agent_configs(self.agents))
+        object.__setattr__(self, "agents", {str(m): dict(o or {}) for m, o in self.agents.items()})
+
+    def agent_config(self, method: str):
+        """``method``'s settings dataclass (:func:`hmp.experiments.methods.agent_config` of its ``agents``
+        entry, built when the profile was made); hmp's defaults for a method the profile does not change."""
+        config = self.agent_configs.get(method)
+        return default_config(method) if config is None else config
 
     def probes_for(self, method: str) -> int:
         """Probe episodes per task for ``method``: its entry in ``probe_episodes_by_method``, else
@@ -113,7 +130,10 @@ class Profile:
         raise KeyError(name)
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        """Plain data, as config.json records it: ``agents`` holds the overrides, not the configs built from them."""
+        d = asdict(self)
+        del d["agent_configs"]
+        return d
 
     @classmethod
     def from_dict(cls, d: dict) -> "Profile":
@@ -195,24 +215,36 @@ def load_profile(name_or_path: str) -> Profile:
                        keep_stage_checkpoints=bool(merged.get("keep_stage_checkpoints", False)),
                        greedy_evals=_greedy_evals(path, merged.get("greedy_evals")), epoch_seed_offset=offset,
                        **probes)
+    except _AgentsError as exc:  # raised by Profile.__post_init__, which does not know the file
+        raise ProfileError(f"{path}: {exc}") from None
     except (KeyError, TypeError, ValueError) as exc:
         if isinstance(exc, ProfileError):
             raise
         raise ProfileError(f"{path}: malformed profile ({type(exc).__name__}: {exc})") from None
 
 
-def _agents(path: Path, agents) -> dict[str, dict]:
-    """Validate a profile's ``agents`` mapping by building each method's settings from it."""
+class _AgentsError(ProfileError):
+    """An ``agents`` entry that its method's settings reject, found while the Profile is made."""
+
+
+def _agents(path: Path, agents) -> dict:
+    """A profile's ``agents`` mapping, checked to be one (Profile builds each method's settings from it)."""
     if not agents:
         return {}
     if not isinstance(agents, dict):
         raise ProfileError(f"{path}: agents: expected a mapping of method -> settings, got {type(agents).__name__}")
+    return agents
+
+
+def _agent_configs(agents: dict) -> dict[str, Any]:
+    """Each method's settings dataclass from its ``agents`` overrides (``methods.agent_config``)."""
+    configs = {}
     for method, overrides in agents.items():
         try:  # an unknown method fails here too (methods.default_config)
-            agent_config(method, overrides)
+            configs[str(method)] = agent_config(method, overrides)
         except ValueError as exc:
-            raise ProfileError(f"{path}: agents: {exc}") from None
-    return {str(m): dict(o or {}) for m, o in agents.items()}
+            raise _AgentsError(f"agents: {exc}") from None
+    return configs
 
 
 def _greedy_evals(path: Path, raw) -> GreedyEvals | None:

@@ -103,7 +103,7 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
     log = None
     try:
         prepare_run_dir(run_dir, resume, force)
-        agent = (make_agent(method, env, seed, profile.agents.get(method)) if agent_factory is None
+        agent = (make_agent(method, env, seed, profile.agent_config(method)) if agent_factory is None
                  else agent_factory(env, seed))
         ckpts = Checkpoints(run_dir)
         eval_start = profile.stage_start(profile.stages[-1].name)

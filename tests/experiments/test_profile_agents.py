@@ -1,5 +1,6 @@
-"""A profile's ``agents`` entry changes a method's settings: validated at load, merged through
-``extends``, recorded in config.json, and the same run as passing that config by hand."""
+"""A profile's ``agents`` entry changes a method's settings: built into the method's settings dataclass
+once, at load (kept through pickling), merged through ``extends``, recorded in config.json, and the same
+run as passing that config by hand."""
 
 import dataclasses
 import json
@@ -67,11 +68,37 @@ def test_agents_entry_is_validated_and_merged_through_extends(tmp_path):
             load_profile(_write(tmp_path, f"extends: tiny\n{text}\n", "bad.yaml"))
 
 
-def test_a_profile_override_is_the_run_the_same_config_by_hand_gives(tmp_path):
+def test_a_profile_holds_each_methods_settings_and_pickles_with_them(tmp_path, monkeypatch):
+    import pickle
+
+    from hmp.experiments import profile as profile_module
+
+    p = load_profile(_write(tmp_path, "extends: tiny\nagents: {mps: {update_every_steps: 3}, ddpg: {train_every_steps: 2}}\n"))
+    assert p.agent_config("mps") == agent_config("mps", {"update_every_steps": 3})
+    assert p.agent_config("ddpg").train_every_steps == 2
+    assert p.agent_config("td3") == agent_config("td3")  # no entry: hmp's defaults
+    assert "agent_configs" not in p.to_dict() and p.to_dict()["agents"] == p.agents  # config.json keeps the overrides
+
+    def rebuilt(*_):
+        raise AssertionError("the settings were built again")
+
+    monkeypatch.setattr(profile_module, "agent_config", rebuilt)
+    copy = pickle.loads(pickle.dumps(p))  # as the process pool and Ray hand it to a worker
+    assert copy == p and copy.agent_configs == p.agent_configs
+
+
+def test_a_profile_override_is_the_run_the_same_config_by_hand_gives(tmp_path, monkeypatch):
+    from hmp.experiments import methods
     from hmp.hrl import HierarchicalAgent
 
     profile = load_profile(_write(tmp_path, "extends: tiny\nagents: {mps: {update_every_steps: 2}}\n"))
-    by_profile = run_one("mps", 0, profile, tmp_path / "profile", stop_after=3)
+
+    def rebuilt(*_):
+        raise AssertionError("the runner built the settings again instead of using the profile's")
+
+    with monkeypatch.context() as m:
+        m.setattr(methods, "agent_config", rebuilt)
+        by_profile = run_one("mps", 0, profile, tmp_path / "profile", stop_after=3)
     cfg = agent_config("mps", {"update_every_steps": 2})
     by_hand = run_one("mps", 0, load_profile("tiny"), tmp_path / "hand", stop_after=3,
                       agent_factory=lambda env, seed: HierarchicalAgent.from_env(env, cfg, seed))

@@ -52,10 +52,8 @@ def test_profiles_name_their_env(tmp_path):
     assert load_profile("full").env == "hmp/Intersection-v1" and load_profile("quick").env == "hmp/Intersection-v1"
     assert load_profile("v0").env == "hmp/Intersection-v0" and load_profile("mps-learn-every-4").env == "hmp/Intersection-v0"
     assert {"blind", "privileged"} <= set(load_profile("full").methods)
-    from hmp.experiments.methods import agent_config
-
     sc = load_profile("mps-shared-critic")  # the pilots' best MP variant on v1: its settings must still load
-    cfg = agent_config("mps", sc.agents["mps"])
+    cfg = sc.agent_config("mps")
     assert sc.env == "hmp/Intersection-v1" and sc.methods == ("mps",)
     assert len(sc.stages) == len(load_profile("full").stages)
     assert (cfg.mp_critic, cfg.update_every_steps, cfg.manager.grow_radius) == ("fallback", 4, 2.0)
