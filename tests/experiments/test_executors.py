@@ -52,7 +52,10 @@ def test_cli_reproduce_end_to_end_writes_table_and_figures(tmp_path):
     for fig in ("fig4_offline.png", "fig5_test.png"):
         assert (out / fig).stat().st_size > 10_000
     d = pd.read_csv(out / "durations.csv")
-    assert sorted(d["method"]) == ["ddpg", "ddpg", "qlearning", "qlearning"] and (d["wall_min"] > 0).all()
+    assert sorted(d["method"]) == ["ddpg", "ddpg", "qlearning", "qlearning"]
+    assert (d["epochs"] == load_profile("tiny").total_epochs).all()  # every epoch of every run timed
+    runs = [out / "runs" / m / f"seed{s}" for m, s in zip(d["method"], d["seed"])]
+    assert d["env_steps"].tolist() == [pd.read_csv(r / "metrics.csv")["steps"].sum() for r in runs]
     assert "run-minutes per seed" in (out / "durations.md").read_text()
     # a second run into the same place is refused without --resume/--force
     r2 = subprocess.run([sys.executable, "-m", "hmp.cli", "reproduce", "--profile", "tiny", "--out", str(out),

@@ -77,7 +77,8 @@ def test_a_run_with_greedy_evals_equals_the_run_without_them(tmp_path, profiles,
     assert set(g["goal"]) <= {0, 1} and (g["steps"] > 0).all()
     t = pd.read_csv(b / "greedy_eval_timing.csv")
     assert list(t.columns) == ["after_epoch", "test_epochs_done", "episodes", "wall_s"]
-    assert t["test_epochs_done"].tolist() == [2, 4] and t["episodes"].tolist() == [2, 2] and (t["wall_s"] > 0).all()
+    assert t["test_epochs_done"].tolist() == [2, 4] and t["episodes"].tolist() == [2, 2]
+    assert t["after_epoch"].tolist() == [test_start + 1, test_start + 3]  # where greedy_evals.csv says they ran
     for f in ("greedy_evals.csv", "greedy_eval_timing.csv", "metrics.csv"):  # the same writer and line ending
         data = (b / f).read_bytes()
         assert data.count(b"\r\n") == data.count(b"\n") == len(pd.read_csv(b / f)) + 1, f

@@ -85,7 +85,10 @@ def test_probes_are_the_same_episodes_in_every_run_and_survive_a_resume(tmp_path
     moved = a[a["probe"] == "left_turn"]
     assert len(moved) and set(a["probe"]) == {"empty", "lane_change", "left_turn", "u_turn"}
     t = pd.read_csv(whole / "probe_timing.csv")
-    assert list(t["after_stage"]) == [s.name for s in probed.stages if s.learn] and (t["wall_s"] > 0).all()
+    learned = [s for s in probed.stages if s.learn]
+    assert list(t["after_stage"]) == [s.name for s in learned]
+    assert list(t["after_epoch"]) == [probed.stage_start(s.name) + s.epochs - 1 for s in learned]
+    assert list(t["episodes"]) == [len(a[a["after_stage"] == s.name]) for s in learned]  # every probe episode timed
 
 
 def test_hmp_table_writes_retention_forgetting_and_reuse(tmp_path, profiles):

@@ -33,8 +33,10 @@ def test_a_tiny_anchor_run_reports_everything(anchor, tmp_path, capsys):
                         "--max-steps", "120", "--out", str(out)]) == 0
     r = json.loads(out.read_text())
     assert [(x["learner"], x["seed"]) for x in r["rows"]] == [("hmp", 0), ("sb3", 0), ("hmp", 1), ("sb3", 1)]
-    assert all(x["goal"] in (0.0, 1.0) and x["train_s"] > 0 for x in r["rows"])
-    assert r["ci_low"] <= r["p_improvement"] <= r["ci_high"] and r["speed_ratio"] > 0
+    assert all(x["goal"] in (0.0, 1.0) for x in r["rows"])
+    assert r["ci_low"] <= r["p_improvement"] <= r["ci_high"]
+    train_s = {name: sum(x["train_s"] for x in r["rows"] if x["learner"] == name) for name in ("hmp", "sb3")}
+    assert r["speed_ratio"] == pytest.approx(train_s["sb3"] / train_s["hmp"])  # steps per second, same steps
     text = capsys.readouterr().out
     assert "P(hmp > SB3)" in text and "hmp is" in text and "machine:" in text
     assert anchor.main(["--steps", "0"]) == 2 and "error: --steps must be at least 1" in capsys.readouterr().err

@@ -99,7 +99,7 @@ def test_bench_membership_times_both_paths_on_a_committed_run_and_refuses_other_
     runs = REPO_ROOT / "experiments" / "results" / "runs"
     r = mp_membership(runs / "mps" / "seed1", episodes=1, rounds=1)
     assert r["same"] and r["mps"] == 20 and r["states"] > 50
-    assert r["per_mp_us"][0] > 0 and r["stacked_us"][0] > 0 and r["acting_ms_per_step"] > 0
+    assert len(r["per_mp_us"]) == len(r["stacked_us"]) == 1  # one timing of each path per round
     cli = CliRunner()
     one_error_line(cli.invoke(app, ["bench", "membership", str(runs / "ddpg" / "seed1"), "--episodes", "1"]),
                    "not an MP run")

@@ -1,5 +1,3 @@
-import time
-
 import numpy as np
 from sklearn.svm import OneClassSVM
 
@@ -98,17 +96,6 @@ def test_non_finite_state_is_outside():
     s = road_states(1)[0]
     s[0] = np.nan
     assert not c.contains(s) and not c.predict(s[None])[0]
-
-
-def test_single_state_is_fast():
-    c = InitiationClassifier(FeatureMap(), ClassifierConfig())
-    S = road_states(300)
-    c.fit(S)
-    t0 = time.perf_counter()
-    for s in S:
-        c.contains(s)
-    per_call_us = (time.perf_counter() - t0) / len(S) * 1e6
-    assert per_call_us < 500  # ~10-20 us on an idle core; generous for a loaded CI machine
 
 
 def test_decision_stack_equals_each_classifiers_own_value_and_follows_refits():

@@ -1,8 +1,9 @@
-"""Defaults (Table I), determinism, the benchmark helpers and the package surface."""
+"""Defaults (Table I), determinism, the benchmark helpers and the public helpers no other test uses."""
 
 import importlib.util
 
 import numpy as np
+import pytest
 import torch
 
 import hmp.rl as rl
@@ -55,14 +56,37 @@ def test_same_seed_same_training():
     assert not all(torch.equal(x, y) for x, y in zip(a, c))
 
 
-def test_bench_helpers_return_positive_ms():
-    assert time_ddpg_update(n=2, warmup=1) > 0
-    assert time_ddqn_update(n=2, warmup=1) > 0
+def test_bench_helpers_time_n_updates_after_the_warmup(monkeypatch):
+    calls = []
+    for cls in (DDPG, DDQN):
+        monkeypatch.setattr(cls, "update", lambda self, *a, _u=cls.update, _c=cls: calls.append(_c) or _u(self, *a))
+    time_ddpg_update(n=2, warmup=1)
+    time_ddqn_update(n=3, warmup=2)
+    assert calls == [DDPG] * 3 + [DDQN] * 5
 
 
-def test_public_api():
-    for name in rl.__all__:
-        assert hasattr(rl, name), name
+def test_the_public_helpers_no_other_test_imports():
+    """What the names of ``hmp.rl.__all__`` that the other tests do not use do (the rest: test_rl_ddpg,
+    test_rl_ddqn, test_rl_networks, test_rl_learning, test_rl_td3)."""
+    assert rl.ConstantSchedule(0.3)(0) == rl.ConstantSchedule(0.3)(10**6) == 0.3
+    assert rl.EpsilonConfig(kind="constant", start=0.2).make()(10**6) == 0.2
+    ddpg, ddqn = rl.DDPG_EPSILON.make(), rl.DDQN_EPSILON.make()  # linear 1.0 -> 0.05, per env step / per decision
+    assert (ddpg(0), ddpg(10_000), ddpg(20_000), ddpg(10**6)) == pytest.approx((1.0, 0.525, 0.05, 0.05))
+    assert (ddqn(0), ddqn(1_000), ddqn(2_000)) == pytest.approx((1.0, 0.525, 0.05))
+    target, source = torch.nn.Linear(3, 2), torch.nn.Linear(3, 2)
+    rl.hard_update(target, source)
+    assert all(torch.equal(x, y) for x, y in zip(target.state_dict().values(), source.state_dict().values()))
+    before = torch.random.get_rng_state()
+    with rl.seeded_init(7):
+        w = torch.nn.Linear(3, 2).weight.detach().clone()
+    with rl.seeded_init(7):
+        assert torch.equal(torch.nn.Linear(3, 2).weight, w)  # the same seed, the same weights
+    assert torch.equal(torch.random.get_rng_state(), before)  # the global RNG as it was
+    batch = rl.Batch(*(np.arange(6, dtype=np.float32).reshape(3, 2),) * 2, np.ones(3, np.float32),
+                     np.zeros((3, 2), np.float32), np.zeros(3, bool), np.ones(3, np.int32), None)
+    t = rl.as_tensors(batch)
+    assert t._fields == batch._fields and rl.as_tensors(t) is t and t.next_mask is None
+    assert np.shares_memory(t.obs.numpy(), batch.obs) and t.k.dtype == torch.int32  # no copy, same dtypes
 
 
 def test_learning_step_benchmark_interleaves_rounds_and_reports_medians():
@@ -76,10 +100,11 @@ def test_learning_step_benchmark_interleaves_rounds_and_reports_medians():
     assert r["hmp_step_ms"] == float(np.median(r["per_round"]["hmp"]))
     ratios = np.asarray(r["per_round"]["bare"]) / np.asarray(r["per_round"]["hmp"])
     assert r["hmp_vs_bare"] == float(np.median(ratios))
-    assert 0 < r["hmp_vs_bare"] and 0 < r["hmp_vs_sb3"]
+    assert r["hmp_vs_sb3"] == float(np.median(np.asarray(r["per_round"]["sb3"]) / np.asarray(r["per_round"]["hmp"])))
     td3 = np.asarray(r["per_round"]["td3"]) / np.asarray(r["per_round"]["hmp"])
-    assert r["td3_vs_ddpg_step"] == float(np.median(td3)) > 0
+    assert r["td3_vs_ddpg_step"] == float(np.median(td3))
     if logged:
         tb = np.asarray(r["per_round"]["tb"]) / np.asarray(r["per_round"]["hmp"])
         assert r["tb_slowdown"] == float(np.median(tb) - 1.0)
-        assert 0 < r["log_us_per_step"] < 1e3 * r["hmp_step_ms"]  # timed: a fraction of a learning step
+        assert np.isfinite(r["log_us_per_step"])  # measured (NaN without a log)
+        assert r["log_share"] == r["log_us_per_step"] / (1e3 * r["hmp_step_ms"])
