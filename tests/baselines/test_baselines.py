@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from hmp.baselines import CheckpointError, FlatDDPG, TabularQ, TabularQConfig, discretise
-from hmp.hrl.interface import Agent
 
 LOW = np.array([-310, -310, -math.pi, 0] * 2, np.float32)
 HIGH = np.array([310, 310, math.pi, 12] * 2, np.float32)
@@ -39,7 +38,6 @@ def test_tabular_q_update_by_hand():
 @pytest.mark.parametrize("make", [lambda: FlatDDPG(LOW, HIGH, seed=3), lambda: TabularQ(seed=3)])
 def test_save_load_gives_the_same_actions(tmp_path, make):
     agent = make()
-    assert isinstance(agent, Agent)
     rng = np.random.default_rng(0)
     obs = rng.uniform(LOW / 2, HIGH / 2, (20, 8)).astype(np.float32)
     for o in obs:  # learn a little so the state is not the initial one

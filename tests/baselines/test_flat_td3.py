@@ -9,7 +9,6 @@ import pytest
 import torch
 
 from hmp.baselines import CheckpointError, FlatTD3, FlatTD3Config
-from hmp.hrl.interface import Agent
 from hmp.rl import TD3Config
 
 LOW = np.array([-310, -310, -math.pi, 0] * 2, np.float32)
@@ -36,7 +35,7 @@ def _feed(agent: FlatTD3, stream) -> list[np.ndarray]:
 
 def test_uniform_actions_until_learning_starts_then_the_noisy_actor():
     agent = FlatTD3(LOW, HIGH, SMALL, seed=1)
-    assert isinstance(agent, Agent) and agent.name == "td3"
+    assert agent.name == "td3"
     stream = _stream(40)
     rng = np.random.default_rng(1)  # the learner's exploration RNG is seeded with the agent's seed
     first = _feed(agent, stream[:30])

@@ -28,9 +28,7 @@ def _variants() -> dict:
 def test_each_variant_builds_a_config(name):
     overrides = _variants()[name]
     cfg = config_replace(HierarchicalConfig(), overrides, "variant")
-    assert isinstance(cfg, HierarchicalConfig)
-    if overrides:
-        assert cfg != HierarchicalConfig()  # a variant changes something
+    assert (cfg != HierarchicalConfig()) == bool(overrides)  # a variant changes something; the baseline nothing
     if "share_transitions" in overrides:
         assert cfg.share_transitions is overrides["share_transitions"]
 

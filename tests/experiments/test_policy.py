@@ -93,7 +93,8 @@ def test_the_policy_acts_as_the_trained_agent_and_refuses_to_learn(runs, method,
         policy.act(obs, explore=True)
     with pytest.raises(RuntimeError, match="cannot learn"):
         policy.observe(obs, a, 0.0, obs, False, False, {})
-    assert isinstance(ActingPolicy.load(run / "policy"), ActingPolicy)
+    again = ActingPolicy.load(run / "policy")  # the agent interface's load: the same artefact
+    assert again.name == method and again.manifest == policy.manifest
 
 
 @pytest.mark.parametrize("method", ("mps", "ddpg", "qlearning", "td3"))

@@ -3,7 +3,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from hmp.hrl import FALLBACK, Agent, HierarchicalAgent, HierarchicalConfig, run_episode
+from hmp.hrl import FALLBACK, HierarchicalAgent, HierarchicalConfig, run_episode
 from hmp.hrl.quick import toy_config
 from hmp.options import PointMassRoadEnv
 
@@ -11,7 +11,6 @@ from hmp.options import PointMassRoadEnv
 def test_interface_and_shapes():
     env = PointMassRoadEnv()
     agent = HierarchicalAgent.from_env(env, toy_config(), seed=0)
-    assert isinstance(agent, Agent)
     obs, _ = env.reset(seed=0)
     a = agent.act(obs)
     assert a.shape == (1,) and a.dtype == np.float32 and -1 <= a[0] <= 1
@@ -19,7 +18,8 @@ def test_interface_and_shapes():
     assert {"n_mps", "current_mp", "mps_used", "chain_complete", "ddqn_actions"} <= set(m)
     assert m["current_mp"] == -1 and m["current_mp_name"] == "fallback"
     nxt, r, term, trunc, info = env.step(a)
-    assert isinstance(agent.observe(obs, a, r, nxt, term, trunc, info), dict)
+    assert agent.observe(obs, a, r, nxt, term, trunc, info) == {"option": FALLBACK}  # who drove; no update yet
+    assert agent.step == 1
     ep = agent.end_episode()  # stopped early: closed as truncated
     assert ep["epoch"] == 0 and agent.epoch == 1
     agent.end_episode()  # twice is safe
