@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hmp.hrl.interface import Agent
+from hmp.agent_interface import Agent
 from hmp.config import config_from_dict, config_to_dict
 from hmp.files import atomic_savez, one_line
 from hmp.rl import DDPG, DDPG_EPSILON, DDPGConfig, EpsilonConfig
@@ -30,7 +30,7 @@ class FlatDDPGConfig:
 
 
 class FlatDDPG(ActorPolicyArtefact, Agent):
-    """The agent interface (``hmp.hrl.interface.Agent``) around one :class:`hmp.rl.DDPG`."""
+    """The agent interface (``hmp.agent_interface.Agent``) around one :class:`hmp.rl.DDPG`."""
 
     LEARNER, CONFIG = "ddpg", FlatDDPGConfig  # the policy artefact: this learner's actor (ActorPolicyArtefact)
 

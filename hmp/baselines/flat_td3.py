@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from hmp.agent_interface import Agent
 from hmp.config import config_from_dict, config_to_dict
 from hmp.files import atomic_savez, one_line
-from hmp.hrl.interface import Agent
 from hmp.rl import TD3, TD3Config
 from hmp.rl.weights import atomic_torch_save
 
@@ -41,7 +41,7 @@ class FlatTD3Config:
 
 
 class FlatTD3(ActorPolicyArtefact, Agent):
-    """The agent interface (``hmp.hrl.interface.Agent``) around one :class:`hmp.rl.TD3`."""
+    """The agent interface (``hmp.agent_interface.Agent``) around one :class:`hmp.rl.TD3`."""
 
     LEARNER, CONFIG = "td3", FlatTD3Config  # the policy artefact: this learner's actor (ActorPolicyArtefact)
 

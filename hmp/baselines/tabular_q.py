@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hmp.hrl.interface import Agent
+from hmp.agent_interface import Agent
 from hmp.config import config_from_dict, config_to_dict
 from hmp.rl import EpsilonConfig
 

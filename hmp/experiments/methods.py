@@ -1,4 +1,4 @@
-"""The methods behind one agent interface (``hmp.hrl.interface``): name -> factory. The paper's three
+"""The methods behind one agent interface (``hmp.agent_interface``): name -> factory. The paper's three
 learners (mps, ddpg, qlearning), a reference learner of today (td3: ``hmp.baselines.flat_td3``) and the
 reference drivers (blind, privileged; ``hmp.reference``)."""
 

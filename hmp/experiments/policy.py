@@ -26,8 +26,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from hmp.agent_interface import Agent
 from hmp.files import UnsafeOrCorruptFile, one_line
-from hmp.hrl.interface import Agent
 
 FORMAT = "hmp-policy/1"
 POLICY_DIR = "policy"

@@ -1,23 +1,22 @@
 """Decision layer: MP library, MP manager and the hierarchical agent (paper II.A, II.E; DESIGN §5).
 
-* :mod:`hmp.hrl.interface` - :class:`Agent`, the one interface of every method, and :func:`run_episode`
-* :mod:`hmp.hrl.library`   - :class:`MPLibrary`: the MPs in DDQN order; save / load / describe
-* :mod:`hmp.hrl.manager`   - :class:`MPManager`: covered or new (novelty test), MP lifecycle, DDQN growth
-* :mod:`hmp.hrl.agent`     - :class:`HierarchicalAgent`: DDQN over available MPs, SMDP updates
+The interface every method implements, :class:`hmp.agent_interface.Agent`, is not here: the baselines and
+the reference drivers implement it without importing this package.
+
+* :mod:`hmp.hrl.library` - :class:`MPLibrary`: the MPs in DDQN order; save / load / describe
+* :mod:`hmp.hrl.manager` - :class:`MPManager`: covered or new (novelty test), MP lifecycle, DDQN growth
+* :mod:`hmp.hrl.agent`   - :class:`HierarchicalAgent`: DDQN over available MPs, SMDP updates
 """
 
 from hmp.hrl.agent import FALLBACK, HierarchicalAgent, HierarchicalConfig
-from hmp.hrl.interface import Agent, run_episode
 from hmp.hrl.library import MPLibrary
 from hmp.hrl.manager import ManagerConfig, MPManager
 
 __all__ = [
-    "Agent",
     "FALLBACK",
     "HierarchicalAgent",
     "HierarchicalConfig",
     "MPLibrary",
     "MPManager",
     "ManagerConfig",
-    "run_episode",
 ]

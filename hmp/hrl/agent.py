@@ -60,7 +60,7 @@ import numpy as np
 import torch
 
 from hmp.files import load_array, load_arrays, load_json, load_tensors
-from hmp.hrl.interface import Agent
+from hmp.agent_interface import Agent
 from hmp.hrl.library import MPLibrary, load_option, save_option
 from hmp.hrl.manager import ManagerConfig, MPManager
 from hmp.config import check_choice, config_from_dict, config_to_dict, json_default

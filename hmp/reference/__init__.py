@@ -4,7 +4,7 @@
 - ``privileged`` (:class:`PrivilegedYield`), the ceiling: reads the simulation's ground truth (paths,
   speeds, trigger state), which no learner sees, and yields by gap acceptance at each conflict.
 
-They implement the agent interface (``hmp.hrl.interface.Agent``) and run through the same evaluation
+They implement the agent interface (``hmp.agent_interface.Agent``) and run through the same evaluation
 code as the learners; they never learn.
 """
 

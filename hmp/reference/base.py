@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
+from hmp.agent_interface import Agent
 from hmp.config import config_from_dict, config_to_dict
 from hmp.files import load_json
-from hmp.hrl.interface import Agent
 
 
 def accel_to_action(accel_mps2: float, max_accel_mps2: float = 3.0, max_decel_mps2: float = 6.0) -> np.ndarray:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hmp.baselines import CheckpointError, FlatDDPG, TabularQ, TabularQConfig, discretise
-from hmp.hrl.interface import Agent
+from hmp.agent_interface import Agent
 
 LOW = np.array([-310, -310, -math.pi, 0] * 2, np.float32)
 HIGH = np.array([310, 310, math.pi, 12] * 2, np.float32)

@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from hmp.baselines import CheckpointError, FlatTD3, FlatTD3Config
-from hmp.hrl.interface import Agent
+from hmp.agent_interface import Agent
 from hmp.rl import TD3Config
 
 LOW = np.array([-310, -310, -math.pi, 0] * 2, np.float32)

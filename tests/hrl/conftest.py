@@ -3,7 +3,8 @@ tests that change it work on a save/load copy)."""
 
 import pytest
 
-from hmp.hrl import HierarchicalAgent, run_episode
+from hmp.agent_interface import run_episode
+from hmp.hrl import HierarchicalAgent
 from hmp.hrl.quick import toy_config
 from hmp.options import PointMassRoadEnv
 

@@ -3,7 +3,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from hmp.hrl import FALLBACK, Agent, HierarchicalAgent, HierarchicalConfig, run_episode
+from hmp.agent_interface import Agent, run_episode
+from hmp.hrl import FALLBACK, HierarchicalAgent, HierarchicalConfig
 from hmp.hrl.quick import toy_config
 from hmp.options import PointMassRoadEnv
 

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 import torch
 
-from hmp.hrl import HierarchicalAgent, MPManager, run_episode
+from hmp.agent_interface import run_episode
+from hmp.hrl import HierarchicalAgent, MPManager
 from hmp.hrl.quick import toy_config
 from hmp.options import CreationInfo, PointMassRoadEnv, TerminationKind, Trajectory
 

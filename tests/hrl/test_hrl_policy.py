@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 import torch
 
-from hmp.hrl import HierarchicalAgent, run_episode
+from hmp.agent_interface import run_episode
+from hmp.hrl import HierarchicalAgent
 from hmp.hrl.policy import load_mp_policy, read_mp_policy_meta, save_mp_policy
 from hmp.options import PointMassRoadEnv
 from hmp.rl.weights import load_weights

@@ -1,4 +1,11 @@
-"""The one agent interface every hmp method implements (MPs, flat DDPG, tabular Q-learning).
+"""The one agent interface every hmp method implements (MPs, flat DDPG, flat TD3, tabular Q-learning,
+the reference drivers), and the episode loop that drives it.
+
+It is a top-level module, beside :mod:`hmp.config` and :mod:`hmp.files`, because every agent package
+(:mod:`hmp.hrl`, :mod:`hmp.baselines`, :mod:`hmp.reference`) and :mod:`hmp.experiments` implement or
+drive it, and none of them may import another agent package for it: not :mod:`hmp.hrl` (the
+hierarchical agent, which imports torch), nor :mod:`hmp.rl` (the learners' torch building blocks, which
+the torch-free reference drivers must not load). It imports only NumPy.
 
 An experiment loop drives any :class:`Agent` the same way (see :func:`run_episode`)::
 
