@@ -73,7 +73,7 @@ def main(argv=None) -> int:
     ap.add_argument("--background", default="none,light,dense", help="comma-separated densities")
     ap.add_argument("--faster", action="store_true", help="also check the faster-traffic scenario")
     args = ap.parse_args(argv)
-    from hmp.bench import machine_line
+    from hmp.experiments.numerics import machine_line
 
     densities = [d.strip() for d in args.background.split(",") if d.strip()]
     rows = check(None, densities, args.episodes, args.max_steps)

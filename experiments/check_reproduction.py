@@ -25,7 +25,7 @@ import pandas as pd
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from hmp.bench import machine_line  # noqa: E402
+from hmp.experiments.numerics import machine_line  # noqa: E402
 from hmp.experiments.numerics import differences  # noqa: E402
 from hmp.experiments.profile import Profile  # noqa: E402
 from hmp.experiments.rundir import code_version  # noqa: E402

@@ -193,7 +193,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     import tempfile
 
-    from hmp.bench import machine_line
+    from hmp.experiments.numerics import machine_line
 
     with tempfile.TemporaryDirectory(prefix="hmp-td3-anchor-") as log_dir:
         r = run(args.steps, args.seeds, args.episodes, args.learning_starts, args.max_steps, log_dir)

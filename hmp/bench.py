@@ -3,16 +3,9 @@
 from __future__ import annotations
 
 import os
-import platform
 import tempfile
 import time
 from pathlib import Path
-
-
-def machine_line() -> str:
-    from hmp.experiments.numerics import cpu_info
-
-    return f"{cpu_info()['model_name']}, {os.cpu_count()} cores, Python {platform.python_version()}, {platform.system()}"
 
 
 def env_throughput(steps: int = 50_000, seed: int = 0, presence: float = 1.0, background: str | None = None,

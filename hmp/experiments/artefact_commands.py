@@ -150,7 +150,7 @@ def robustness(runs_root: Path = typer.Argument(..., help="Folder holding finish
                out: Optional[Path] = typer.Option(None, help="Where robustness.md/csv go (default: RUNS_ROOT/..).")):
     """Every finished run's policy under each density (RUN/robustness/; done ones are kept), then
     robustness.md and robustness.csv."""
-    from hmp.bench import machine_line
+    from hmp.experiments.numerics import machine_line
 
     from .robustness import evaluate_all
 

@@ -240,7 +240,7 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
 
     from hmp.analysis.comparison_report import load_variants, write_comparisons
     from hmp.analysis.table import find_runs, load_metrics, per_seed_rates, table2, to_markdown
-    from hmp.bench import machine_line
+    from hmp.experiments.numerics import machine_line
 
     out.mkdir(parents=True, exist_ok=True)
     runs = find_runs(runs_root, finished_only=True)  # Table II and figures from finished runs only

@@ -45,6 +45,12 @@ def cpu_info() -> dict:
     return info
 
 
+def machine_line() -> str:
+    """One line naming the machine a figure came from (CPU model, cores, Python, OS): the benchmarks,
+    Table II's provenance and the robustness results quote it."""
+    return f"{cpu_info()['model_name']}, {os.cpu_count()} cores, Python {platform.python_version()}, {platform.system()}"
+
+
 def numeric_environment() -> dict:
     """Plain data: the CPU, torch's chosen CPU capability and thread count, the kernel-selecting
     environment variables that are set, and the versions of :data:`PACKAGES`."""

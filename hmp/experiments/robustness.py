@@ -60,7 +60,7 @@ def evaluate_run(run_dir: str | Path, density: str, episodes: int | None = None,
     import torch
 
     torch.set_num_threads(1)
-    from hmp.bench import machine_line
+    from hmp.experiments.numerics import machine_line
 
     from .policy import POLICY_DIR, export_run, load_policy, verify
     from .profile import Profile
