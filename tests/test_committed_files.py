@@ -87,8 +87,8 @@ def test_every_committed_policy_loads_and_replays_its_runs_evaluation(path, make
     from hmp.env import EnvConfig
     from hmp.experiments.policy import load_policy
     from hmp.experiments.profile import Profile
-    from hmp.experiments.rundir import eval_episode_files
     from hmp.replay import EpisodeRecord
+    from hmp.replay.run_episodes import eval_episode_files
 
     run = path.parent.parent
     cfg = json.loads((run / "config.json").read_text())

@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from hmp.experiments.rundir import eval_episode_files
 from hmp.replay.episode import EpisodeRecord
+from hmp.replay.run_episodes import eval_episode_files
 
 __all__ = ["driver_shares", "drivers_markdown", "figure_route_drivers", "library_summary", "library_markdown",
            "mp_libraries", "zone_bounds", "zone_usage", "zone_usage_markdown"]

@@ -353,7 +353,7 @@ def _write_figures(metrics, runs, out: Path) -> None:
     if set(OFFLINE_TITLES) & set(metrics["stage"]):  # a profile without offline stages (direct) has no Fig. 4
         figure4(metrics, out / "fig4_offline.png")
     figure5(metrics, out / "fig5_test.png")
-    from .rundir import eval_episode_files
+    from hmp.replay.run_episodes import eval_episode_files
 
     episodes = [f for r in runs for f in eval_episode_files(r)[:1]]
     if episodes:

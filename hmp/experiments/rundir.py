@@ -37,11 +37,6 @@ class RunDirError(RuntimeError):
     pass
 
 
-def eval_episode_files(run_dir: Path) -> list[Path]:
-    """The run's recorded evaluation episodes (not its probe episodes), in epoch order."""
-    return sorted(Path(run_dir, "episodes").glob("*_seed*_epoch*.npz"))
-
-
 def eval_env(cfg: dict, background: str | None = None):
     """The env of a run's evaluation stage, from its ``config.json`` (``cfg``): its scenario, the last
     stage's presence and the profile's episode cap; ``background``: SUMO's own traffic, if any."""

@@ -21,6 +21,7 @@ import numpy as np
 
 from hmp.config import json_default
 from hmp.paths import repo_relative
+from hmp.replay.run_episodes import eval_episode_path
 
 from .greedy_evals import GREEDY_TIMING_COLUMNS, greedy_eval_columns, greedy_eval_due, run_greedy_evals
 from .methods import make_agent
@@ -160,7 +161,7 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
                 recorder = _recorder()
             t_epoch = time.perf_counter()
             row = _run_epoch(env, agent, epoch_seed(seed, epoch + profile.epoch_seed_offset), stage.learn, recorder, method,
-                             run_dir / "episodes" / f"{method}_seed{seed}_epoch{epoch:05d}.npz", log=log)
+                             eval_episode_path(run_dir, method, seed, epoch), log=log)
             row.update(epoch=epoch, stage=stage.name, stage_epoch=stage_epoch)
             writer.append(row)
             if log is not None:

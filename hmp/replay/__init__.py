@@ -5,6 +5,7 @@ imported only when a replay or an FCD export runs, and the names below load on f
 
 * :mod:`hmp.replay.episode`  -- :class:`EpisodeRecord` and the file format (documented there).
 * :mod:`hmp.replay.recorder` -- :class:`EpisodeRecorder` (runner) and :class:`RecordEpisode` (gym wrapper).
+* :mod:`hmp.replay.run_episodes` -- where a run keeps its evaluation episodes (:func:`eval_episode_files`).
 * :mod:`hmp.replay.fcd`      -- :func:`write_fcd`.
 * :mod:`hmp.replay.player`   -- :func:`replay` (sumo-gui, optional headless screenshots under Xvfb).
 * :mod:`hmp.replay.cli`      -- the ``hmp replay`` command.
