@@ -60,7 +60,7 @@ def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: 
     from hmp.env import IntersectionEnv
     from hmp.rl import DDPGConfig, TD3Config
     from hmp.experiments.tensorboard_log import RunLog
-    from hmp.rl.bench import ddpg_update_step, td3_update_step
+    from hmp.rl.update_timing import ddpg_update_step, td3_update_step
 
     block = max(1, steps // rounds)
     bare, bare_td3 = ddpg_update_step(seed=seed), td3_update_step(seed=seed)
@@ -407,7 +407,7 @@ def mp_membership(run: str | Path, episodes: int = 6, rounds: int = 3) -> dict:
 
     import numpy as np
 
-    from hmp.experiments.policy import load_policy
+    from hmp.experiments.policy_artefact import load_policy
     from hmp.experiments.rundir import eval_env
 
     run = Path(run)

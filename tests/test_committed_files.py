@@ -25,7 +25,7 @@ def _tracked(*patterns: str) -> list[Path]:
 
 
 def _is_policy_file(p: Path) -> bool:
-    return p.parent.name == "policy"  # hmp.experiments.policy: weights, Q-tables, classifiers, manifests
+    return p.parent.name == "policy"  # hmp.experiments.policy_artefact: weights, Q-tables, classifiers, manifests
 
 
 EPISODES = [p for p in _tracked("*.npz") if not _is_policy_file(p)]
@@ -85,7 +85,7 @@ def test_every_committed_policy_loads_and_replays_its_runs_evaluation(path, make
     most 5.2e-5, with every MP choice the same), a difference that would compound if the policy's own
     action drove the env. On the recording CPU the actions are equal."""
     from hmp.env import EnvConfig
-    from hmp.experiments.policy import load_policy
+    from hmp.experiments.policy_artefact import load_policy
     from hmp.experiments.profile import Profile
     from hmp.replay import EpisodeRecord
     from hmp.replay.run_episodes import eval_episode_files

@@ -10,7 +10,7 @@ import yaml
 from hmp.baselines import CheckpointError
 from hmp.experiments import load_profile, run_one
 from hmp.experiments.methods import make_agent_class
-from hmp.experiments.policy import PolicyError, load_policy
+from hmp.experiments.policy_artefact import PolicyError, load_policy
 from hmp.experiments.rundir import Checkpoints, load_checkpoint
 from hmp.replay import EpisodeFileError, EpisodeRecord
 from pickle_payload import PLANTABLE, plant, reseal_manifest

@@ -66,7 +66,7 @@ def drive(run: Path, episodes: int) -> pd.DataFrame:
     import torch
 
     torch.set_num_threads(1)
-    from hmp.experiments.policy import load_policy
+    from hmp.experiments.policy_artefact import load_policy
     from hmp.experiments.rundir import eval_env
     from hmp.experiments.runner import _run_epoch
     from hmp.paths import repo_relative

@@ -60,7 +60,7 @@ subtasks:
       speed_mps: [4.0, 6.0]
       trigger: {kind: time_to_arrival, offset_s: [-1.5, 1.0], min_distance_m: 12.0, speed_floor_mps: 1.0}
 
-# SUMO's own traffic around the host (hmp.env.background, docs/scenario.md#background-traffic): flows that
+# SUMO's own traffic around the host (hmp.env.background_section, docs/scenario.md#background-traffic): flows that
 # SUMO inserts and drives itself (car-following, lane changes, junction right-of-way); the host and the
 # subtask vehicles stay bridge-driven. `none` (no flows) is the paper's scenario and the default:
 # gym.make("hmp/Intersection-v1", background="dense"), `hmp eval --run DIR --background dense`.

@@ -52,7 +52,7 @@ def _named(exc: UnsafeOrCorruptFile, path: Path) -> str:
 
 
 class ActorPolicyArtefact:
-    """The policy artefact of a flat actor-critic agent (``hmp.experiments.policy``): its online actor in
+    """The policy artefact of a flat actor-critic agent (``hmp.experiments.policy_artefact``): its online actor in
     ``actor.pt`` (with BatchNorm's statistics where it has them) and the manifest entry to rebuild it; no
     critic, targets, optimisers or replay memory. A subclass names its learner's attribute (``LEARNER``)
     and its config class (``CONFIG``) and has ``config``, ``seed``, ``obs_low``, ``obs_high``, ``steps``."""

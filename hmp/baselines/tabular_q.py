@@ -123,7 +123,7 @@ class TabularQ(Agent):
             raise CheckpointError(f"{path}: corrupt checkpoint ({type(exc).__name__}: {exc})") from None
         return agent
 
-    # --- the policy artefact (hmp.experiments.policy): acting only ---------------------------------------
+    # --- the policy artefact (hmp.experiments.policy_artefact): acting only ------------------------------
     POLICY_FILES = ("q_table.npz",)
 
     def save_policy(self, directory: str | Path) -> dict:

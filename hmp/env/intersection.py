@@ -22,7 +22,7 @@ fixed point of its route; a vehicle without a trigger moves at once. ``info`` re
 Observations in [-1, 1]: ``gym.make(..., normalize_obs=True)`` (:mod:`hmp.env.wrappers`).
 
 Background traffic (``background="light"`` or ``"dense"``, a density of the scenario file's ``background``
-section; ``hmp.env.background``): SUMO's own vehicles around the host, driven by SUMO. They count for the
+section; ``hmp.env.background_section``): SUMO's own vehicles around the host, driven by SUMO. They count for the
 nearest-vehicle half of the observation and for hmp's collision test like the subtask vehicles; the same
 reset seed gives the same traffic (SUMO's ``--seed`` is drawn from ``np_random``). The default,
 ``none``, is the paper's scenario and runs exactly as without the feature.
@@ -46,11 +46,11 @@ import numpy as np
 from hmp.registration import DEFAULT_ENV_ID, ENVS
 from hmp.sumo import BridgeParams, RoadNetwork, SumoBridge, VehicleSpec
 from hmp.sumo.backend import DEFAULT_BACKEND
-from hmp.sumo.background import max_speed_of
+from hmp.sumo.background_traffic import max_speed_of
 from hmp.sumo.bridge import BACKGROUND_ROLE
 
 from .layout import Layout, build_layout
-from .privileged import privileged_state
+from .ground_truth import privileged_state
 from .reward import RewardConfig, reward_terms
 from .scenario import ArrivalTrigger, GapTrigger, Scenario, ScenarioError, load_scenario
 from .triggers import EpisodeTrigger, episode_trigger, route_offsets, travel_time_s
@@ -140,7 +140,7 @@ class IntersectionEnv(gym.Env):
         self.action_space = gym.spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
         self._steps = 0
         self._episode: dict[str, Any] = {}
-        self._lane_paths: dict = {}  # privileged state: background vehicles' paths by lanes (hmp.env.privileged)
+        self._lane_paths: dict = {}  # privileged state: background vehicles' paths by lanes (hmp.env.ground_truth)
 
     # --- configuration -------------------------------------------------------------------------------
     def _check_probs(self, probs, name: str, default: dict[str, float]) -> dict[str, float]:
@@ -335,7 +335,7 @@ class IntersectionEnv(gym.Env):
         return out
 
     def privileged_state(self):
-        """The other vehicles' true paths, speeds and trigger state (``hmp.env.privileged``): for the
+        """The other vehicles' true paths, speeds and trigger state (``hmp.env.ground_truth``): for the
         reference drivers only; no learner reads it."""
         return privileged_state(self)
 

@@ -8,7 +8,7 @@ import numpy as np
 
 from hmp.sumo import NetworkError, Path, RoadNetwork, hermite_join
 
-from .background import background_edge_fields
+from .background_section import background_edge_fields
 from .scenario import ArrivalTrigger, LanePos, Leg, PositionTrigger, Scenario, ScenarioError, Subtask, scenario_lane_fields
 from .triggers import conflict_point
 

@@ -30,9 +30,9 @@ from typing import Any
 import yaml
 
 from hmp.config import yaml_problem
-from hmp.sumo.background import BackgroundSpec
+from hmp.sumo.background_traffic import BackgroundSpec
 
-from .background import DEFAULT_DENSITY, parse_background
+from .background_section import DEFAULT_DENSITY, parse_background
 
 
 class ScenarioError(ValueError):
@@ -130,7 +130,7 @@ class Scenario:
     sumocfg: Path
     host: HostSpec
     subtasks: tuple[Subtask, ...]
-    # named densities of SUMO's own background traffic (hmp.env.background); "none" is always there
+    # named densities of SUMO's own background traffic (hmp.env.background_section); "none" is always there
     background: dict[str, BackgroundSpec] = field(default_factory=lambda: parse_background(None, None))
 
     @property

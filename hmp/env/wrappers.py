@@ -3,7 +3,7 @@ registered ids.
 
 The env's observations are SUMO world coordinates (up to about +-300 m, radians, m/s), and most RL
 libraries do not scale their inputs. :class:`ScaleObservation` applies the map hmp's own agents apply
-to theirs (:class:`hmp.scaling.BoxScaler` on the env's ``observation_space`` bounds): every
+to theirs (:class:`hmp.observation_scaling.BoxScaler` on the env's ``observation_space`` bounds): every
 observation lands in [-1, 1], bit for bit what an hmp learner feeds its networks. hmp's agents keep
 taking the raw env and scaling themselves.
 """
@@ -13,7 +13,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from hmp.scaling import BoxScaler
+from hmp.observation_scaling import BoxScaler
 
 from .intersection import IntersectionEnv
 

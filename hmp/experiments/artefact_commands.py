@@ -1,6 +1,6 @@
 """The ``hmp policy`` and ``hmp robustness`` commands, and ``hmp eval --run RUN --background DENSITY``:
-trained agents as artefacts (hmp.experiments.policy) and their evaluation under SUMO's own traffic
-(hmp.experiments.robustness, hmp.analysis.robustness). Registered in :mod:`hmp.cli`."""
+trained agents as artefacts (hmp.experiments.policy_artefact) and their evaluation under SUMO's own traffic
+(hmp.experiments.robustness_eval, hmp.analysis.robustness_table). Registered in :mod:`hmp.cli`."""
 
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ def _errors():
     from hmp.env import ScenarioError
     from hmp.sumo import NetworkError, SumoError
 
-    from .policy import PolicyError
+    from .policy_artefact import PolicyError
     from .rundir import RunDirError
 
     return (PolicyError, RunDirError, CheckpointError, ScenarioError, NetworkError, SumoError, NoRunsError,
@@ -52,7 +52,7 @@ def policy_export(paths: list[Path] = typer.Argument(..., help="Run directories,
                   all_runs: bool = typer.Option(False, "--unfinished", help="Also export runs that have not finished.")):
     """Write RUN/policy/ from each run's latest checkpoint: what acting needs, no replay memories, no
     optimiser state (finished runs write it themselves since this version)."""
-    from .policy import export_run
+    from .policy_artefact import export_run
 
     try:
         runs = _runs(paths)
@@ -75,7 +75,7 @@ def policy_export(paths: list[Path] = typer.Argument(..., help="Run directories,
 @policy_app.command("show")
 def policy_show(path: Path = typer.Argument(..., help="A policy directory, or a run directory holding policy/.")):
     """The manifest of a policy: method, where it came from, its files and sizes (checked against it)."""
-    from .policy import POLICY_DIR, verify
+    from .policy_artefact import POLICY_DIR, verify
 
     d = path / POLICY_DIR if (path / POLICY_DIR / "policy.json").is_file() else path
     try:
@@ -94,7 +94,7 @@ def robustness_one(run: Path, density: str, episodes: int | None, record: int, f
     """`hmp eval --run RUN --background DENSITY`: one run, one density, a summary line."""
     import pandas as pd
 
-    from .robustness import evaluate_run
+    from .robustness_eval import evaluate_run
 
     def show(k: int, n: int) -> None:
         if k % max(1, n // 10) == 0 or k == n:
@@ -115,7 +115,7 @@ def robustness_one(run: Path, density: str, episodes: int | None, record: int, f
 
 def write_robustness(runs: list[Path], out: Path, provenance: str) -> bool:
     """robustness.md/csv from the runs' robustness files, if any run has them; returns whether it wrote."""
-    from hmp.analysis.robustness import load_robustness, robustness_markdown, robustness_table
+    from hmp.analysis.robustness_table import load_robustness, robustness_markdown, robustness_table
 
     episodes = load_robustness(runs)
     if episodes.empty:
@@ -152,7 +152,7 @@ def robustness(runs_root: Path = typer.Argument(..., help="Folder holding finish
     robustness.md and robustness.csv."""
     from hmp.experiments.numerics import machine_line
 
-    from .robustness import evaluate_all
+    from .robustness_eval import evaluate_all
 
     densities = [d.strip() for d in background.split(",") if d.strip()]
     try:

@@ -440,7 +440,7 @@ def _load_library(path: Path) -> tuple[str, list[dict], Path]:
         if (d / "policy.json").is_file():
             from hmp.hrl.policy import read_mp_policy_meta
 
-            from .policy import read_manifest
+            from .policy_artefact import read_manifest
 
             if read_manifest(d).get("kind") != "mps":
                 fail(f"{d}: this policy is not an MP agent's (method {read_manifest(d).get('method')!r})")

@@ -11,10 +11,10 @@
                                (hmp.experiments.greedy_evals), greedy_eval_timing.csv
     <run>/episodes/*.npz       recorded episodes (hmp.replay format) for replay and Fig. 6: evaluation epochs
                                as <method>_seed<S>_epoch<E>.npz, probes as <method>_probe_<stage>_<task>_<k>.npz
-    <run>/policy/              the finished run's trained agent, acting only (hmp.experiments.policy), written
+    <run>/policy/              the finished run's trained agent, acting only (hmp.experiments.policy_artefact), written
                                before DONE; `hmp policy export` makes it from checkpoints/LATEST
     <run>/DONE                 written when the last epoch is done
-    <run>/robustness/          the policy's evaluation under background traffic (hmp.experiments.robustness)
+    <run>/robustness/          the policy's evaluation under background traffic (hmp.experiments.robustness_eval)
 
 A checkpoint directory is complete before LATEST names it, so a run killed at any moment resumes from
 the last complete one; metrics rows after that checkpoint are dropped and re-run (no gaps, no duplicates).

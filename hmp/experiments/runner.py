@@ -220,8 +220,8 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
 
 
 def _write_final_policy(agent, method: str, run_dir: Path, ckpts: Checkpoints) -> None:
-    """``<run>/policy/`` (hmp.experiments.policy): the finished run's agent, acting only."""
-    from .policy import POLICY_DIR, run_source, save_policy
+    """``<run>/policy/`` (hmp.experiments.policy_artefact): the finished run's agent, acting only."""
+    from .policy_artefact import POLICY_DIR, run_source, save_policy
 
     latest = ckpts.latest()
     next_epoch = None if latest is None else int(json.loads((latest / "runner.json").read_text())["next_epoch"])

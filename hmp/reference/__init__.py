@@ -10,7 +10,7 @@ code as the learners; they never learn.
 
 from .base import ReferenceDriver, accel_to_action
 from .blind import BlindCruise, BlindCruiseConfig
-from .privileged import PrivilegedYield, PrivilegedYieldConfig
+from .privileged_yield import PrivilegedYield, PrivilegedYieldConfig
 
 __all__ = ["BlindCruise", "BlindCruiseConfig", "PrivilegedYield", "PrivilegedYieldConfig", "ReferenceDriver",
            "accel_to_action"]

@@ -50,7 +50,7 @@ VIEW = "View #0"
 SCHEME = "hmp-replay"
 HOST_COLOR = (220, 30, 30, 255)  # as hmp.env.intersection.HOST_COLOR
 SUBTASK_COLORS = [(30, 100, 255, 255), (0, 180, 220, 255), (130, 60, 230, 255), (40, 160, 90, 255)]  # as hmp.env
-BACKGROUND_COLOR = (150, 150, 150, 255)  # as hmp.sumo.background (which imports libsumo, so not imported here)
+BACKGROUND_COLOR = (150, 150, 150, 255)  # as hmp.sumo.background_traffic (which imports libsumo, so not imported here)
 BACKGROUND_ROLE = "background"
 MP_COLORS = [("red", (220, 30, 30, 255)), ("orange", (255, 140, 0, 255)), ("yellow", (240, 220, 0, 255)),
              ("magenta", (230, 0, 200, 255)), ("white", (250, 250, 250, 255)), ("brown", (140, 80, 30, 255)),

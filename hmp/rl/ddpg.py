@@ -6,7 +6,7 @@ The learner owns its networks and optimisers, not its replay memory: :meth:`DDPG
 update (``len(buffer) >= config.learning_starts``), e.g. with :meth:`DDPG.train_from`.
 
 Observations are stored raw in the buffer; the learner scales them with a
-:class:`~hmp.rl.scaling.BoxScaler` (when ``obs_low``/``obs_high`` are given) in :meth:`act`,
+:class:`~hmp.rl.torch_scaling.BoxScaler` (when ``obs_low``/``obs_high`` are given) in :meth:`act`,
 :meth:`compute_targets` and :meth:`update` alike.
 
 BatchNorm (actor only, paper III.C(2)):
@@ -32,7 +32,7 @@ from torch import nn
 
 from hmp.rl.buffer import Batch, ReplayBuffer, TensorBatch, as_tensors
 from hmp.rl.networks import DDPG_FINAL_INIT, Actor, Critic
-from hmp.rl.scaling import BoxScaler, make_scaler
+from hmp.rl.torch_scaling import BoxScaler, make_scaler
 
 __all__ = ["DDPGConfig", "DDPG", "SoftUpdate", "soft_update", "hard_update", "seeded_init", "make_adam"]
 

@@ -31,7 +31,7 @@ from torch import nn
 from hmp.rl.buffer import Batch, ReplayBuffer, TensorBatch, as_tensors
 from hmp.rl.ddpg import make_adam, seeded_init, soft_update
 from hmp.rl.networks import QNetwork
-from hmp.rl.scaling import BoxScaler, make_scaler
+from hmp.rl.torch_scaling import BoxScaler, make_scaler
 
 __all__ = ["DDQNConfig", "DDQN"]
 

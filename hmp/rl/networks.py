@@ -6,7 +6,7 @@
 * :class:`QNetwork` - DDQN option values Q(s, o) for every option o: ReLU MLP whose last Linear has one
   node per option and can :meth:`~QNetwork.grow` when a new motion primitive is added.
 
-Shapes: ``obs`` is ``(B, obs_dim)`` float32 (already scaled, see :mod:`hmp.rl.scaling`), ``act`` is
+Shapes: ``obs`` is ``(B, obs_dim)`` float32 (already scaled, see :mod:`hmp.rl.torch_scaling`), ``act`` is
 ``(B, act_dim)`` float32 in [-1, 1].
 
 BatchNorm and train/eval mode: the actor's BatchNorm layers normalise with the batch statistics in

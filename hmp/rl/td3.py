@@ -18,7 +18,7 @@ Exploration is Gaussian: ``clip(pi(s) + N(0, exploration_noise), -1, 1)`` (:meth
 
 The actor has no BatchNorm and the output layers keep PyTorch's default init (TD3's, and SB3's, so that
 ``experiments/td3_anchor.py`` compares like with like); :class:`TD3Config` says which setting comes from
-where. Observations are scaled by the same :class:`~hmp.rl.scaling.BoxScaler` as DDPG's.
+where. Observations are scaled by the same :class:`~hmp.rl.torch_scaling.BoxScaler` as DDPG's.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ from torch import nn
 from hmp.rl.buffer import Batch, TensorBatch, as_tensors
 from hmp.rl.ddpg import DDPG, SoftUpdate, make_adam, seeded_init
 from hmp.rl.networks import Actor, Critic
-from hmp.rl.scaling import make_scaler
+from hmp.rl.torch_scaling import make_scaler
 
 __all__ = ["TD3Config", "TD3"]
 

@@ -1,4 +1,4 @@
-"""Weight files of a policy artefact (``hmp.experiments.policy``): what acting needs, nothing to resume.
+"""Weight files of a policy artefact (``hmp.experiments.policy_artefact``): what acting needs, nothing to resume.
 
 A file holds a flat mapping of names to plain state dicts (tensors), written atomically with
 ``torch.save`` and read with ``weights_only=True`` (no pickled code is ever run). :func:`acting_state`

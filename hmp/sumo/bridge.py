@@ -4,7 +4,7 @@ hmp computes every vehicle's motion itself (bicycle model + pure pursuit; PID sp
 vehicles), places each vehicle in SUMO with ``moveToXY(keepRoute=2)`` every step so SUMO draws, records
 and cross-checks exactly what hmp computed, and decides collisions with its own geometry.
 
-Optional *background* traffic (:mod:`hmp.sumo.background`, off by default) is SUMO's own: flows that SUMO
+Optional *background* traffic (:mod:`hmp.sumo.background_traffic`, off by default) is SUMO's own: flows that SUMO
 inserts and drives with its car-following, lane-change and right-of-way models. The bridge then gives
 every bridge-driven vehicle its whole route in SUMO (so that SUMO sees where it is heading and junction
 foes yield to it), runs the flows ``warmup_s`` before placing its vehicles, clears their start areas,
@@ -22,7 +22,7 @@ from pathlib import Path as FsPath
 
 import numpy as np
 
-from .background import NO_BACKGROUND, ROLE, BackgroundReader, BackgroundSpec, route_file_xml
+from .background_traffic import NO_BACKGROUND, ROLE, BackgroundReader, BackgroundSpec, route_file_xml
 from .collision import DrivableArea, obb_overlap
 from .kinematics import (LongitudinalLimits, PIDGains, PurePursuitParams, SpeedPID, VehicleGeometry,
                          bicycle_step, curve_speed_profile, lookahead_m, pure_pursuit_steer)

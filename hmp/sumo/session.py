@@ -37,7 +37,7 @@ class SumoSession:
         self.backend = check_backend(backend)  # asked for; ``active_backend``: what runs
         self.move_pending = False
         self._running = False
-        self.route_file: Path | None = None  # background traffic (hmp.sumo.background); None: none
+        self.route_file: Path | None = None  # background traffic (hmp.sumo.background_traffic); None: none
         self.sim = None  # while running: libsumo, or this session's TraCI connection
         self.errors: tuple[type[BaseException], ...] = (libsumo.TraCIException,)  # what ``sim`` raises
         self._link: TraciLink | None = None

@@ -1,4 +1,4 @@
-"""SUMO's own background traffic (hmp.env.background): reproducible per seed, seen by the observation and the
+"""SUMO's own background traffic (hmp.env.background_section): reproducible per seed, seen by the observation and the
 collision test, and driven by SUMO with the host in view: followers brake for it, minor-road traffic yields
 to it. Without it (the default `none`) SUMO holds the bridge's vehicles only."""
 
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from hmp.sumo.background import BackgroundSpec, Flow, VType
+from hmp.sumo.background_traffic import BackgroundSpec, Flow, VType
 from checker_helpers import check_on_seeds
 
 

@@ -15,7 +15,7 @@ import pytest
 
 from hmp.env import IntersectionEnv, ScenarioError, load_scenario
 from hmp.env.contracts import observation_violations
-from hmp.sumo.background import VType, route_file_xml
+from hmp.sumo.background_traffic import VType, route_file_xml
 from hmp.sumo.kinematics import LongitudinalLimits, VehicleGeometry
 from scenario_helpers import write_scenario
 
@@ -64,7 +64,7 @@ def test_a_faster_speed_factor_alone_is_capped_at_the_host_top_speed(make_env, s
 
 
 def test_route_file_caps_every_vtype():
-    from hmp.sumo.background import BackgroundSpec, Flow
+    from hmp.sumo.background_traffic import BackgroundSpec, Flow
 
     spec = BackgroundSpec("x", (VType("a"), VType("b", max_speed_mps=20.0)),
                           (Flow(("E", "F"), "a", vehs_per_hour=10.0), Flow(("E", "F"), "b", vehs_per_hour=10.0)))

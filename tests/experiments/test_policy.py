@@ -1,5 +1,5 @@
-"""Trained agents as artefacts (hmp.experiments.policy) and their robustness evaluation under SUMO's own
-traffic (hmp.experiments.robustness): a finished run writes its policy before DONE, the policy acts as the
+"""Trained agents as artefacts (hmp.experiments.policy_artefact) and their robustness evaluation under SUMO's own
+traffic (hmp.experiments.robustness_eval): a finished run writes its policy before DONE, the policy acts as the
 trained agent did, an export from the latest checkpoint gives the same files, and under `none` the
 robustness evaluation reproduces the run's own evaluation rows while `dense` leaves metrics.csv alone."""
 
@@ -11,7 +11,7 @@ import yaml
 
 from hmp.experiments import load_profile, run_one
 from hmp.experiments.methods import make_agent_class
-from hmp.experiments.policy import ActingPolicy, PolicyError, export_run, load_policy, verify
+from hmp.experiments.policy_artefact import ActingPolicy, PolicyError, export_run, load_policy, verify
 from hmp.experiments.rundir import Checkpoints
 from hmp.experiments.rundir import load_checkpoint
 
@@ -129,7 +129,7 @@ def test_a_changed_or_missing_policy_file_is_one_clear_error(runs, tmp_path):
 def test_robustness_under_none_reproduces_the_evaluation_and_dense_leaves_the_run_alone(runs, tmp_path):
     import shutil
 
-    from hmp.experiments.robustness import evaluate_run
+    from hmp.experiments.robustness_eval import evaluate_run
 
     for method in ("mps", "privileged"):
         run = tmp_path / method

@@ -60,7 +60,7 @@ def test_legend_counts_background_vehicles_grey(with_background):
     assert lines[-1] == f"background traffic (dense): {n_bg} SUMO-driven vehicle(s), grey"
     assert "bg" not in lines[0]  # the subtask vehicles are named one by one, the background ones counted
     assert _vehicle_color("background", with_background) == BACKGROUND_COLOR
-    from hmp.sumo.background import BACKGROUND_COLOR as SUMO_GREY
+    from hmp.sumo.background_traffic import BACKGROUND_COLOR as SUMO_GREY
 
     assert BACKGROUND_COLOR == SUMO_GREY  # sumo-gui draws them grey while they run, and so does the replay
 

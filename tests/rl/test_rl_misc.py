@@ -7,7 +7,7 @@ import torch
 
 import hmp.rl as rl
 from hmp.rl import DDPG, DDQN, DDPGConfig, DDQNConfig
-from hmp.rl.bench import time_ddpg_update, time_ddqn_update
+from hmp.rl.update_timing import time_ddpg_update, time_ddqn_update
 
 
 def test_table_one_defaults():

@@ -15,7 +15,7 @@ accelerations:
    vehicle has left, so it slows rather than stops where it can.
 
 Background traffic (SUMO's own vehicles, when the env has it) enters the same three rules from its true
-SUMO state (``hmp.env.privileged``): a background vehicle in the host's lane ahead is followed with the
+SUMO state (``hmp.env.ground_truth``): a background vehicle in the host's lane ahead is followed with the
 IDM, and one whose next lanes (as SUMO plans them) cross the host's route is a crossing whose occupancy
 window is predicted at the vehicle's current speed (SUMO decides its speed; a stopped one, e.g. yielding
 at the minor road's stop line, is not expected to come). So the ceiling stays a ceiling under traffic as

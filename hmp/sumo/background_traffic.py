@@ -4,7 +4,7 @@ The host and the subtask vehicles are bridge-driven (``moveToXY`` every step). *
 ordinary SUMO vehicles: SUMO inserts them from flows, and moves them with its car-following model
 (Krauss by default, IDM selectable), its lane-change model (LC2013) and its junction right-of-way, with
 SUMO's normal speed and lane-change modes. The scenario file names them (``background`` section,
-:mod:`hmp.env.background`); this module holds their specification as data, writes the SUMO route file
+:mod:`hmp.env.background_section`); this module holds their specification as data, writes the SUMO route file
 and reads the vehicles back each step (:class:`BackgroundReader`).
 
 Every background vehicle has the bridge's footprint (``VehicleGeometry``: 4.5 m x 1.8 m), so hmp's own

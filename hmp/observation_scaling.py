@@ -1,5 +1,5 @@
 """Linear observation scaling to [-1, 1], in NumPy: the one map that hmp's learners apply to their
-inputs (:class:`hmp.rl.scaling.BoxScaler` adds torch tensors to it) and that
+inputs (:class:`hmp.rl.torch_scaling.BoxScaler` adds torch tensors to it) and that
 :class:`hmp.env.wrappers.ScaleObservation` offers to outside learners such as Stable-Baselines3.
 
 The environment returns raw SUMO world coordinates (metres, radians, m/s; DESIGN.md §3: "scaling for

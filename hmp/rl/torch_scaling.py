@@ -1,4 +1,4 @@
-"""Linear observation scaling to [-1, 1] for the learners: :class:`hmp.scaling.BoxScaler` (the NumPy
+"""Linear observation scaling to [-1, 1] for the learners: :class:`hmp.observation_scaling.BoxScaler` (the NumPy
 map, shared with :class:`hmp.env.wrappers.ScaleObservation`) plus the same map on torch tensors."""
 
 from __future__ import annotations
@@ -6,13 +6,13 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from hmp.scaling import BoxScaler as _NumpyBoxScaler
+from hmp.observation_scaling import BoxScaler as _NumpyBoxScaler
 
 __all__ = ["BoxScaler", "make_scaler"]
 
 
 class BoxScaler(_NumpyBoxScaler):
-    """:class:`hmp.scaling.BoxScaler` that also scales ``torch.Tensor`` inputs (float32, same numbers)."""
+    """:class:`hmp.observation_scaling.BoxScaler` that also scales ``torch.Tensor`` inputs (float32, same numbers)."""
 
     def __init__(self, low: np.ndarray, high: np.ndarray, *, clip: bool = False) -> None:
         super().__init__(low, high, clip=clip)

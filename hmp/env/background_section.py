@@ -1,5 +1,5 @@
 """The scenario file's optional ``background`` section: SUMO's own traffic around the host, as named
-densities of SUMO flows (:mod:`hmp.sumo.background` holds the data types; docs/scenario.md the format)::
+densities of SUMO flows (:mod:`hmp.sumo.background_traffic` holds the data types; docs/scenario.md the format)::
 
     background:
       warmup_s: 40.0              # SUMO runs the flows this long before each episode starts
@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from hmp.sumo.background import CAR_FOLLOW_MODELS, NO_BACKGROUND, BackgroundSpec, Flow, VType
+from hmp.sumo.background_traffic import CAR_FOLLOW_MODELS, NO_BACKGROUND, BackgroundSpec, Flow, VType
 
 DEFAULT_DENSITY = "none"  # the paper's scenario: no background traffic
 _VTYPE_NUMBERS = {"accel_mps2": (0.01, None), "decel_mps2": (0.01, None), "sigma": (0.0, 1.0),

@@ -14,7 +14,7 @@ touched: results go to
     <run>/robustness/episodes/        the first ``record`` episodes, for `hmp replay`
 
 :func:`evaluate_all` runs every (finished run, density) of a sweep on a process pool, skipping those
-already done; ``hmp.analysis.robustness`` makes the table.
+already done; ``hmp.analysis.robustness_table`` makes the table.
 """
 
 from __future__ import annotations
@@ -62,7 +62,7 @@ def evaluate_run(run_dir: str | Path, density: str, episodes: int | None = None,
     torch.set_num_threads(1)
     from hmp.experiments.numerics import machine_line
 
-    from .policy import POLICY_DIR, export_run, load_policy, verify
+    from .policy_artefact import POLICY_DIR, export_run, load_policy, verify
     from .profile import Profile
     from .rundir import code_version, eval_env
     from .runner import _recorder, _run_epoch, epoch_seed
