@@ -83,7 +83,7 @@ def bench_env(steps: int = typer.Option(50_000, min=100, help="Env steps to time
     """Env steps/s with random actions and all three subtasks present (one core); with --background the
     same with SUMO's own traffic, printed beside the figure without it; with --backend traci each figure
     through TraCI too, beside libsumo's."""
-    from hmp.bench import env_throughput
+    from hmp.experiments.env_benchmarks import env_throughput
     from hmp.sumo import BACKENDS
 
     if backend not in BACKENDS:
@@ -109,7 +109,7 @@ def bench_learn(steps: int = typer.Option(2000, min=100, help="Timed learning st
                 seed: int = typer.Option(0)):
     """One env step + one DDPG update, beside the bare update, Stable-Baselines3's DDPG (same nets) and hmp's
     TD3 (its step and its bare update)."""
-    from hmp.bench import learning_step
+    from hmp.experiments.learner_benchmarks import learning_step
 
     r = learning_step(steps, seed=seed, rounds=rounds)
     typer.echo(f"hmp env step + DDPG update : {r['hmp_steps_per_s']:7.1f} steps/s ({r['hmp_step_ms']:.2f} ms)")
@@ -141,7 +141,7 @@ def bench_stage0(epochs: int = typer.Option(80, min=1, help="Learning epochs on 
                  then: int = typer.Option(0, min=0, help="Then N more epochs unchanged and N with the lane-change "
                                                          "subtask on, counting the MPs the manager creates.")):
     """Stage 0 check: learn on the empty road, then drive greedily; goal rate, speed and MPs."""
-    from hmp.bench import stage0_check
+    from hmp.experiments.learner_benchmarks import stage0_check
 
     def show(ep, info, m):
         if (ep + 1) % 10 == 0:
@@ -167,7 +167,7 @@ def bench_calibrate(episodes: int = typer.Option(400, min=10, help="Episodes per
                     scenario: Optional[str] = typer.Option(None, help="Scenario YAML (default: hmp/Intersection-v1).")):
     """Scenario calibration: blind cruise at 2-5 m/s and the privileged yielding rule on the test-stage
     setting, against the targets the benchmark must meet (README, "Scenario v1")."""
-    from hmp.bench import calibration_checks, scenario_calibration
+    from hmp.experiments.env_benchmarks import calibration_checks, scenario_calibration
 
     try:
         rows = scenario_calibration(episodes, scenario=scenario)
@@ -198,7 +198,7 @@ def bench_membership(run: Path = typer.Argument(..., help="A finished MP run wit
                      episodes: int = typer.Option(6, min=1, help="Greedy episodes whose states are timed."),
                      rounds: int = typer.Option(3, min=1, help="Timings of each path, alternating.")):
     """The MP library's per-step membership test: one decision per MP against the one-pass stack."""
-    from hmp.bench import mp_membership
+    from hmp.experiments.learner_benchmarks import mp_membership
 
     try:
         r = mp_membership(run, episodes, rounds)
@@ -221,7 +221,7 @@ def bench_soak(resets: int = typer.Option(10_000, min=10, help="Resets to time a
                                                                    "dense): also check that one episode's traffic "
                                                                    "is the same after all the resets.")):
     """Memory growth over many resets (3 random steps each, every subtask present and moving)."""
-    from hmp.bench import reset_soak
+    from hmp.experiments.env_benchmarks import reset_soak
 
     try:
         r = reset_soak(resets, warmup, background=background)

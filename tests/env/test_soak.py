@@ -1,7 +1,7 @@
 """Resets leave nothing behind (issue: determinism): a short version of `hmp bench soak`. With the old
 per-speed profile cache the same 1,000 resets grew RSS by 58 MB (measured on 2026-12-15)."""
 
-from hmp.bench import reset_soak
+from hmp.experiments.env_benchmarks import reset_soak
 
 
 def test_a_thousand_resets_grow_memory_by_less_than_8_mb():

@@ -92,7 +92,7 @@ def test_bench_membership_times_both_paths_on_a_committed_run_and_refuses_other_
     from typer.testing import CliRunner
 
     from cli_helpers import one_error_line
-    from hmp.bench import mp_membership
+    from hmp.experiments.learner_benchmarks import mp_membership
     from hmp.cli import app
     from hmp.paths import REPO_ROOT
 

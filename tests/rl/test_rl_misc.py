@@ -66,7 +66,7 @@ def test_public_api():
 
 
 def test_learning_step_benchmark_interleaves_rounds_and_reports_medians():
-    from hmp.bench import learning_step
+    from hmp.experiments.learner_benchmarks import learning_step
 
     r = learning_step(steps=60, warmup=200, rounds=3)
     assert r["rounds"] == 3 and r["block"] == 20
