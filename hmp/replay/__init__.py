@@ -1,14 +1,13 @@
 """hmp.replay: recorded episodes (one self-contained ``.npz`` each), SUMO FCD XML export, and offline
 playback in sumo-gui through TraCI (DESIGN §7). Imports neither torch nor libsumo; traci and sumolib are
 imported only when a replay or an FCD export runs, and the names below load on first use (so that
-``hmp --help`` stays fast).
+``hmp --help`` stays fast). The ``hmp replay`` command is :mod:`hmp.cli.replay_command`.
 
 * :mod:`hmp.replay.episode`  -- :class:`EpisodeRecord` and the file format (documented there).
 * :mod:`hmp.replay.recorder` -- :class:`EpisodeRecorder` (runner) and :class:`RecordEpisode` (gym wrapper).
 * :mod:`hmp.replay.run_episodes` -- where a run keeps its evaluation episodes (:func:`eval_episode_files`).
 * :mod:`hmp.replay.fcd`      -- :func:`write_fcd`.
 * :mod:`hmp.replay.player`   -- :func:`replay` (sumo-gui, optional headless screenshots under Xvfb).
-* :mod:`hmp.replay.cli`      -- the ``hmp replay`` command.
 """
 
 from __future__ import annotations

@@ -165,7 +165,7 @@ def test_fcd_export_reads_back_with_sumolib(recorded, tmp_path):
 
 
 def test_importing_replay_pulls_in_no_torch_and_no_libsumo():
-    code = ("import sys, hmp.replay, hmp.replay.player, hmp.replay.recorder, hmp.replay.fcd, hmp.replay.cli\n"
+    code = ("import sys, hmp.replay, hmp.replay.player, hmp.replay.recorder, hmp.replay.fcd, hmp.cli.replay_command\n"
             "from hmp.replay import EpisodeRecord, replay, write_fcd, RecordEpisode\n"
             "bad = [m for m in ('torch', 'libsumo') if m in sys.modules]\n"
             "print(bad); sys.exit(1 if bad else 0)\n")

@@ -1,7 +1,8 @@
-"""The experiment commands of the ``hmp`` CLI: train, test, eval, reproduce, table, figures, mps.
+"""The experiment commands of the ``hmp`` CLI: train, test, eval, reproduce, table, figures.
 
-Kept apart from ``hmp/cli.py`` so the CLI module stays a thin list of commands. Progress is shown with
-rich: stage, epoch, a moving average (EMA 0.95) of the return and the goal rate so far, per run.
+They drive :mod:`hmp.experiments` (runs, sweeps) and :mod:`hmp.analysis` (Table II, figures: imported
+when a command writes them). Progress is shown with rich: stage, epoch, a moving average (EMA 0.95) of
+the return and the goal rate so far, per run.
 """
 
 from __future__ import annotations
@@ -16,10 +17,17 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from hmp.cli_fail import fail
+from hmp.experiments.executors import plan, run_pool, run_ray
+from hmp.experiments.methods import LEARNERS, METHODS, REFERENCES
+from hmp.experiments.numerics import machine_line
+from hmp.experiments.profile import Profile, ProfileError, load_profile
+from hmp.experiments.rundir import RunDirError
+from hmp.experiments.runner import run_one
 from hmp.paths import repo_relative, resolve_stored
+from hmp.replay.run_episodes import eval_episode_files
 
-from .methods import LEARNERS, METHODS, REFERENCES
+from .artefact_commands import robustness_one, write_robustness
+from .errors import fail
 
 console = Console(stderr=True)
 RESULTS_DIR = Path(__file__).resolve().parents[2] / "experiments" / "results"
@@ -30,9 +38,6 @@ def _errors():
     from hmp.baselines import CheckpointError
     from hmp.env import ScenarioError
     from hmp.sumo import NetworkError, SumoError
-
-    from .profile import ProfileError
-    from .rundir import RunDirError
 
     return (ProfileError, RunDirError, CheckpointError, ScenarioError, NetworkError, SumoError, NoRunsError,
             FileNotFoundError, ValueError, KeyError, RuntimeError)
@@ -67,9 +72,6 @@ class _Bars:
 
 def _run_phase(run: Path, phase: str, method: str | None, seed: int, profile: str, resume: bool, force: bool,
                scenario: str | None) -> None:
-    from .profile import Profile, load_profile
-    from .runner import run_one
-
     try:
         if phase == "train" or method is not None:  # a new run: `hmp train`, or `hmp eval` of a reference driver
             if method not in METHODS:
@@ -147,8 +149,6 @@ def evaluate(run: Optional[Path] = typer.Option(None, "--run", help="A run direc
     if background is not None:
         if run is None:
             fail("--background evaluates a finished run: give --run DIR")
-        from .artefact_commands import robustness_one
-
         robustness_one(run, background, episodes, record, force)
         return
     if method is not None:
@@ -177,9 +177,6 @@ def reproduce(profile: str = typer.Option("full", help="full (the paper's schedu
               variant: Optional[list[str]] = typer.Option(None, help=_VARIANT_HELP)):
     """All methods x seeds through the whole protocol in parallel, then Table II and Figs. 4-6."""
     from hmp.analysis.comparison_report import parse_variants
-
-    from .executors import plan, run_pool, run_ray
-    from .profile import load_profile
 
     try:
         variants = parse_variants(variant)
@@ -240,7 +237,6 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
 
     from hmp.analysis.comparison_report import load_variants, write_comparisons
     from hmp.analysis.table import find_runs, load_metrics, per_seed_rates, table2, to_markdown
-    from hmp.experiments.numerics import machine_line
 
     out.mkdir(parents=True, exist_ok=True)
     runs = find_runs(runs_root, finished_only=True)  # Table II and figures from finished runs only
@@ -276,8 +272,6 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
         (out / "drivers.md").write_text(drivers_markdown(drivers, prov))
     _write_zone_usage(runs, out, prov)
     _write_retention(runs, metrics, out, prov)
-    from .artefact_commands import write_robustness
-
     write_robustness(runs, out, prov)
     _write_figures(metrics, runs, out)
     console.print(f"wrote {out / 'table2.md'}, {out / 'table2.csv'}, comparisons, durations, drivers, zones, retention, "
@@ -353,7 +347,6 @@ def _write_figures(metrics, runs, out: Path) -> None:
     if set(OFFLINE_TITLES) & set(metrics["stage"]):  # a profile without offline stages (direct) has no Fig. 4
         figure4(metrics, out / "fig4_offline.png")
     figure5(metrics, out / "fig5_test.png")
-    from hmp.replay.run_episodes import eval_episode_files
 
     episodes = [f for r in runs for f in eval_episode_files(r)[:1]]
     if episodes:
@@ -395,80 +388,3 @@ def figures(runs: Path = typer.Argument(..., help="Directory holding run directo
     except _errors() as exc:
         fail(str(exc))
     typer.echo(f"figures written to {out}")
-
-
-mps_app = typer.Typer(no_args_is_help=True, help="List and inspect a motion-primitive library.")
-
-
-def _library_dir(path: Path) -> Path:
-    """A library directory, an agent directory, a checkpoint, a policy directory (``policy.json``), a run
-    directory (its latest checkpoint; on a clone without checkpoints, its policy, else the description
-    ``mp_library.json`` a finished run keeps without weights), or that file itself."""
-    from .rundir import Checkpoints
-
-    for cand in (path, path / "library", path / "agent" / "library"):
-        if (cand / "library.json").is_file():
-            return cand
-    if (path / "policy.json").is_file():
-        return path
-    if (path / "config.json").is_file():
-        latest = Checkpoints(path).latest()
-        if latest is not None and (latest / "agent" / "library" / "library.json").is_file():
-            return latest / "agent" / "library"
-        if (path / "policy" / "policy.json").is_file():
-            return path / "policy"
-        if (path / "mp_library.json").is_file():
-            return path / "mp_library.json"
-        fail(f"{path}: this run has no MP library (method is not mps, or no checkpoint or policy yet)")
-    if path.name == "mp_library.json" and path.is_file():
-        return path
-    fail(f"{path}: no MP library here (expected library.json, an agent, policy or run directory)")
-
-
-def _load_library(path: Path) -> tuple[str, list[dict], Path]:
-    """``(table, rows, directory)``: `hmp mps list`'s table and `show`'s rows, from a library, a policy
-    (which keeps both as they were at export) or a run's ``mp_library.json``."""
-    from hmp.hrl import MPLibrary
-
-    d = _library_dir(path)
-    try:
-        if d.name == "mp_library.json":
-            from hmp.hrl.library import describe_table
-
-            rows = list(json.loads(d.read_text())["mps"])
-            return describe_table(rows), rows, d
-        if (d / "policy.json").is_file():
-            from hmp.hrl.policy import read_mp_policy_meta
-
-            from .policy_artefact import read_manifest
-
-            if read_manifest(d).get("kind") != "mps":
-                fail(f"{d}: this policy is not an MP agent's (method {read_manifest(d).get('method')!r})")
-            meta = read_mp_policy_meta(d)
-            return meta["library_table"], meta["library_rows"], d
-        lib = MPLibrary.load(d, include_buffers=False)
-        return lib.table(), lib.describe(), d
-    except typer.Exit:
-        raise
-    except Exception as exc:
-        fail(f"{d}: corrupt MP library ({type(exc).__name__}: {exc})")
-
-
-@mps_app.command("list")
-def mps_list(path: Path = typer.Argument(..., help="Run, policy, checkpoint, agent or library directory.")):
-    """One row per MP: phase, termination, when and why it was created, set size, use."""
-    table, rows, d = _load_library(path)
-    typer.echo(f"MP library {d}: {len(rows)} MP(s)\n")
-    typer.echo(table)
-
-
-@mps_app.command("show")
-def mps_show(path: Path = typer.Argument(..., help="Run, policy, checkpoint, agent or library directory."),
-             mp_id: int = typer.Argument(..., help="The MP's id (see `hmp mps list`).")):
-    """Everything recorded about one MP."""
-    _, described, _ = _load_library(path)
-    rows = {r["id"]: r for r in described}
-    if mp_id not in rows:
-        fail(f"no MP with id {mp_id}; ids: {sorted(rows)}")
-    for k, v in rows[mp_id].items():
-        typer.echo(f"{k:>18}: {v}")

@@ -1,76 +1,20 @@
-"""The ``hmp`` command line (Typer). Every command has ``--help``; errors are one line and a non-zero exit."""
+"""The ``hmp bench`` commands: each prints its figure and the machine it ran on (quoted in the README and
+docs/benchmarks.md with the command). The benchmarks themselves are :mod:`hmp.experiments.env_benchmarks`
+(torch-free) and :mod:`hmp.experiments.learner_benchmarks`; each command imports its module when it runs,
+so that ``hmp --help`` loads neither SUMO nor torch."""
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import Optional
 
 import typer
 
-from hmp.cli_fail import fail
 from hmp.experiments.numerics import machine_line
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
-                  help="Motion-primitive hierarchical RL at a SUMO intersection (He et al., ITSC 2022).")
+from .errors import fail, user_errors
+
 bench_app = typer.Typer(no_args_is_help=True, help="Benchmarks: print a figure and the machine it ran on.")
-app.add_typer(bench_app, name="bench")
-
-
-def _user_errors():
-    from hmp.env import ScenarioError
-    from hmp.sumo import NetworkError, SumoError
-
-    return (ScenarioError, NetworkError, SumoError, FileNotFoundError, ValueError)
-
-
-@app.command()
-def demo(episodes: int = typer.Option(3, min=1, help="Episodes to run."),
-         seed: int = typer.Option(0, help="Seed of the first episode."),
-         scenario: Optional[str] = typer.Option(None, help="Scenario YAML (default: the paper's intersection).")):
-    """Drive a traffic-blind host that holds 5 m/s through the test stage and print each outcome."""
-    try:
-        from hmp.env import IntersectionEnv
-
-        env = IntersectionEnv(scenario=scenario, presence=0.5)
-    except _user_errors() as exc:
-        fail(str(exc))
-    for ep in range(episodes):
-        obs, info = env.reset(seed=seed + ep)
-        ret = 0.0
-        while True:
-            v = float(obs[3])
-            obs, r, term, trunc, info = env.step([min(1.0, max(-1.0, (5.0 - v) / 0.5))])
-            ret += r
-            if term or trunc:
-                break
-        present = [n for n in env.subtask_names if info[f"subtask_{n}_present"]]
-        moved = [n for n in env.subtask_names if info[f"subtask_{n}_moved"]]
-        outcome = "goal" if info["goal"] else (f"collision ({info['collision_kind']} {info['collided_with']})".strip()
-                                               if info["collision"] else "time-out")
-        typer.echo(f"episode {ep} seed {seed + ep}: {outcome:<32} return {ret:8.1f}  steps {info['step']:4d}  "
-                   f"present {present or '-'} moving {moved or '-'}")
-    env.close()
-
-
-from hmp.experiments import commands as _exp  # noqa: E402
-
-app.command()(_exp.train)
-app.command()(_exp.test)
-app.command("eval")(_exp.evaluate)
-app.command()(_exp.reproduce)
-app.command()(_exp.table)
-app.command()(_exp.figures)
-app.add_typer(_exp.mps_app, name="mps")
-
-from hmp.experiments import artefact_commands as _art  # noqa: E402
-
-app.add_typer(_art.policy_app, name="policy")
-app.command()(_art.robustness)
-
-from hmp.replay.cli import replay_command as _replay  # noqa: E402
-
-app.command("replay")(_replay)
 
 
 @bench_app.command("env")
@@ -92,7 +36,7 @@ def bench_env(steps: int = typer.Option(50_000, min=100, help="Env steps to time
     densities = [None] + ([background] if background not in (None, "none") else [])
     try:
         runs = [env_throughput(steps, seed, background=bg, backend=b) for bg in densities for b in backends]
-    except _user_errors() as exc:
+    except user_errors() as exc:
         fail(str(exc))
     for r in runs:
         bg = ("no background traffic" if r["background"] == "none" else
@@ -171,7 +115,7 @@ def bench_calibrate(episodes: int = typer.Option(400, min=10, help="Episodes per
 
     try:
         rows = scenario_calibration(episodes, scenario=scenario)
-    except _user_errors() as exc:
+    except user_errors() as exc:
         fail(str(exc))
     names = [k[:-len("_conflict")] for k in rows[0] if k.endswith("_conflict")]
     typer.echo(f"test-stage setting (each subtask present w.p. 0.5, moving w.p. 0.5), {episodes} episodes per driver; "
@@ -202,7 +146,7 @@ def bench_membership(run: Path = typer.Argument(..., help="A finished MP run wit
 
     try:
         r = mp_membership(run, episodes, rounds)
-    except _user_errors() as exc:
+    except user_errors() as exc:
         fail(str(exc))
     fmt = lambda xs: ", ".join(f"{x:.0f}" for x in xs)  # noqa: E731
     typer.echo(f"{r['mps']} MPs, {r['support_vectors']} support vectors, {r['states']} states: one decision per MP "
@@ -225,7 +169,7 @@ def bench_soak(resets: int = typer.Option(10_000, min=10, help="Resets to time a
 
     try:
         r = reset_soak(resets, warmup, background=background)
-    except _user_errors() as exc:
+    except user_errors() as exc:
         fail(str(exc))
     typer.echo(f"{resets} resets after {warmup} warm-up: RSS {r['rss_before_mb']:.1f} -> {r['rss_after_mb']:.1f} MB, "
                f"growth {r['growth_mb']:.1f} MB ({r['seconds']:.0f} s, {1e3 * r['seconds'] / resets:.1f} ms per reset "
@@ -234,11 +178,3 @@ def bench_soak(resets: int = typer.Option(10_000, min=10, help="Resets to time a
         typer.echo(f"the same seed's episode before and after them, every vehicle's pose for 100 steps: "
                    f"{'identical' if r['same_traffic'] else 'DIFFERENT'}")
     typer.echo(f"machine: {machine_line()}")
-
-
-def main() -> None:  # pragma: no cover - console entry point
-    app()
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(app())

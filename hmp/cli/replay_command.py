@@ -1,4 +1,5 @@
-"""The ``hmp replay`` command (registered in :mod:`hmp.cli`). Heavy imports happen inside the command."""
+"""The ``hmp replay`` command (registered in :mod:`hmp.cli`). It imports neither torch nor libsumo: the
+episode file holds everything, :mod:`hmp.replay` plays it through TraCI (imported when it plays)."""
 
 from __future__ import annotations
 
@@ -6,6 +7,12 @@ from pathlib import Path
 from typing import Optional
 
 import typer
+
+from hmp.replay.episode import EpisodeFileError, EpisodeRecord
+from hmp.replay.fcd import write_fcd
+from hmp.replay.player import ReplayError, replay
+
+from .errors import fail
 
 
 def replay_command(
@@ -28,11 +35,6 @@ def replay_command(
 
     Every vehicle is placed each frame exactly where it was recorded. The host is red, or coloured by the motion primitive in use for hierarchical methods (legend printed here); a label beside the host shows the MP, time and speed. With --screenshot DIR the frames are rendered headless (xvfb-run) as PNGs.
     """
-    from hmp.cli_fail import fail
-
-    from .episode import EpisodeFileError, EpisodeRecord
-    from .player import ReplayError, replay
-
     try:
         w, h = (int(v) for v in window.lower().split("x"))
         if w < 100 or h < 100:
@@ -47,8 +49,6 @@ def replay_command(
     typer.echo(f"{file}: {rec.method or 'unnamed method'}, seed {rec.seed}, {rec.n_steps} steps, {outcome}, "
                f"vehicles {', '.join(rec.vehicle_ids)}")
     if fcd is not None:
-        from .fcd import write_fcd
-
         try:
             write_fcd(rec, fcd)
         except OSError as exc:

@@ -1,9 +1,11 @@
 """The ``hmp policy`` and ``hmp robustness`` commands, and ``hmp eval --run RUN --background DENSITY``:
 trained agents as artefacts (hmp.experiments.policy_artefact) and their evaluation under SUMO's own traffic
-(hmp.experiments.robustness_eval, hmp.analysis.robustness_table). Registered in :mod:`hmp.cli`."""
+(hmp.experiments.robustness_eval, hmp.analysis.robustness_table, imported when the table is written).
+Registered in :mod:`hmp.cli`."""
 
 from __future__ import annotations
 
+import json
 import os
 import time
 from pathlib import Path
@@ -11,8 +13,13 @@ from typing import Optional
 
 import typer
 
-from hmp.cli_fail import fail
-from hmp.paths import repo_relative
+from hmp.experiments.numerics import machine_line
+from hmp.experiments.policy_artefact import POLICY_DIR, PolicyError, export_run, verify
+from hmp.experiments.robustness_eval import evaluate_all, evaluate_run
+from hmp.experiments.rundir import RunDirError
+from hmp.paths import repo_relative, resolve_stored
+
+from .errors import fail
 
 policy_app = typer.Typer(no_args_is_help=True, help="Trained agents as artefacts: export and inspect a run's policy.")
 
@@ -22,9 +29,6 @@ def _errors():
     from hmp.baselines import CheckpointError
     from hmp.env import ScenarioError
     from hmp.sumo import NetworkError, SumoError
-
-    from .policy_artefact import PolicyError
-    from .rundir import RunDirError
 
     return (PolicyError, RunDirError, CheckpointError, ScenarioError, NetworkError, SumoError, NoRunsError,
             FileNotFoundError, ValueError, KeyError)
@@ -52,7 +56,6 @@ def policy_export(paths: list[Path] = typer.Argument(..., help="Run directories,
                   all_runs: bool = typer.Option(False, "--unfinished", help="Also export runs that have not finished.")):
     """Write RUN/policy/ from each run's latest checkpoint: what acting needs, no replay memories, no
     optimiser state (finished runs write it themselves since this version)."""
-    from .policy_artefact import export_run
 
     try:
         runs = _runs(paths)
@@ -75,7 +78,6 @@ def policy_export(paths: list[Path] = typer.Argument(..., help="Run directories,
 @policy_app.command("show")
 def policy_show(path: Path = typer.Argument(..., help="A policy directory, or a run directory holding policy/.")):
     """The manifest of a policy: method, where it came from, its files and sizes (checked against it)."""
-    from .policy_artefact import POLICY_DIR, verify
 
     d = path / POLICY_DIR if (path / POLICY_DIR / "policy.json").is_file() else path
     try:
@@ -93,8 +95,6 @@ def policy_show(path: Path = typer.Argument(..., help="A policy directory, or a 
 def robustness_one(run: Path, density: str, episodes: int | None, record: int, force: bool) -> None:
     """`hmp eval --run RUN --background DENSITY`: one run, one density, a summary line."""
     import pandas as pd
-
-    from .robustness_eval import evaluate_run
 
     def show(k: int, n: int) -> None:
         if k % max(1, n // 10) == 0 or k == n:
@@ -128,10 +128,7 @@ def write_robustness(runs: list[Path], out: Path, provenance: str) -> bool:
 
 def _check_densities(runs: list[Path], densities: list[str]) -> None:
     """Every density exists in every scenario the runs used (before any process starts)."""
-    import json
-
     from hmp.env import load_scenario
-    from hmp.paths import resolve_stored
 
     if not densities:
         fail("--background: name at least one density, e.g. none,light,dense")
@@ -150,9 +147,6 @@ def robustness(runs_root: Path = typer.Argument(..., help="Folder holding finish
                out: Optional[Path] = typer.Option(None, help="Where robustness.md/csv go (default: RUNS_ROOT/..).")):
     """Every finished run's policy under each density (RUN/robustness/; done ones are kept), then
     robustness.md and robustness.csv."""
-    from hmp.experiments.numerics import machine_line
-
-    from .robustness_eval import evaluate_all
 
     densities = [d.strip() for d in background.split(",") if d.strip()]
     try:
