@@ -18,8 +18,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from hmp.env.layout import build_layout
+from hmp.env.scenario import load_scenario
+from hmp.paths import resolve_stored
 from hmp.replay.episode import EpisodeRecord
 from hmp.replay.run_episodes import eval_episode_files
+from hmp.sumo import RoadNetwork
 
 __all__ = ["driver_shares", "drivers_markdown", "figure_route_drivers", "library_summary", "library_markdown",
            "mp_libraries", "zone_bounds", "zone_usage", "zone_usage_markdown"]
@@ -100,11 +104,6 @@ AFTER_ZONES = "after_zones"  # from the last zone's end to the goal
 def zone_bounds(scenario_file: str) -> list[tuple[str, float]]:
     """``[(zone, end progress m), ...]`` along the host's route, in route order: each subtask's zone runs
     from the previous zone's end (or the start) to its own end."""
-    from hmp.env.layout import build_layout
-    from hmp.env.scenario import load_scenario
-    from hmp.paths import resolve_stored
-    from hmp.sumo import RoadNetwork
-
     sc = load_scenario(resolve_stored(scenario_file))
     layout = build_layout(sc, RoadNetwork(sc.net_file))
     return sorted(((st.spec.name, st.zone_end_m - layout.start_m) for st in layout.subtasks), key=lambda z: z[1])

@@ -11,6 +11,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from hmp.replay.episode import EpisodeRecord  # noqa: E402
+
 from .table import METHOD_LABELS, seeds_label  # noqa: E402
 
 COLORS = {"mps": "tab:red", "ddpg": "tab:blue", "qlearning": "tab:green", "td3": "tab:purple"}
@@ -69,8 +71,6 @@ def figure5(metrics: pd.DataFrame, path: Path) -> Path:
 
 def figure6(episode_files: list[Path], path: Path) -> Path:
     """Speed, heading and spatio-temporal trajectory of the host, one recorded evaluation episode per method."""
-    from hmp.replay import EpisodeRecord
-
     fig = plt.figure(figsize=(13, 3.8))
     ax_v, ax_h = fig.add_subplot(1, 3, 1), fig.add_subplot(1, 3, 2)
     ax_t = fig.add_subplot(1, 3, 3, projection="3d")

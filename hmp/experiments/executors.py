@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Callable, Iterable
 
 from .profile import Profile
+from .runner import run_one
 
 
 @dataclass(frozen=True)
@@ -44,8 +45,6 @@ def plan(profile: Profile, root: Path, methods: Iterable[str] | None = None, see
 
 
 def _execute(spec: RunSpec, profile: Profile, resume: bool, force: bool, scenario: str | None, progress_queue=None) -> RunResult:
-    from .runner import run_one
-
     done = Path(spec.run_dir) / "DONE"
     if resume and done.exists():
         return RunResult(spec, True, skipped=True)

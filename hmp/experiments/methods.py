@@ -1,8 +1,14 @@
 """The methods behind one agent interface (``hmp.agent_interface``): name -> factory. The paper's three
 learners (mps, ddpg, qlearning), a reference learner of today (td3: ``hmp.baselines.flat_td3``) and the
-reference drivers (blind, privileged; ``hmp.reference``)."""
+reference drivers (blind, privileged; ``hmp.reference``).
+
+Each agent package is imported when a method is asked for: this module is on ``hmp``'s start-up path
+(profiles check method names against it), and the agent packages load torch (``hmp.baselines``,
+``hmp.hrl``) or libsumo (``hmp.reference`` reads the env's ground truth)."""
 
 from __future__ import annotations
+
+from hmp.config import config_replace
 
 PAPER_LEARNERS = ("mps", "ddpg", "qlearning")  # the paper's three methods
 REFERENCE_LEARNERS = ("td3",)  # learners that are not the paper's, for Table II to set beside them
@@ -44,8 +50,6 @@ def agent_config(method: str, overrides: dict | None = None):
     """``method``'s defaults with a profile's ``agents: {method: {...}}`` overrides put in
     (:func:`hmp.config.config_replace`: nested keys change only what they name). Raises
     ``ValueError`` for an unknown method or key, or a value the config rejects."""
-    from hmp.config import config_replace
-
     try:
         return config_replace(default_config(method), overrides, method)
     except TypeError as exc:  # e.g. a mapping where a number belongs

@@ -14,6 +14,10 @@ The runner writes it at the end of a run (before ``DONE``); :func:`export_run` m
 latest checkpoint (``hmp policy export``), for runs that finished before policies existed.
 :func:`load_policy` checks every file against the manifest and returns an :class:`ActingPolicy`: it acts
 greedily exactly as the trained agent did (tested), and refuses to explore or learn.
+
+The agent packages (``hmp.baselines``, ``hmp.hrl``: torch; ``hmp.reference``: libsumo) are imported
+when a policy of theirs is written or loaded, so that ``hmp policy verify`` and ``hmp --help`` load
+neither.
 """
 
 from __future__ import annotations
@@ -28,6 +32,10 @@ from typing import Any
 
 from hmp.agent_interface import Agent
 from hmp.files import UnsafeOrCorruptFile, one_line
+from hmp.paths import repo_relative
+
+from .methods import make_agent_class
+from .rundir import Checkpoints, code_version, load_checkpoint
 
 FORMAT = "hmp-policy/1"
 POLICY_DIR = "policy"
@@ -180,8 +188,6 @@ def load_policy(directory: str | Path, env=None) -> ActingPolicy:
         elif kind == "qlearning":
             agent = TabularQ.load_policy(directory, manifest["agent"])
         elif kind == "reference":
-            from .methods import make_agent_class
-
             agent = make_agent_class(manifest["method"]).load(directory)
             if env is not None and hasattr(agent, "bind"):
                 agent = agent.bind(env)
@@ -196,10 +202,6 @@ def load_policy(directory: str | Path, env=None) -> ActingPolicy:
 
 def run_source(run_dir: Path, checkpoint: Path | None, next_epoch: int, finished: bool) -> dict:
     """The manifest's provenance fields for a policy of ``run_dir``."""
-    from hmp.paths import repo_relative
-
-    from .rundir import code_version
-
     cfg = json.loads((run_dir / "config.json").read_text())
     return {"seed": cfg["seed"], "env": cfg.get("env"), "scenario": cfg.get("scenario"),
             "run": repo_relative(run_dir), "run_code_version": cfg.get("code_version"),
@@ -209,9 +211,6 @@ def run_source(run_dir: Path, checkpoint: Path | None, next_epoch: int, finished
 
 def export_run(run_dir: str | Path) -> dict:
     """``<run>/policy/`` from the run's latest checkpoint (``<run>/checkpoints/LATEST``); returns the manifest."""
-    from .rundir import Checkpoints
-    from .rundir import load_checkpoint
-
     run_dir = Path(run_dir)
     cfg_file = run_dir / "config.json"
     if not cfg_file.is_file():
@@ -220,8 +219,6 @@ def export_run(run_dir: str | Path) -> dict:
     latest = Checkpoints(run_dir).latest()
     if latest is None:
         raise PolicyError(f"{run_dir}: no checkpoint to export (checkpoints/LATEST is missing)")
-    from .methods import make_agent_class
-
     agent, next_epoch = load_checkpoint(make_agent_class(method), latest)
     return save_policy(agent, method, run_dir / POLICY_DIR,
                        run_source(run_dir, latest, next_epoch, (run_dir / "DONE").is_file()))

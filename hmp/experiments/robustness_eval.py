@@ -29,7 +29,11 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Callable
 
-from .rundir import RunDirError, atomic_write_text
+from .numerics import machine_line
+from .policy_artefact import POLICY_DIR, export_run, load_policy, verify
+from .profile import Profile
+from .rundir import RunDirError, atomic_write_text, code_version, eval_env
+from .runner import _recorder, _run_epoch, epoch_seed, metric_columns
 
 ROBUSTNESS_DIR = "robustness"
 EXTRA_COLUMNS = ("collided_with", "background_collision")
@@ -40,8 +44,6 @@ def result_path(run_dir: Path, density: str) -> Path:
 
 
 def robustness_columns(subtasks) -> list[str]:
-    from .runner import metric_columns
-
     cols = metric_columns(subtasks)
     i = cols.index("goal")
     return ["background", *cols[:i], *EXTRA_COLUMNS, *cols[i:]]
@@ -60,13 +62,6 @@ def evaluate_run(run_dir: str | Path, density: str, episodes: int | None = None,
     import torch
 
     torch.set_num_threads(1)
-    from hmp.experiments.numerics import machine_line
-
-    from .policy_artefact import POLICY_DIR, export_run, load_policy, verify
-    from .profile import Profile
-    from .rundir import code_version, eval_env
-    from .runner import _recorder, _run_epoch, epoch_seed
-
     run_dir = Path(run_dir)
     if not (run_dir / "config.json").is_file():
         raise RunDirError(f"{run_dir}: not a run directory (no config.json)")

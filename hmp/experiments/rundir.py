@@ -30,7 +30,11 @@ import subprocess
 import tempfile
 from pathlib import Path
 
+from hmp import __version__
 from hmp.files import UnsafeOrCorruptFile, one_line
+from hmp.paths import resolve_stored
+
+from .profile import Profile
 
 
 class RunDirError(RuntimeError):
@@ -40,10 +44,7 @@ class RunDirError(RuntimeError):
 def eval_env(cfg: dict, background: str | None = None):
     """The env of a run's evaluation stage, from its ``config.json`` (``cfg``): its scenario, the last
     stage's presence and the profile's episode cap; ``background``: SUMO's own traffic, if any."""
-    from hmp.env import EnvConfig, IntersectionEnv
-    from hmp.paths import resolve_stored
-
-    from .profile import Profile
+    from hmp.env import EnvConfig, IntersectionEnv  # libsumo: not on `hmp`'s start-up path
 
     prof = Profile.from_dict(cfg["profile"])
     return IntersectionEnv(scenario=resolve_stored(cfg["scenario"]), presence=prof.stages[-1].presence,
@@ -58,8 +59,6 @@ def code_version() -> str:
                                text=True, check=True).stdout.strip()
         return rev + ("-dirty" if dirty else "")
     except (OSError, subprocess.CalledProcessError):
-        from hmp import __version__
-
         return f"hmp-{__version__} (no git)"
 
 
@@ -158,7 +157,7 @@ CORRUPT_ADVICE = ("the run cannot continue from it: start it again with --force 
 def load_checkpoint(cls, latest: Path):
     """``(agent, next_epoch)`` from a checkpoint directory. A damaged one raises ``CheckpointError``
     naming the file (or the agent's directory) and saying what to do (:data:`CORRUPT_ADVICE`)."""
-    from hmp.baselines import CheckpointError
+    from hmp.baselines import CheckpointError  # torch: not on `hmp`'s start-up path
 
     try:
         next_epoch = int(json.loads((latest / "runner.json").read_text())["next_epoch"])

@@ -9,6 +9,7 @@ where a run was interrupted and resumed.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shutil
 import time
@@ -19,13 +20,15 @@ from typing import Callable
 
 import numpy as np
 
-from hmp.config import json_default
+from hmp.config import config_to_dict, json_default
 from hmp.paths import repo_relative
+from hmp.replay.recorder import EpisodeRecorder
 from hmp.replay.run_episodes import eval_episode_path
 
 from .greedy_evals import GREEDY_TIMING_COLUMNS, greedy_eval_columns, greedy_eval_due, run_greedy_evals
 from .methods import make_agent
 from .numerics import differences, numeric_environment
+from .policy_artefact import POLICY_DIR, run_source, save_policy
 from .probes import probe_columns, run_probes
 from .profile import Profile
 from .rundir import (Checkpoints, MetricsWriter, RunDirError, atomic_write_text, code_version, load_checkpoint,
@@ -90,13 +93,12 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
     same epochs and seeds as the learners' evaluation; resuming it needs no checkpoint.
 
     The env is the profile's (``profile.env``, a Gymnasium id) unless ``scenario`` names a file."""
-    import torch
+    import torch  # torch and libsumo when a run starts: this module is on `hmp`'s start-up path
 
     torch.set_num_threads(1)  # DESIGN §8: small networks are many times slower on two threads
-    from hmp.env import EnvConfig, IntersectionEnv
+    from hmp.env import EnvConfig, IntersectionEnv, scenario_of
 
     run_dir = Path(run_dir)
-    from hmp.env import scenario_of
 
     # the env first: a bad scenario or network fails here, before --force clears the run directory
     env = IntersectionEnv(scenario=scenario or scenario_of(profile.env), presence=0.0,
@@ -221,8 +223,6 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
 
 def _write_final_policy(agent, method: str, run_dir: Path, ckpts: Checkpoints) -> None:
     """``<run>/policy/`` (hmp.experiments.policy_artefact): the finished run's agent, acting only."""
-    from .policy_artefact import POLICY_DIR, run_source, save_policy
-
     latest = ckpts.latest()
     next_epoch = None if latest is None else int(json.loads((latest / "runner.json").read_text())["next_epoch"])
     save_policy(agent, method, run_dir / POLICY_DIR, run_source(run_dir, latest, next_epoch, True))
@@ -239,19 +239,11 @@ def _warn_if_numerics_changed(run_dir: Path) -> None:
 
 def _agent_config(agent) -> dict | None:
     """The agent's settings as plain data (every hmp agent keeps a frozen dataclass in ``config``)."""
-    import dataclasses
-
-    from hmp.config import config_to_dict
-
     cfg = getattr(agent, "config", None)
     return config_to_dict(cfg) if dataclasses.is_dataclass(cfg) else None
 
 
 def _recorder():
-    try:
-        from hmp.replay import EpisodeRecorder
-    except ImportError:  # replay not installed in this tree
-        return None
     return EpisodeRecorder()
 
 

@@ -30,6 +30,7 @@ import numpy as np
 from hmp.paths import repo_relative
 
 from .episode import POSE_FIELDS, EpisodeRecord, _json_roundtrip, file_sha256
+from .fcd import write_fcd
 
 _SHA_CACHE: dict[tuple[str, int, int], str] = {}
 
@@ -221,8 +222,6 @@ class RecordEpisode(gym.Wrapper):
         name = f"{self.method or 'episode'}-{self.episode_index:05d}" + ("" if self._seed is None else f"-seed{self._seed}")
         path = rec.save(self.directory / f"{name}.npz")
         if self.fcd:
-            from .fcd import write_fcd
-
             write_fcd(rec, path.with_suffix(".fcd.xml"))
         self.saved.append(path)
         self.episode_index += 1
