@@ -31,7 +31,7 @@ import pandas as pd
 from hmp.experiments.profile import load_profile
 from hmp.experiments.runner import run_one
 from hmp.hrl import HierarchicalAgent, HierarchicalConfig
-from hmp.hrl.config import LearnSchedule
+from hmp.hrl.agent_config import LearnSchedule
 
 HERE = Path(__file__).resolve().parent
 

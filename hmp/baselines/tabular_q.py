@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hmp.hrl.interface import Agent
+from hmp.agent_interface import Agent
 from hmp.config import config_from_dict, config_to_dict
 from hmp.rl import EpsilonConfig
 
@@ -123,7 +123,7 @@ class TabularQ(Agent):
             raise CheckpointError(f"{path}: corrupt checkpoint ({type(exc).__name__}: {exc})") from None
         return agent
 
-    # --- the policy artefact (hmp.experiments.policy): acting only ---------------------------------------
+    # --- the policy artefact (hmp.experiments.policy_artefact): acting only ------------------------------
     POLICY_FILES = ("q_table.npz",)
 
     def save_policy(self, directory: str | Path) -> dict:

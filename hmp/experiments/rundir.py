@@ -11,10 +11,10 @@
                                (hmp.experiments.greedy_evals), greedy_eval_timing.csv
     <run>/episodes/*.npz       recorded episodes (hmp.replay format) for replay and Fig. 6: evaluation epochs
                                as <method>_seed<S>_epoch<E>.npz, probes as <method>_probe_<stage>_<task>_<k>.npz
-    <run>/policy/              the finished run's trained agent, acting only (hmp.experiments.policy), written
+    <run>/policy/              the finished run's trained agent, acting only (hmp.experiments.policy_artefact), written
                                before DONE; `hmp policy export` makes it from checkpoints/LATEST
     <run>/DONE                 written when the last epoch is done
-    <run>/robustness/          the policy's evaluation under background traffic (hmp.experiments.robustness)
+    <run>/robustness/          the policy's evaluation under background traffic (hmp.experiments.robustness_eval)
 
 A checkpoint directory is complete before LATEST names it, so a run killed at any moment resumes from
 the last complete one; metrics rows after that checkpoint are dropped and re-run (no gaps, no duplicates).
@@ -30,25 +30,21 @@ import subprocess
 import tempfile
 from pathlib import Path
 
+from hmp import __version__
 from hmp.files import UnsafeOrCorruptFile, one_line
+from hmp.paths import resolve_stored
+
+from .profile import Profile
 
 
 class RunDirError(RuntimeError):
     pass
 
 
-def eval_episode_files(run_dir: Path) -> list[Path]:
-    """The run's recorded evaluation episodes (not its probe episodes), in epoch order."""
-    return sorted(Path(run_dir, "episodes").glob("*_seed*_epoch*.npz"))
-
-
 def eval_env(cfg: dict, background: str | None = None):
     """The env of a run's evaluation stage, from its ``config.json`` (``cfg``): its scenario, the last
     stage's presence and the profile's episode cap; ``background``: SUMO's own traffic, if any."""
-    from hmp.env import EnvConfig, IntersectionEnv
-    from hmp.paths import resolve_stored
-
-    from .profile import Profile
+    from hmp.env import EnvConfig, IntersectionEnv  # libsumo: not on `hmp`'s start-up path
 
     prof = Profile.from_dict(cfg["profile"])
     return IntersectionEnv(scenario=resolve_stored(cfg["scenario"]), presence=prof.stages[-1].presence,
@@ -63,8 +59,6 @@ def code_version() -> str:
                                text=True, check=True).stdout.strip()
         return rev + ("-dirty" if dirty else "")
     except (OSError, subprocess.CalledProcessError):
-        from hmp import __version__
-
         return f"hmp-{__version__} (no git)"
 
 
@@ -163,7 +157,7 @@ CORRUPT_ADVICE = ("the run cannot continue from it: start it again with --force 
 def load_checkpoint(cls, latest: Path):
     """``(agent, next_epoch)`` from a checkpoint directory. A damaged one raises ``CheckpointError``
     naming the file (or the agent's directory) and saying what to do (:data:`CORRUPT_ADVICE`)."""
-    from hmp.baselines import CheckpointError
+    from hmp.baselines import CheckpointError  # torch: not on `hmp`'s start-up path
 
     try:
         next_epoch = int(json.loads((latest / "runner.json").read_text())["next_epoch"])

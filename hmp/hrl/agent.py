@@ -9,7 +9,7 @@ The paper's loop, one env step at a time (:meth:`HierarchicalAgent.act`, then :m
 3. **Store, learn, advance** (:meth:`observe`, split as SB3 splits collection from training):
    * :meth:`_store`: the transition goes to the fallback's replay memory, to the running MP's, and to that
      of every MP whose initiation set contains ``s`` (an MP learns off-policy from what happens inside it);
-   * :meth:`_learn`: each learner takes its gradient steps when its :class:`~hmp.hrl.config.LearnSchedule`
+   * :meth:`_learn`: each learner takes its gradient steps when its :class:`~hmp.hrl.agent_config.LearnSchedule`
      is due. The fallback learns where it drives or no MP covers the state (``fallback_update_mode=
      "uncovered"``, the default: once the chain covers the route this saves a third of the per-step cost)
      or everywhere (``"always"``). At most ``max_mp_updates_per_step`` MPs learn (running MP first), each
@@ -45,9 +45,9 @@ from typing import Any
 
 import numpy as np
 
+from hmp.agent_interface import Agent
 from hmp.hrl.checkpoint import load_agent, save_agent
-from hmp.hrl.config import HierarchicalConfig
-from hmp.hrl.interface import Agent
+from hmp.hrl.agent_config import HierarchicalConfig
 from hmp.hrl.library import MPLibrary
 from hmp.hrl.manager import MPManager
 from hmp.hrl.strategies import FALLBACK, FALLBACK_UPDATE_RULES, MP_UPDATES  # FALLBACK: the fallback's "index"
@@ -60,7 +60,7 @@ LIBRARY_DESCRIPTION_FORMAT = "hmp.mplibrary-description/1"
 
 
 class HierarchicalAgent(Agent):
-    """MPs + MP manager + DDQN behind the :class:`~hmp.hrl.interface.Agent` interface. ``obs_low``/``obs_high``:
+    """MPs + MP manager + DDQN behind the :class:`~hmp.agent_interface.Agent` interface. ``obs_low``/``obs_high``:
     finite observation bounds that scale network inputs (both or neither); ``seed`` seeds every network,
     buffer and exploration draw."""
 

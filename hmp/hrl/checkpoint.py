@@ -10,7 +10,7 @@ Files in a directory::
     fallback.pt, ddqn.pt   the fallback's and the DDQN's networks and optimisers
     fallback_buffer.npz, upper_buffer.npz   the replay memories (checkpoints only)
 
-A config saved by an earlier hmp version loads through :func:`hmp.hrl.config.upgrade_saved_config`.
+A config saved by an earlier hmp version loads through :func:`hmp.hrl.agent_config.upgrade_saved_config`.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ import torch
 
 from hmp.config import config_from_dict, config_to_dict, json_default
 from hmp.files import load_arrays, load_json, load_tensors
-from hmp.hrl.config import HierarchicalConfig, upgrade_saved_config
+from hmp.hrl.agent_config import HierarchicalConfig, upgrade_saved_config
 from hmp.hrl.library import MPLibrary, load_option, save_option
 from hmp.options.option import Phase
 from hmp.rl import DDQN

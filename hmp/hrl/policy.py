@@ -28,7 +28,7 @@ import numpy as np
 from hmp.config import config_from_dict, config_to_dict
 from hmp.files import UnsafeOrCorruptFile, load_arrays, one_line
 from hmp.hrl.agent import HierarchicalAgent
-from hmp.hrl.config import HierarchicalConfig, upgrade_saved_config
+from hmp.hrl.agent_config import HierarchicalConfig, upgrade_saved_config
 from hmp.hrl.library import MPLibrary, check_entry
 from hmp.options.classifier import InitiationClassifier
 from hmp.options.option import CreationInfo, Option, OptionStats, Phase, TerminationKind

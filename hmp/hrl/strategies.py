@@ -1,5 +1,5 @@
 """The kept variants of the hierarchical agent as strategies, chosen once at construction from
-:class:`~hmp.hrl.config.HierarchicalConfig` (``fallback_update_mode``, ``mp_critic``) instead of tested
+:class:`~hmp.hrl.agent_config.HierarchicalConfig` (``fallback_update_mode``, ``mp_critic``) instead of tested
 by string on every step.
 
 * Where the fallback learns: ``"uncovered"`` (the default; steps it drives, or whose state no MP covers:

@@ -86,7 +86,7 @@ def test_agent_factory_replaces_the_default_agent_and_is_recorded(tmp_path, tiny
 
     from hmp.hrl import HierarchicalAgent, HierarchicalConfig
 
-    from hmp.hrl.config import LearnSchedule
+    from hmp.hrl.agent_config import LearnSchedule
 
     cfg = dataclasses.replace(HierarchicalConfig(), mp_schedule=LearnSchedule(every_steps=6))
     made = []

@@ -3,7 +3,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from hmp.hrl import FALLBACK, HierarchicalAgent, HierarchicalConfig, run_episode
+from hmp.agent_interface import run_episode
+from hmp.hrl import FALLBACK, HierarchicalAgent, HierarchicalConfig
 from hmp.hrl.quick import toy_config
 from hmp.options import PointMassRoadEnv
 
@@ -97,7 +98,7 @@ def test_mp_critic_fallback_trains_the_mp_actors_on_the_fallbacks_critic_only(pl
 def test_each_learner_learns_on_its_own_schedule(plain_agent_dir):
     """LearnSchedule: the fallback's, the MPs' and the DDQN's updates fall only on env steps that are
     multiples of their own ``every_steps``, ``gradient_steps`` of them on each such step."""
-    from hmp.hrl.config import LearnSchedule
+    from hmp.hrl.agent_config import LearnSchedule
 
     def update_steps(fallback, mps, ddqn):
         agent = HierarchicalAgent.load(plain_agent_dir)
@@ -141,7 +142,7 @@ def test_a_saved_config_of_an_earlier_version_loads_and_a_removed_variant_is_ref
     """upgrade_saved_config: old timing fields become the schedules; a removed variant's field at its
     "not used" value is dropped, at any other value refused with the commit that runs it."""
     from hmp.config import config_from_dict, config_to_dict
-    from hmp.hrl.config import LearnSchedule, VARIANTS_COMMIT, upgrade_saved_config
+    from hmp.hrl.agent_config import LearnSchedule, VARIANTS_COMMIT, upgrade_saved_config
 
     old = config_to_dict(HierarchicalConfig())
     for name in ("fallback_schedule", "mp_schedule", "ddqn_schedule"):

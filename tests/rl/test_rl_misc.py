@@ -8,7 +8,7 @@ import torch
 
 import hmp.rl as rl
 from hmp.rl import DDPG, DDQN, DDPGConfig, DDQNConfig
-from hmp.rl.bench import time_ddpg_update, time_ddqn_update
+from hmp.rl.update_timing import time_ddpg_update, time_ddqn_update
 
 
 def test_table_one_defaults():
@@ -90,7 +90,7 @@ def test_the_public_helpers_no_other_test_imports():
 
 
 def test_learning_step_benchmark_interleaves_rounds_and_reports_medians():
-    from hmp.bench import learning_step
+    from hmp.experiments.learner_benchmarks import learning_step
 
     r = learning_step(steps=60, warmup=200, rounds=3)
     assert r["rounds"] == 3 and r["block"] == 20

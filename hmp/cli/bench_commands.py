@@ -1,75 +1,20 @@
-"""The ``hmp`` command line (Typer). Every command has ``--help``; errors are one line and a non-zero exit."""
+"""The ``hmp bench`` commands: each prints its figure and the machine it ran on (quoted in the README and
+docs/benchmarks.md with the command). The benchmarks themselves are :mod:`hmp.experiments.env_benchmarks`
+(torch-free) and :mod:`hmp.experiments.learner_benchmarks`; each command imports its module when it runs,
+so that ``hmp --help`` loads neither SUMO nor torch."""
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import Optional
 
 import typer
 
-from hmp.cli_fail import fail
+from hmp.experiments.numerics import machine_line
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
-                  help="Motion-primitive hierarchical RL at a SUMO intersection (He et al., ITSC 2022).")
+from .errors import fail, user_errors
+
 bench_app = typer.Typer(no_args_is_help=True, help="Benchmarks: print a figure and the machine it ran on.")
-app.add_typer(bench_app, name="bench")
-
-
-def _user_errors():
-    from hmp.env import ScenarioError
-    from hmp.sumo import NetworkError, SumoError
-
-    return (ScenarioError, NetworkError, SumoError, FileNotFoundError, ValueError)
-
-
-@app.command()
-def demo(episodes: int = typer.Option(3, min=1, help="Episodes to run."),
-         seed: int = typer.Option(0, help="Seed of the first episode."),
-         scenario: Optional[str] = typer.Option(None, help="Scenario YAML (default: the paper's intersection).")):
-    """Drive a traffic-blind host that holds 5 m/s through the test stage and print each outcome."""
-    try:
-        from hmp.env import IntersectionEnv
-
-        env = IntersectionEnv(scenario=scenario, presence=0.5)
-    except _user_errors() as exc:
-        fail(str(exc))
-    for ep in range(episodes):
-        obs, info = env.reset(seed=seed + ep)
-        ret = 0.0
-        while True:
-            v = float(obs[3])
-            obs, r, term, trunc, info = env.step([min(1.0, max(-1.0, (5.0 - v) / 0.5))])
-            ret += r
-            if term or trunc:
-                break
-        present = [n for n in env.subtask_names if info[f"subtask_{n}_present"]]
-        moved = [n for n in env.subtask_names if info[f"subtask_{n}_moved"]]
-        outcome = "goal" if info["goal"] else (f"collision ({info['collision_kind']} {info['collided_with']})".strip()
-                                               if info["collision"] else "time-out")
-        typer.echo(f"episode {ep} seed {seed + ep}: {outcome:<32} return {ret:8.1f}  steps {info['step']:4d}  "
-                   f"present {present or '-'} moving {moved or '-'}")
-    env.close()
-
-
-from hmp.experiments import commands as _exp  # noqa: E402
-
-app.command()(_exp.train)
-app.command()(_exp.test)
-app.command("eval")(_exp.evaluate)
-app.command()(_exp.reproduce)
-app.command()(_exp.table)
-app.command()(_exp.figures)
-app.add_typer(_exp.mps_app, name="mps")
-
-from hmp.experiments import artefact_commands as _art  # noqa: E402
-
-app.add_typer(_art.policy_app, name="policy")
-app.command()(_art.robustness)
-
-from hmp.replay.cli import replay_command as _replay  # noqa: E402
-
-app.command("replay")(_replay)
 
 
 @bench_app.command("env")
@@ -82,7 +27,7 @@ def bench_env(steps: int = typer.Option(50_000, min=100, help="Env steps to time
     """Env steps/s with random actions and all three subtasks present (one core); with --background the
     same with SUMO's own traffic, printed beside the figure without it; with --backend traci each figure
     through TraCI too, beside libsumo's."""
-    from hmp.bench import env_throughput, machine_line
+    from hmp.experiments.env_benchmarks import env_throughput
     from hmp.sumo import BACKENDS
 
     if backend not in BACKENDS:
@@ -91,7 +36,7 @@ def bench_env(steps: int = typer.Option(50_000, min=100, help="Env steps to time
     densities = [None] + ([background] if background not in (None, "none") else [])
     try:
         runs = [env_throughput(steps, seed, background=bg, backend=b) for bg in densities for b in backends]
-    except _user_errors() as exc:
+    except user_errors() as exc:
         fail(str(exc))
     for r in runs:
         bg = ("no background traffic" if r["background"] == "none" else
@@ -108,7 +53,7 @@ def bench_learn(steps: int = typer.Option(2000, min=100, help="Timed learning st
                 seed: int = typer.Option(0)):
     """One env step + one DDPG update, beside the bare update, Stable-Baselines3's DDPG (same nets) and hmp's
     TD3 (its step and its bare update)."""
-    from hmp.bench import learning_step, machine_line
+    from hmp.experiments.learner_benchmarks import learning_step
 
     r = learning_step(steps, seed=seed, rounds=rounds)
     typer.echo(f"hmp env step + DDPG update : {r['hmp_steps_per_s']:7.1f} steps/s ({r['hmp_step_ms']:.2f} ms)")
@@ -140,7 +85,7 @@ def bench_stage0(epochs: int = typer.Option(80, min=1, help="Learning epochs on 
                  then: int = typer.Option(0, min=0, help="Then N more epochs unchanged and N with the lane-change "
                                                          "subtask on, counting the MPs the manager creates.")):
     """Stage 0 check: learn on the empty road, then drive greedily; goal rate, speed and MPs."""
-    from hmp.bench import machine_line, stage0_check
+    from hmp.experiments.learner_benchmarks import stage0_check
 
     def show(ep, info, m):
         if (ep + 1) % 10 == 0:
@@ -166,11 +111,11 @@ def bench_calibrate(episodes: int = typer.Option(400, min=10, help="Episodes per
                     scenario: Optional[str] = typer.Option(None, help="Scenario YAML (default: hmp/Intersection-v1).")):
     """Scenario calibration: blind cruise at 2-5 m/s and the privileged yielding rule on the test-stage
     setting, against the targets the benchmark must meet (README, "Scenario v1")."""
-    from hmp.bench import calibration_checks, machine_line, scenario_calibration
+    from hmp.experiments.env_benchmarks import calibration_checks, scenario_calibration
 
     try:
         rows = scenario_calibration(episodes, scenario=scenario)
-    except _user_errors() as exc:
+    except user_errors() as exc:
         fail(str(exc))
     names = [k[:-len("_conflict")] for k in rows[0] if k.endswith("_conflict")]
     typer.echo(f"test-stage setting (each subtask present w.p. 0.5, moving w.p. 0.5), {episodes} episodes per driver; "
@@ -197,11 +142,11 @@ def bench_membership(run: Path = typer.Argument(..., help="A finished MP run wit
                      episodes: int = typer.Option(6, min=1, help="Greedy episodes whose states are timed."),
                      rounds: int = typer.Option(3, min=1, help="Timings of each path, alternating.")):
     """The MP library's per-step membership test: one decision per MP against the one-pass stack."""
-    from hmp.bench import machine_line, mp_membership
+    from hmp.experiments.learner_benchmarks import mp_membership
 
     try:
         r = mp_membership(run, episodes, rounds)
-    except _user_errors() as exc:
+    except user_errors() as exc:
         fail(str(exc))
     fmt = lambda xs: ", ".join(f"{x:.0f}" for x in xs)  # noqa: E731
     typer.echo(f"{r['mps']} MPs, {r['support_vectors']} support vectors, {r['states']} states: one decision per MP "
@@ -220,11 +165,11 @@ def bench_soak(resets: int = typer.Option(10_000, min=10, help="Resets to time a
                                                                    "dense): also check that one episode's traffic "
                                                                    "is the same after all the resets.")):
     """Memory growth over many resets (3 random steps each, every subtask present and moving)."""
-    from hmp.bench import machine_line, reset_soak
+    from hmp.experiments.env_benchmarks import reset_soak
 
     try:
         r = reset_soak(resets, warmup, background=background)
-    except _user_errors() as exc:
+    except user_errors() as exc:
         fail(str(exc))
     typer.echo(f"{resets} resets after {warmup} warm-up: RSS {r['rss_before_mb']:.1f} -> {r['rss_after_mb']:.1f} MB, "
                f"growth {r['growth_mb']:.1f} MB ({r['seconds']:.0f} s, {1e3 * r['seconds'] / resets:.1f} ms per reset "
@@ -233,11 +178,3 @@ def bench_soak(resets: int = typer.Option(10_000, min=10, help="Resets to time a
         typer.echo(f"the same seed's episode before and after them, every vehicle's pose for 100 steps: "
                    f"{'identical' if r['same_traffic'] else 'DIFFERENT'}")
     typer.echo(f"machine: {machine_line()}")
-
-
-def main() -> None:  # pragma: no cover - console entry point
-    app()
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(app())
