@@ -25,15 +25,11 @@ The paper's loop, one env step at a time (:meth:`HierarchicalAgent.act`, then :m
    library and the DDQN, and applies the novelty test (:mod:`hmp.hrl.manager`). The intra-option reward is
    the env reward (eqs. 9-13); ``terminated`` is the env's (collision, goal).
 
-Exploration, epsilon-greedy in both layers (the paper names no schedule; these are hmp's):
-
-* decision layer, per decision: ``upper_epsilon`` 1.0 -> 0.05 over 2000 decisions; after each new MP
-  epsilon is at least ``upper_epsilon_after_new_mp`` (0.5 -> 0.05 over 500 decisions since then);
-* intra-option DDPG, per env step of that MP: ``mp_epsilon`` 0.2 -> 0.02 over 10,000 steps (an MP starts
-  as a copy of the trained fallback);
-* fallback, per env step it drives: ``fallback_epsilon`` 0.5 -> 0.05 over 20,000 steps. This is the
-  "random walk" of paper II.D: a uniform random throttle/brake walk barely moves the car.
-
+Exploration is epsilon-greedy in both layers: the DDQN's per decision (raised again after each new MP, so
+the new node gets tried), each MP's per env step it drives (an MP starts as a copy of the trained
+fallback), the fallback's per step it drives: the "random walk" of paper II.D (a uniform random
+throttle/brake walk barely moves the car). The paper names no schedule; hmp's are in
+:class:`~hmp.hrl.agent_config.HierarchicalConfig`.
 ``act(obs, explore=False)`` is greedy in both layers. Evaluation calls ``act`` only (no ``observe``):
 MPs still end at their termination set / timeout, nothing is stored or learnt.
 """
@@ -355,19 +351,13 @@ class HierarchicalAgent(Agent):
                 "ddqn_actions": 0 if self.ddqn is None else self.ddqn.n_actions, "upper_epsilon": self.upper_epsilon()}
 
     def describe_library(self) -> dict:
-        """The library as plain data, without weights (a run keeps it as ``mp_library.json``, which
-        ``hmp mps list/show`` read where no checkpoint is): one row per MP and the manager's events."""
+        """The library without weights, and the manager's events (a run's ``mp_library.json``)."""
         return {"format": LIBRARY_DESCRIPTION_FORMAT, "n_mps": self.manager.n_mps, "mps": self.library.describe(),
                 "events": self.manager.events}
 
     # ------------------------------------------------------------------ persistence (hmp.hrl.checkpoint)
-    def save(self, directory: str | Path, include_buffers: bool = False) -> None:
-        """Library, fallback, DDQN, counters (and, with ``include_buffers``, every replay memory)."""
-        save_agent(self, directory, include_buffers)
+    save = save_agent  # save(directory, include_buffers=False): library, fallback, DDQN, counters (+ memories)
+    load = classmethod(load_agent)
 
     def save_checkpoint(self, directory: str | Path) -> None:
         save_agent(self, directory, include_buffers=True)
-
-    @classmethod
-    def load(cls, directory: str | Path) -> HierarchicalAgent:
-        return load_agent(cls, directory)

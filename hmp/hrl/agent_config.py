@@ -51,6 +51,9 @@ class HierarchicalConfig:
 
     chain: ChainConfig = field(default_factory=ChainConfig)
     manager: ManagerConfig = field(default_factory=ManagerConfig)
+    # Exploration (hmp's schedules; the paper names none): the DDQN 1.0 -> 0.05 over 2000 decisions, and
+    # after each new MP at least 0.5 -> 0.05 over 500 decisions since it was added; each MP 0.2 -> 0.02 over
+    # 10,000 of its env steps; the fallback 0.5 -> 0.05 over 20,000 of the steps it drives
     upper_epsilon: EpsilonConfig = EpsilonConfig("linear", 1.0, 0.05, 2_000)  # per decision
     upper_epsilon_after_new_mp: EpsilonConfig = EpsilonConfig("linear", 0.5, 0.05, 500)  # per decision
     mp_epsilon: EpsilonConfig = EpsilonConfig("linear", 0.2, 0.02, 10_000)  # per env step of that MP
