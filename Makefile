@@ -61,5 +61,9 @@ clean-venv:
 # With the full profile, Table II and the comparisons (comparisons.md) carry the committed mps-shared-critic
 # runs as a labelled extra column: a variant chosen on test-stage pilots.
 VARIANTS ?= $(if $(filter full,$(PROFILE)),--variant mps-shared-critic=experiments/results/mps-shared-critic/runs,)
+# With the full profile it also rebuilds the tables of the committed greedy-evaluation reruns (issue 28:
+# DDPG and MPs at the defaults with greedy checkpoint evaluations in the test stage; their own README).
+GREEDY_RERUNS := experiments/results/greedy-reruns/runs
 reproduce-table2: $(STAMP)
 	$(HMP) reproduce --profile $(PROFILE) --seeds $(SEEDS) --jobs $(JOBS) $(if $(FORCE),--force,$(if $(RESUME),--resume,)) $(VARIANTS)
+	$(if $(filter full,$(PROFILE)),$(HMP) table $(GREEDY_RERUNS),)
