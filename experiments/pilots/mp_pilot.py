@@ -59,6 +59,14 @@ VARIANTS: dict[str, dict] = {
     # rest-grow-shared-critic-4 better than -shared-critic, and can the variant's run then cost what a DDPG
     # run does (issue 12, condition 6; its MP actor steps and DDQN updates took a third of the time)?
     "rsc4-upper-8": {**RSC4, "mp_schedule": {"every_steps": 8}, "ddqn_schedule": {"every_steps": 8}},
+    # Critic-guided reuse (issue 30, design 1; 2026-12-18, not yet run): the best so far, and when nothing runs
+    # the fallback's critic chooses among the fallback and the available MPs (generalised policy improvement),
+    # so an MP drives only where the critic values its action above the fallback's; the profile
+    # experiments/profiles/mps-critic-reuse.yaml runs it through the full schedule
+    "critic-reuse": {**RSC4, "decision": "critic"},
+    # ... and a running MP yields where another candidate beats it in the critic by more than 1.0 (design 3;
+    # the margin is a choice made before any run: about 1% of a successful episode's return of ~100-250)
+    "critic-reuse-yield": {**RSC4, "decision": "critic", "interrupt_margin": 1.0},
 }
 
 # Variants whose mechanism left hmp's core in issue 29 (experiments/results/pilots/README.md, "Variants that

@@ -4,7 +4,8 @@ The paper's loop, one env step at a time (:meth:`HierarchicalAgent.act`, then :m
 
 1. **Decide** (:meth:`_decide`), when nothing runs: the DDQN picks, epsilon-greedily, one of the MPs
    *available* in the state (``s in I`` and ``s not in beta``; the others are masked out of its argmax).
-   Where no MP is available the manager's *fallback* (the global DDPG) drives until one is.
+   Where no MP is available the manager's *fallback* (the global DDPG) drives until one is. (With
+   ``decision="critic"``, issue 30, the fallback is a candidate too, and the fallback's critic chooses.)
 2. **Execute**: the running MP's DDPG (or the fallback) chooses throttle/brake.
 3. **Store, learn, advance** (:meth:`observe`, split as SB3 splits collection from training):
    * :meth:`_store`: the transition goes to the fallback's replay memory, to the running MP's, and to that
@@ -19,7 +20,8 @@ The paper's loop, one env step at a time (:meth:`HierarchicalAgent.act`, then :m
      (eqs. 6-8; the target discounts by ``gamma**k``). The fallback's runs are not DDQN transitions;
    * :meth:`_advance`: the SMDP return accumulates; the MP **terminates** in its termination set, at its
      timeout, the goal or the episode's end, and is interrupted where the state is uncovered (a new
-     situation: the fallback takes over and the MP manager sees the novelty). A finished execution is
+     situation: the fallback takes over and the MP manager sees the novelty), and with ``interrupt_margin``
+     where another candidate's value beats its own by the margin. A finished execution is
      labelled for the MP's initiation classifier (success or failure).
 4. At the episode's end the MP manager labels the episode for the gathering MP, adds finished MPs to the
    library and the DDQN, and applies the novelty test (:mod:`hmp.hrl.manager`). The intra-option reward is
@@ -46,7 +48,7 @@ from hmp.hrl.checkpoint import load_agent, save_agent
 from hmp.hrl.agent_config import HierarchicalConfig
 from hmp.hrl.library import MPLibrary
 from hmp.hrl.manager import MPManager
-from hmp.hrl.strategies import FALLBACK, FALLBACK_UPDATE_RULES, MP_UPDATES  # FALLBACK: the fallback's "index"
+from hmp.hrl.strategies import DECISIONS, FALLBACK, FALLBACK_UPDATE_RULES, MP_UPDATES, yields  # FALLBACK: its "index"
 from hmp.options.chain import TrajectoryRecorder
 from hmp.rl import DDQN
 
@@ -99,6 +101,7 @@ class HierarchicalAgent(Agent):
         self._config = config
         self._fallback_learns = FALLBACK_UPDATE_RULES[config.fallback_update_mode]
         self._mp_update = MP_UPDATES[config.mp_critic]
+        self._choose = DECISIONS[config.decision]
 
     @property
     def library(self) -> MPLibrary:
@@ -163,18 +166,17 @@ class HierarchicalAgent(Agent):
         return np.asarray(action, dtype=np.float32).reshape(1)
 
     def _decide(self, obs: np.ndarray, explore: bool) -> None:
+        """The decision layer (the config's ``decision`` strategy) picks who drives from ``obs`` on."""
         _, avail, _ = self._evaluate(obs)
-        if avail.any() and self.ddqn is not None:
-            eps = self.upper_epsilon() if explore else 0.0
-            idx = self.ddqn.act(obs, avail, eps, self.rng)
+        idx = self._choose(self, obs, avail, explore)
+        if idx is None:  # nothing to choose: the fallback drives
+            idx = FALLBACK
+        else:
             if explore:
                 self.n_decisions += 1
             self._ep["decisions"] += 1
-            mp_id = self.library[idx].id
-            if mp_id not in self._ep["mps_used"]:
-                self._ep["mps_used"].append(mp_id)
-        else:
-            idx = FALLBACK
+            if idx != FALLBACK and self.library[idx].id not in self._ep["mps_used"]:
+                self._ep["mps_used"].append(self.library[idx].id)
         self._cur, self._s0, self._R, self._k = idx, obs.copy(), 0.0, 0
         self._exec_states = []
 
@@ -195,6 +197,9 @@ class HierarchicalAgent(Agent):
             return "timeout"
         if not covered:
             return "novel"
+        margin = self.config.interrupt_margin
+        if margin is not None and yields(self, next_obs, self._cur, avail, margin):
+            return "yield"
         return None
 
     def _advance_unobserved(self, obs: np.ndarray) -> None:
@@ -298,9 +303,9 @@ class HierarchicalAgent(Agent):
         elif reason == "timeout" or (reason == "episode_end" and terminated and not goal):
             success = False
             self._ep["timeouts"] += int(reason == "timeout")
-        else:  # truncated episode, or interrupted in a novel state: no label
+        else:  # truncated episode, or interrupted (a novel state, yielding to a better candidate): no label
             success = None
-            self._ep["interrupts"] += int(reason == "novel")
+            self._ep["interrupts"] += int(reason in ("novel", "yield"))
         if success is not None:
             self.manager.record_execution(option, np.asarray(self._exec_states), success, self.epoch, self.step)
 

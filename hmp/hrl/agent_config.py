@@ -70,10 +70,18 @@ class HierarchicalConfig:
     mp_schedule: LearnSchedule = LearnSchedule()  # each learning MP (running MP first)
     ddqn_schedule: LearnSchedule = LearnSchedule()
     max_mp_updates_per_step: int = 2  # MPs that learn on one step: the running MP, then others containing s
+    # Who drives when nothing runs (hmp.hrl.strategies): "ddqn" (the paper's decision layer) or "critic"
+    # (critic-guided reuse, issue 30: the fallback or an available MP, whichever the fallback's critic values
+    # highest); and the margin by which another candidate must beat a running MP for it to yield (None: never)
+    decision: str = "ddqn"
+    interrupt_margin: float | None = None
 
     def __post_init__(self) -> None:
         check_choice(self, "fallback_update_mode", ("always", "uncovered"))
         check_choice(self, "mp_critic", ("own", "fallback"))
+        check_choice(self, "decision", ("ddqn", "critic"))
+        if self.interrupt_margin is not None and not self.interrupt_margin >= 0:
+            raise ValueError("HierarchicalConfig.interrupt_margin must be >= 0 (or None: never)")
         if self.max_mp_updates_per_step < 0:
             raise ValueError("HierarchicalConfig.max_mp_updates_per_step must be >= 0")
 

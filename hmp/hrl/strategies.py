@@ -1,11 +1,20 @@
-"""The kept variants of the hierarchical agent as strategies, chosen once at construction from
-:class:`~hmp.hrl.agent_config.HierarchicalConfig` (``fallback_update_mode``, ``mp_critic``) instead of tested
-by string on every step.
+"""The hierarchical agent's variants as strategies, chosen once per config from
+:class:`~hmp.hrl.agent_config.HierarchicalConfig` instead of tested by string on every step.
 
-* Where the fallback learns: ``"uncovered"`` (the default; steps it drives, or whose state no MP covers:
-  where it will drive, and what a new MP will be copied from) or ``"always"`` (every step).
-* Which critic an MP's actor ascends: ``"own"`` (its DDPG's, learned from its memory) or ``"fallback"``
-  (the fallback's, learned from every step; the MP then takes actor steps only).
+* Where the fallback learns (``fallback_update_mode``): ``"uncovered"`` (the default; steps it drives, or
+  whose state no MP covers: where it will drive, and what a new MP will be copied from) or ``"always"``.
+* Which critic an MP's actor ascends (``mp_critic``): ``"own"`` (its DDPG's, learned from its memory) or
+  ``"fallback"`` (the fallback's, learned from every step; the MP then takes actor steps only).
+* Who drives when nothing runs (``decision``): ``"ddqn"`` (the paper, II.E: the DDQN picks among the
+  available MPs; the fallback drives only where none is available) or ``"critic"`` (critic-guided reuse,
+  issue 30: the candidates are the fallback and every available MP, and the one whose greedy action the
+  fallback's critic values highest drives: generalised policy improvement, Barreto et al., NeurIPS 2017;
+  an MP is used only where the critic values it above the fallback). Both explore epsilon-greedily over
+  their choices with the decision layer's schedule. A decision returns ``None`` where there is nothing to
+  choose (no MP available, or no DDQN yet): the fallback drives.
+* When a running MP yields (``interrupt_margin``): never (``None``, the paper) or where another candidate's
+  greedy action beats the running MP's by more than the margin in the fallback's critic (interruption
+  with a deliberation margin: Sutton, Precup & Singh 1999; Harb et al., AAAI 2018).
 """
 
 from __future__ import annotations
@@ -19,7 +28,7 @@ from hmp.rl import DDPG, Batch
 
 HierarchicalAgent = Any  # hmp.hrl.agent.HierarchicalAgent (not imported: the agent imports this module)
 
-__all__ = ["FALLBACK_UPDATE_RULES", "MP_UPDATES"]
+__all__ = ["FALLBACK_UPDATE_RULES", "MP_UPDATES", "DECISIONS", "candidate_values"]
 
 FALLBACK = -1  # the agent's "option index" of the fallback
 
@@ -44,3 +53,39 @@ FALLBACK_UPDATE_RULES: dict[str, Callable[[HierarchicalAgent, np.ndarray], bool]
     "always": _fallback_learns_always, "uncovered": _fallback_learns_where_uncovered}
 MP_UPDATES: dict[str, Callable[[Option, Batch, DDPG], None]] = {
     "own": _mp_update_own_critic, "fallback": _mp_update_fallback_critic}
+
+
+def candidate_values(agent: HierarchicalAgent, obs: np.ndarray, candidates: list[int]) -> np.ndarray:
+    """The fallback critic's value of each candidate's greedy action at ``obs`` (``FALLBACK`` or a library
+    index), ``(len(candidates),)``."""
+    policies = [agent.manager.fallback if c == FALLBACK else agent.library[c].policy for c in candidates]
+    actions = np.concatenate([p.act_batch(obs) for p in policies])
+    return agent.manager.fallback.q_values(obs, actions)
+
+
+def _ddqn_decision(agent: HierarchicalAgent, obs: np.ndarray, avail: np.ndarray, explore: bool) -> int | None:
+    if not avail.any() or agent.ddqn is None:
+        return None
+    return agent.ddqn.act(obs, avail, agent.upper_epsilon() if explore else 0.0, agent.rng)
+
+
+def _critic_decision(agent: HierarchicalAgent, obs: np.ndarray, avail: np.ndarray, explore: bool) -> int | None:
+    if not avail.any():
+        return None
+    candidates = [FALLBACK, *(int(j) for j in np.flatnonzero(avail))]
+    eps = agent.upper_epsilon() if explore else 0.0
+    if eps > 0.0 and agent.rng.random() < eps:
+        return candidates[int(agent.rng.integers(len(candidates)))]
+    return candidates[int(np.argmax(candidate_values(agent, obs, candidates)))]
+
+
+DECISIONS: dict[str, Callable[[HierarchicalAgent, np.ndarray, np.ndarray, bool], int | None]] = {
+    "ddqn": _ddqn_decision, "critic": _critic_decision}
+
+
+def yields(agent: HierarchicalAgent, obs: np.ndarray, running: int, avail: np.ndarray, margin: float) -> bool:
+    """Whether the running MP ``running`` yields at ``obs``: some other candidate (the fallback, or an MP
+    available there) beats its greedy action by more than ``margin`` in the fallback's critic."""
+    candidates = [running, FALLBACK, *(int(j) for j in np.flatnonzero(avail) if int(j) != running)]
+    values = candidate_values(agent, obs, candidates)
+    return bool(values[1:].max() > values[0] + margin)

@@ -200,6 +200,14 @@ class DDPG:
             return rng.uniform(-1.0, 1.0, size=self.act_dim).astype(np.float32)
         return self.act_batch(obs)[0]
 
+    @torch.inference_mode()
+    def q_values(self, obs: np.ndarray, actions: np.ndarray) -> np.ndarray:
+        """The online critic's ``Q(s, a)`` of one state ``(obs_dim,)`` and several actions ``(n, act_dim)``:
+        ``(n,)`` float32 (the MP agent's critic-guided decision compares its candidates' actions with it)."""
+        a = torch.from_numpy(np.ascontiguousarray(actions, dtype=np.float32).reshape(-1, self.act_dim))
+        x = torch.from_numpy(np.ascontiguousarray(obs, dtype=np.float32).reshape(1, self.obs_dim)).expand(len(a), -1)
+        return self.critic(self._scale(x), a).reshape(-1).numpy()
+
     # ------------------------------------------------------------------ learning
     @torch.no_grad()
     def target_action(self, next_obs: torch.Tensor) -> torch.Tensor:

@@ -1,0 +1,90 @@
+"""The decision strategies (hmp.hrl.strategies, issue 30) against known answers: the paper's DDQN
+decision, critic-guided reuse (the fallback or an available MP, whichever the fallback's critic values
+highest) and interruption with a margin."""
+
+import dataclasses
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from hmp.agent_interface import run_episode
+from hmp.hrl import FALLBACK, HierarchicalAgent, HierarchicalConfig
+from hmp.hrl import strategies
+from hmp.options import PointMassRoadEnv
+
+
+def _stub(values: dict[int, float], eps: float = 0.0, seed: int = 0):
+    """What the strategies read of an agent, with each candidate's critic value given."""
+    return SimpleNamespace(upper_epsilon=lambda: eps, rng=np.random.default_rng(seed), values=values)
+
+
+@pytest.fixture
+def known_values(monkeypatch):
+    monkeypatch.setattr(strategies, "candidate_values",
+                        lambda agent, obs, candidates: np.array([agent.values[c] for c in candidates]))
+
+
+def test_critic_decision_picks_the_candidate_the_critic_values_highest(known_values):
+    obs = np.zeros(8, np.float32)
+    avail = np.array([True, False, True])
+    pick = strategies.DECISIONS["critic"]
+    assert pick(_stub({FALLBACK: 1.0, 0: 3.0, 2: 2.0}), obs, avail, True) == 0  # eps 0: greedy
+    assert pick(_stub({FALLBACK: 9.0, 0: 3.0, 2: 2.0}), obs, avail, False) == FALLBACK  # the fallback beats both MPs
+    assert pick(_stub({FALLBACK: 1.0, 0: 3.0, 2: 5.0}), obs, avail, False) == 2
+    assert pick(_stub({FALLBACK: 1.0}), obs, np.zeros(3, bool), True) is None  # no MP available: nothing to decide
+    # exploring (eps 1): a uniform draw over the fallback and the available MPs, never an unavailable one
+    draws = [pick(_stub({FALLBACK: 1.0, 0: 3.0, 2: 2.0}, eps=1.0, seed=s), obs, avail, True) for s in range(300)]
+    assert set(draws) == {FALLBACK, 0, 2}
+    assert all(60 <= draws.count(c) <= 140 for c in (FALLBACK, 0, 2))
+
+
+def test_a_running_mp_yields_only_to_a_candidate_better_by_the_margin(known_values):
+    obs = np.zeros(8, np.float32)
+    avail = np.array([True, True])
+    agent = _stub({0: 5.0, FALLBACK: 5.4, 1: 4.0})
+    assert not strategies.yields(agent, obs, 0, avail, margin=0.5)  # 5.4 is within 0.5 of 5.0
+    assert strategies.yields(agent, obs, 0, avail, margin=0.3)
+    assert not strategies.yields(_stub({0: 5.0, FALLBACK: 1.0, 1: 5.0}), obs, 0, avail, margin=0.0)  # a tie: stays
+
+
+def test_candidate_values_are_the_fallback_critics_values_of_each_greedy_action(plain_agent_dir):
+    import torch
+
+    agent = HierarchicalAgent.load(plain_agent_dir)
+    obs, _ = PointMassRoadEnv().reset(seed=3)
+    candidates = [FALLBACK, *range(len(agent.library))]
+    fb = agent.manager.fallback
+    by_hand = []
+    for c in candidates:
+        a = (fb if c == FALLBACK else agent.library[c].policy).act(obs, 0.0)
+        with torch.no_grad():
+            x = fb._scale(torch.from_numpy(np.asarray(obs, np.float32)[None]))
+            by_hand.append(float(fb.critic(x, torch.from_numpy(a[None]))))
+    np.testing.assert_allclose(strategies.candidate_values(agent, obs, candidates), by_hand, rtol=1e-6)
+
+
+def test_critic_decision_drives_episodes_with_the_fallback_where_mps_are_available(plain_agent_dir):
+    """With decision="critic" the fallback may drive where an MP is available (the DDQN decision never
+    lets it), every decision is the critic's argmax when greedy, and yielding ends MP runs unlabelled."""
+    agent = HierarchicalAgent.load(plain_agent_dir)
+    agent.config = dataclasses.replace(agent.config, decision="critic", interrupt_margin=0.0)
+    chosen = []
+    inner = agent._choose
+
+    def recording(a, obs, avail, explore):
+        idx = inner(a, obs, avail, explore)
+        if idx is not None:
+            cands = [FALLBACK, *(int(j) for j in np.flatnonzero(avail))]
+            best = cands[int(np.argmax(strategies.candidate_values(a, obs, cands)))]
+            chosen.append((idx, best, bool(avail.any())))
+        return idx
+
+    agent._choose = recording
+    run_episode(PointMassRoadEnv(), agent, seed=5, explore=False)
+    assert chosen and all(idx == best for idx, best, _ in chosen)  # greedy: always the argmax
+    assert any(idx == FALLBACK for idx, _, avail in chosen if avail)  # the fallback chosen over available MPs
+    with pytest.raises(ValueError, match="decision"):
+        HierarchicalConfig(decision="vote")
+    with pytest.raises(ValueError, match="interrupt_margin"):
+        HierarchicalConfig(interrupt_margin=-1.0)
