@@ -12,11 +12,15 @@ REMOVED = {"interrupt_outside_own", "mp_learning", "critic_next_action", "mp_upd
            # the seven timing fields, now three schedules
            "update_every_steps", "fallback_updates_per_step", "mp_updates_per_step", "ddqn_updates_per_step",
            "fallback_schedule", "mp_schedule", "ddqn_schedule"}
+# Settings a change added, with the value that keeps the earlier behaviour: dropped where they hold it
+# (issue 30's decision strategies: the paper's DDQN decision, no yielding)
+ADDED = {"decision": "ddqn", "interrupt_margin": None}
 PROVENANCE = {"run_code_version", "exported_by", "exported", "code_version", "files", "bytes", "run", "wall_time"}
 
 def strip(o):
     if isinstance(o, dict):
-        return {k: strip(v) for k, v in o.items() if k not in REMOVED | PROVENANCE}
+        return {k: strip(v) for k, v in o.items()
+                if k not in REMOVED | PROVENANCE and not (k in ADDED and v == ADDED[k])}
     if isinstance(o, list):
         return [strip(v) for v in o]
     return o
