@@ -198,7 +198,10 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="hmp-td3-anchor-") as log_dir:
         r = run(args.steps, args.seeds, args.episodes, args.learning_starts, args.max_steps, log_dir)
     r["machine"] = machine_line()
-    r["command"] = "python experiments/td3_anchor.py " + " ".join(sys.argv[1:] if argv is None else argv)
+    given = list(sys.argv[1:] if argv is None else argv)
+    if args.out is not None and "--out" in given:  # the file's name only: no path of this machine in the record
+        given[given.index("--out") + 1] = args.out.name
+    r["command"] = "python experiments/td3_anchor.py " + " ".join(given)
     print(report(r, r["machine"]))
     if args.out is not None:
         args.out.write_text(json.dumps(r, indent=2) + "\n")
