@@ -23,24 +23,29 @@ def _reach_rollout(agent: DDPG | TD3, x0: float) -> float:
     return x
 
 
+def _train_to_reach(agent: DDPG | TD3, explore) -> None:
+    """1,500 seeded steps of the reach task, one update each; ``explore(x, t, rng)`` is the exploring action."""
+    buf = ReplayBuffer(10_000, 1, 1, seed=0)
+    rng = np.random.default_rng(0)
+    t = 0
+    while t < 1_500:
+        x = rng.uniform(-1, 1)
+        for _ in range(HORIZON):
+            a = explore(x, t, rng)
+            x2, r = _reach_step(x, float(a[0]))
+            buf.add(np.array([x]), a, r, np.array([x2]), False)
+            agent.train_from(buf)
+            x, t = x2, t + 1
+
+
 def test_ddpg_learns_to_reach_a_target():
     cfg = DDPGConfig(actor_hidden=(64, 64), critic_hidden=(64, 64), actor_lr=1e-3, critic_lr=1e-3,
                      gamma=0.9, tau=0.01, learning_starts=200)
     agent = DDPG(1, 1, cfg, obs_low=np.array([-1.0]), obs_high=np.array([1.0]), seed=0)
     untrained = np.array([_reach_rollout(agent, x0) for x0 in STARTS])
     assert np.sum(np.abs(untrained - TARGET) < 0.1) <= 1  # the task is not solved by doing nothing
-    buf = ReplayBuffer(10_000, 1, 1, seed=0)
-    rng = np.random.default_rng(0)
     eps = LinearSchedule(1.0, 0.1, 900)
-    t = 0
-    while t < 1_500:
-        x = rng.uniform(-1, 1)
-        for _ in range(HORIZON):
-            a = agent.act(np.array([x], np.float32), epsilon=eps(t), rng=rng)
-            x2, r = _reach_step(x, float(a[0]))
-            buf.add(np.array([x]), a, r, np.array([x2]), False)
-            agent.train_from(buf)
-            x, t = x2, t + 1
+    _train_to_reach(agent, lambda x, t, rng: agent.act(np.array([x], np.float32), epsilon=eps(t), rng=rng))
     finals = np.array([_reach_rollout(agent, x0) for x0 in STARTS])
     assert np.all(np.abs(finals - TARGET) < 0.1), finals
 
@@ -52,18 +57,8 @@ def test_td3_learns_to_reach_a_target():
     agent = TD3(1, 1, cfg, obs_low=np.array([-1.0]), obs_high=np.array([1.0]), seed=0)
     untrained = np.array([_reach_rollout(agent, x0) for x0 in STARTS])
     assert np.sum(np.abs(untrained - TARGET) < 0.1) <= 1
-    buf = ReplayBuffer(10_000, 1, 1, seed=0)
-    rng = np.random.default_rng(0)
-    t = 0
-    while t < 1_500:
-        x = rng.uniform(-1, 1)
-        for _ in range(HORIZON):
-            a = (rng.uniform(-1, 1, 1).astype(np.float32) if t < cfg.learning_starts
-                 else agent.act(np.array([x], np.float32), noise_std=0.2, rng=rng))
-            x2, r = _reach_step(x, float(a[0]))
-            buf.add(np.array([x]), a, r, np.array([x2]), False)
-            agent.train_from(buf)
-            x, t = x2, t + 1
+    _train_to_reach(agent, lambda x, t, rng: (rng.uniform(-1, 1, 1).astype(np.float32) if t < cfg.learning_starts
+                                              else agent.act(np.array([x], np.float32), noise_std=0.2, rng=rng)))
     finals = np.array([_reach_rollout(agent, x0) for x0 in STARTS])
     assert np.all(np.abs(finals - TARGET) < 0.1), finals
 
