@@ -6,7 +6,6 @@ dense episodes. The episodes here are seeded, so each test passes or fails the s
 """
 
 import dataclasses
-import importlib.util
 import re
 from pathlib import Path
 
@@ -18,16 +17,14 @@ from hmp.env.contracts import observation_violations
 from hmp.sumo.background_traffic import VType, route_file_xml
 from hmp.sumo.kinematics import LongitudinalLimits, VehicleGeometry
 from scenario_helpers import write_scenario
+from script_helpers import load_script
 
 CHECK = Path(__file__).resolve().parents[2] / "experiments" / "check_observation_space.py"
 V_MAX = LongitudinalLimits().v_max_mps
 
 
 def _check_script():
-    spec = importlib.util.spec_from_file_location("check_observation_space", CHECK)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script(CHECK)
 
 
 @pytest.mark.parametrize("density", ["none", "light", "dense"])

@@ -1,7 +1,6 @@
 """experiments/check_reproduction.py: a rerun of a run's first epochs on the same machine and code is
 identical; a changed number is found at its epoch; bad input gets one clear message."""
 
-import importlib.util
 import subprocess
 import sys
 from pathlib import Path
@@ -9,15 +8,13 @@ from pathlib import Path
 import pandas as pd
 
 from hmp.experiments import load_profile, run_one
+from script_helpers import load_script
 
 SCRIPT = Path(__file__).resolve().parents[2] / "experiments" / "check_reproduction.py"
 
 
 def _module():
-    spec = importlib.util.spec_from_file_location("check_reproduction", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script(SCRIPT)
 
 
 def test_same_machine_rerun_is_identical_and_a_changed_row_is_found(tmp_path):

@@ -1,20 +1,17 @@
 """experiments/compare_evaluations.py: episode-by-episode comparison of two copies of runs' evaluations."""
 
-import importlib.util
 import shutil
 from pathlib import Path
 
 import pandas as pd
+from script_helpers import load_script
 
 ROOT = Path(__file__).resolve().parents[2]
 RUNS = ROOT / "experiments" / "results" / "runs"
 
 
 def _module():
-    spec = importlib.util.spec_from_file_location("compare_evaluations", ROOT / "experiments" / "compare_evaluations.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script(ROOT / "experiments" / "compare_evaluations.py")
 
 
 def test_same_evaluations_compare_equal_and_a_changed_episode_is_found(tmp_path, capsys):

@@ -1,20 +1,17 @@
 """experiments/greedy_noise.py on the committed greedy-evaluation reruns: its numbers are the files' own."""
 
-import importlib.util
 import math
 from pathlib import Path
 
 import pandas as pd
+from script_helpers import load_script
 
 ROOT = Path(__file__).resolve().parents[2]
 RUNS = ROOT / "experiments" / "results" / "greedy-reruns" / "runs"
 
 
 def _script():
-    spec = importlib.util.spec_from_file_location("greedy_noise", ROOT / "experiments" / "greedy_noise.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script(ROOT / "experiments" / "greedy_noise.py")
 
 
 def test_greedy_noise_prints_each_runs_late_checkpoints_and_the_seed_sds(capsys, tmp_path):

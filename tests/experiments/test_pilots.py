@@ -1,23 +1,20 @@
 """The pilot scripts' MP-agent variants are valid HierarchicalConfig overrides (a misspelt key would only
 show up after a pilot's first stage has run for minutes)."""
 
-import importlib.util
 from pathlib import Path
 
 import pytest
 
 from hmp.config import config_replace
 from hmp.hrl import HierarchicalConfig
+from script_helpers import load_script
 
 PILOT = Path(__file__).resolve().parents[2] / "experiments" / "pilots" / "mp_pilot.py"
 
 
 def _script(name: str):
     """A pilot script of ``experiments/pilots`` as a module (they are scripts, not a package)."""
-    spec = importlib.util.spec_from_file_location(name, PILOT.parent / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script(PILOT.parent / f"{name}.py")
 
 
 def _variants() -> dict:

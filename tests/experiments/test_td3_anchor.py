@@ -1,21 +1,18 @@
 """experiments/td3_anchor.py on a tiny budget: both learners train, update and are evaluated, the report
 holds the goal rates, P(improvement) with its interval and the speed ratio; its statistics by hand."""
 
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
+from script_helpers import load_script
 
 SCRIPT = Path(__file__).resolve().parents[2] / "experiments" / "td3_anchor.py"
 
 
 @pytest.fixture(scope="module")
 def anchor():
-    spec = importlib.util.spec_from_file_location("td3_anchor", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script(SCRIPT)
 
 
 def test_p_improvement_by_hand(anchor):
