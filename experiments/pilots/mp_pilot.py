@@ -67,6 +67,10 @@ VARIANTS: dict[str, dict] = {
     # ... and a running MP yields where another candidate beats it in the critic by more than 1.0 (design 3;
     # the margin is a choice made before any run: about 1% of a successful episode's return of ~100-250)
     "critic-reuse-yield": {**RSC4, "decision": "critic", "interrupt_margin": 1.0},
+    # ... and the whole of design 1: where an MP's action beats the fallback's by more than 1.0 in the critic
+    # (the yield margin's reasoning), the fallback's updates pull it there with TD3+BC's balance (weight 0.4);
+    # fixed on 2026-12-18 before any run of it
+    "critic-reuse-clone": {**RSC4, "decision": "critic", "cloning_margin": 1.0, "cloning_weight": 0.4},
 }
 
 # Variants whose mechanism left hmp's core in issue 29 (experiments/results/pilots/README.md, "Variants that

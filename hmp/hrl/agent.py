@@ -15,8 +15,9 @@ The paper's loop, one env step at a time (:meth:`HierarchicalAgent.act`, then :m
      "uncovered"``, the default: once the chain covers the route this saves a third of the per-step cost)
      or everywhere (``"always"``). At most ``max_mp_updates_per_step`` MPs learn (running MP first), each
      from its own memory once it holds a batch, against its own critic (``mp_critic="own"``) or the
-     fallback's (``"fallback"``: actor steps only). The DDQN learns from SMDP transitions
-     ``(s0, o, R, s', terminated, k, mask(s'))``, ``R = sum_{i<k} gamma^i r_i``, one per finished MP run
+     fallback's (``"fallback"``: actor steps only). With ``cloning_margin`` (issue 30) the fallback's actor
+     loss gains a cloning term towards an MP's actions where they are the better ones. The DDQN learns
+     from SMDP transitions ``(s0, o, R, s', terminated, k, mask(s'))``, ``R = sum_{i<k} gamma^i r_i``, one per finished MP run
      (eqs. 6-8; the target discounts by ``gamma**k``). The fallback's runs are not DDQN transitions;
    * :meth:`_advance`: the SMDP return accumulates; the MP **terminates** in its termination set, at its
      timeout, the goal or the episode's end, and is interrupted where the state is uncovered (a new
@@ -48,7 +49,8 @@ from hmp.hrl.checkpoint import load_agent, save_agent
 from hmp.hrl.agent_config import HierarchicalConfig
 from hmp.hrl.library import MPLibrary
 from hmp.hrl.manager import MPManager
-from hmp.hrl.strategies import DECISIONS, FALLBACK, FALLBACK_UPDATE_RULES, MP_UPDATES, yields  # FALLBACK: its "index"
+from hmp.hrl.strategies import (DECISIONS, FALLBACK, FALLBACK_UPDATE_RULES, MP_UPDATES,  # FALLBACK: its "index"
+                                 cloning_source, yields)
 from hmp.options.chain import TrajectoryRecorder
 from hmp.rl import DDQN
 
@@ -102,6 +104,7 @@ class HierarchicalAgent(Agent):
         self._fallback_learns = FALLBACK_UPDATE_RULES[config.fallback_update_mode]
         self._mp_update = MP_UPDATES[config.mp_critic]
         self._choose = DECISIONS[config.decision]
+        self._cloning_targets = cloning_source(config)
 
     @property
     def library(self) -> MPLibrary:
@@ -252,7 +255,8 @@ class HierarchicalAgent(Agent):
         fb_ready = len(mgr.fallback_buffer) >= max(fb.config.learning_starts, fb.config.batch_size)
         if cfg.fallback_schedule.due(self.step) and fb_learns and fb_ready:
             for _ in range(cfg.fallback_schedule.gradient_steps):
-                m = fb.update(mgr.fallback_buffer.sample(fb.config.batch_size))
+                batch = mgr.fallback_buffer.sample(fb.config.batch_size)
+                m = fb.update(batch, cloning=self._cloning_targets(self, receivers), cloning_weight=cfg.cloning_weight)
                 metrics.update({f"fallback_{k}": v for k, v in m.items()})  # critic_loss, actor_loss, q_mean
         if cfg.mp_schedule.due(self.step):
             for j in receivers[: cfg.max_mp_updates_per_step]:

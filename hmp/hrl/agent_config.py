@@ -75,6 +75,12 @@ class HierarchicalConfig:
     # highest); and the margin by which another candidate must beat a running MP for it to yield (None: never)
     decision: str = "ddqn"
     interrupt_margin: float | None = None
+    # Where an MP drives better, the fallback learns from it (issue 30, design 1): each fallback update adds
+    # a behaviour-cloning term towards the driving (else a covering) MP's actions, on that MP's states where
+    # the fallback's critic values them above its own by more than the margin (None: never), with this
+    # weight relative to the Q term (hmp.rl.DDPG.update: 0.4 is TD3+BC's balance, alpha = 2.5)
+    cloning_margin: float | None = None
+    cloning_weight: float = 0.4
 
     def __post_init__(self) -> None:
         check_choice(self, "fallback_update_mode", ("always", "uncovered"))
@@ -82,6 +88,10 @@ class HierarchicalConfig:
         check_choice(self, "decision", ("ddqn", "critic"))
         if self.interrupt_margin is not None and not self.interrupt_margin >= 0:
             raise ValueError("HierarchicalConfig.interrupt_margin must be >= 0 (or None: never)")
+        if self.cloning_margin is not None and not self.cloning_margin >= 0:
+            raise ValueError("HierarchicalConfig.cloning_margin must be >= 0 (or None: never)")
+        if not self.cloning_weight > 0:
+            raise ValueError("HierarchicalConfig.cloning_weight must be > 0")
         if self.max_mp_updates_per_step < 0:
             raise ValueError("HierarchicalConfig.max_mp_updates_per_step must be >= 0")
 

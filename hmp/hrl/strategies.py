@@ -12,6 +12,12 @@
   an MP is used only where the critic values it above the fallback). Both explore epsilon-greedily over
   their choices with the decision layer's schedule. A decision returns ``None`` where there is nothing to
   choose (no MP available, or no DDQN yet): the fallback drives.
+* Whether the fallback learns from the MPs (``cloning_margin``): never (``None``, the paper) or, in each of
+  its updates, by a behaviour-cloning term towards the driving (else the first covering) MP's actions on a
+  batch of that MP's memory, on the states where the fallback's critic values them above its own by more
+  than the margin (issue 30, design 1: where a candidate beats the fallback, the fallback is pulled towards
+  it, and the pull fades as it catches up; CUP, Zhang et al., NeurIPS 2022; the term as in TD3+BC,
+  :meth:`hmp.rl.DDPG.update`).
 * When a running MP yields (``interrupt_margin``): never (``None``, the paper) or where another candidate's
   greedy action beats the running MP's by more than the margin in the fallback's critic (interruption
   with a deliberation margin: Sutton, Precup & Singh 1999; Harb et al., AAAI 2018).
@@ -25,10 +31,11 @@ import numpy as np
 
 from hmp.options.option import Option
 from hmp.rl import DDPG, Batch
+from hmp.rl.ddpg import CloningTargets
 
 HierarchicalAgent = Any  # hmp.hrl.agent.HierarchicalAgent (not imported: the agent imports this module)
 
-__all__ = ["FALLBACK_UPDATE_RULES", "MP_UPDATES", "DECISIONS", "candidate_values"]
+__all__ = ["FALLBACK_UPDATE_RULES", "MP_UPDATES", "DECISIONS", "candidate_values", "cloning_source"]
 
 FALLBACK = -1  # the agent's "option index" of the fallback
 
@@ -53,6 +60,27 @@ FALLBACK_UPDATE_RULES: dict[str, Callable[[HierarchicalAgent, np.ndarray], bool]
     "always": _fallback_learns_always, "uncovered": _fallback_learns_where_uncovered}
 MP_UPDATES: dict[str, Callable[[Option, Batch, DDPG], None]] = {
     "own": _mp_update_own_critic, "fallback": _mp_update_fallback_critic}
+
+
+def _no_cloning(agent: HierarchicalAgent, receivers: list[int]) -> CloningTargets | None:
+    return None
+
+
+def _cloning_from_an_mp(agent: HierarchicalAgent, receivers: list[int]) -> CloningTargets | None:
+    """The cloning targets of the MP that drives, or else of the first whose initiation set holds the state
+    (``receivers[0]``), on a batch of its memory: its states where its actions beat the fallback's."""
+    if not receivers:
+        return None
+    option = agent.library[receivers[0]]
+    bs = option.policy.config.batch_size
+    if len(option.buffer) < bs:
+        return None
+    return agent.manager.fallback.cloning_targets(option.buffer.sample(bs), option.policy, agent.config.cloning_margin)
+
+
+def cloning_source(config) -> Callable[[HierarchicalAgent, list[int]], CloningTargets | None]:
+    """Where the fallback's update finds its cloning targets (``cloning_margin``): nowhere, or an MP."""
+    return _no_cloning if config.cloning_margin is None else _cloning_from_an_mp
 
 
 def candidate_values(agent: HierarchicalAgent, obs: np.ndarray, candidates: list[int]) -> np.ndarray:

@@ -128,6 +128,17 @@ def _np_rng_state(rng: np.random.Generator) -> dict:
     return rng.bit_generator.state
 
 
+@dataclass(frozen=True)
+class CloningTargets:
+    """What :meth:`DDPG.update`'s cloning term pulls the actor towards: scaled states ``obs`` ``(B_c,
+    obs_dim)``, a teacher's actions there ``(B_c, act_dim)`` and the states where they are the better
+    ones, ``better`` ``(B_c,)`` bool (:meth:`DDPG.cloning_targets`)."""
+
+    obs: torch.Tensor
+    action: torch.Tensor
+    better: torch.Tensor
+
+
 class DDPG:
     """Deep deterministic policy gradient with epsilon-greedy exploration.
 
@@ -233,12 +244,35 @@ class DDPG:
         not_done = 1.0 - b.terminated.to(torch.float32)
         return b.reward + discount * not_done * q_next
 
-    def update(self, batch: Batch | TensorBatch, next_action: torch.Tensor | None = None) -> dict[str, float]:
+    @torch.no_grad()
+    def cloning_targets(self, batch: Batch | TensorBatch, teacher: DDPG, margin: float) -> CloningTargets | None:
+        """Where ``teacher`` drives better than this actor, in this learner's critic: the states of ``batch``
+        whose ``Q(s, pi_teacher(s))`` exceeds ``Q(s, pi(s))`` by more than ``margin``, with the teacher's
+        greedy actions there, for :meth:`update`'s cloning term; ``None`` where no state qualifies."""
+        b = as_tensors(batch)
+        obs = self._scale(b.obs)
+        teacher_action = teacher.actor.forward_running_stats(teacher._scale(b.obs))
+        gain = self.critic(obs, teacher_action).reshape(-1) - self.critic(obs, self.actor.forward_running_stats(obs)).reshape(-1)
+        better = gain > margin
+        if not bool(better.any()):
+            return None
+        return CloningTargets(obs, teacher_action, better)
+
+    def update(self, batch: Batch | TensorBatch, next_action: torch.Tensor | None = None,
+               cloning: CloningTargets | None = None, cloning_weight: float = 0.0) -> dict[str, float]:
         """One gradient step on critic (eq. 3) and actor (eq. 4), then soft target updates (eq. 5);
         ``next_action`` as in :meth:`compute_targets`.
 
+        ``cloning`` (from :meth:`cloning_targets`) adds a behaviour-cloning term to the actor's loss, as
+        TD3+BC does (Fujimoto & Gu, NeurIPS 2021): ``-mean Q(s, pi(s)) + cloning_weight * mean|Q| *
+        sum_better (pi(s_c) - a_c)^2 / B_c``. Scaling by the batch's ``mean |Q|`` (detached) keeps the
+        balance whatever the scale of the rewards (``cloning_weight`` 0.4 is TD3+BC's alpha of 2.5), and
+        dividing by all ``B_c`` states, not only the better ones, makes the pull fade as the actor catches
+        up (fewer states qualify).
+
         Returns ``critic_loss`` (MSE), ``actor_loss`` (``-mean Q(s, pi(s))``), ``q_mean``
-        (``mean Q(s, a)`` of the batch actions, before the step).
+        (``mean Q(s, a)`` of the batch actions, before the step), and with ``cloning`` ``cloning_loss``
+        (the cloning term before its weight) and ``cloned_share`` (the better states' share of ``B_c``).
         """
         cfg = self.config
         b = as_tensors(batch)
@@ -255,36 +289,51 @@ class DDPG:
             nn.utils.clip_grad_norm_(self.critic.parameters(), cfg.max_grad_norm)
         self.critic_optimizer.step()
 
-        # Actor: ascend Q(s, pi(s)) (eq. 4).
-        actor_loss = self._actor_step(obs, self.critic, self._critic_params, obs)
+        # Actor: ascend Q(s, pi(s)) (eq. 4), with the cloning term where given.
+        actor_loss, cloning_loss = self._actor_step(obs, self.critic, self._critic_params, obs, cloning, cloning_weight)
 
         self._soft_critic(cfg.tau)
         self._soft_actor(cfg.tau)
         self.n_updates += 1
-        return {
+        out = {
             "critic_loss": critic_loss.item(),
             "actor_loss": actor_loss.item(),
             "q_mean": q.detach().mean().item(),
         }
+        if cloning is not None:
+            out.update(cloning_loss=cloning_loss.item(), cloned_share=cloning.better.float().mean().item())
+        return out
 
-    def _actor_step(self, obs: torch.Tensor, critic: nn.Module, critic_params: list, critic_obs: torch.Tensor
-                    ) -> torch.Tensor:
-        """One policy-gradient step ascending ``critic(critic_obs, pi(obs))``; the critic is frozen for
-        this pass (no weight grads)."""
+    def _actor_step(self, obs: torch.Tensor, critic: nn.Module, critic_params: list, critic_obs: torch.Tensor,
+                    cloning: CloningTargets | None = None, cloning_weight: float = 0.0
+                    ) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """One policy-gradient step ascending ``critic(critic_obs, pi(obs))`` (plus :meth:`update`'s cloning
+        term); the critic is frozen for this pass (no weight grads). Returns the policy loss and the cloning
+        term (``None`` without ``cloning``). With cloning the actor sees both sets of states in one pass
+        (one set of BatchNorm statistics)."""
         self.actor.train()
         for p in critic_params:
             p.requires_grad_(False)
         try:
-            actor_loss = -critic(critic_obs, self.actor(obs)).mean()
+            if cloning is None:
+                actor_loss, cloning_loss = -critic(critic_obs, self.actor(obs)).mean(), None
+                loss = actor_loss
+            else:
+                both = self.actor(torch.cat([obs, cloning.obs]))
+                q = critic(critic_obs, both[: len(obs)])
+                actor_loss = -q.mean()
+                gap = both[len(obs):][cloning.better] - cloning.action[cloning.better]
+                cloning_loss = gap.pow(2).sum() / len(cloning.obs)
+                loss = actor_loss + cloning_weight * q.detach().abs().mean() * cloning_loss
             self.actor_optimizer.zero_grad(set_to_none=True)
-            actor_loss.backward()
+            loss.backward()
         finally:
             for p in critic_params:
                 p.requires_grad_(True)
         if self.config.max_grad_norm is not None:
             nn.utils.clip_grad_norm_(self.actor.parameters(), self.config.max_grad_norm)
         self.actor_optimizer.step()
-        return actor_loss
+        return actor_loss, cloning_loss
 
     def update_actor_against(self, batch: Batch | TensorBatch, other: DDPG) -> dict[str, float]:
         """A policy step only (eq. 4), ascending ``other``'s critic instead of this learner's own, then the
@@ -292,7 +341,7 @@ class DDPG:
         MP's actor improves on the fallback's value of every step instead of a critic learned from the
         MP's own, narrow data. ``other``'s networks are not changed."""
         b = as_tensors(batch)
-        actor_loss = self._actor_step(self._scale(b.obs), other.critic, other._critic_params, other._scale(b.obs))
+        actor_loss, _ = self._actor_step(self._scale(b.obs), other.critic, other._critic_params, other._scale(b.obs))
         self._soft_actor(self.config.tau)
         self.n_updates += 1
         return {"actor_loss": actor_loss.item()}

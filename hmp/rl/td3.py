@@ -169,7 +169,7 @@ class TD3(DDPG):
         self.n_updates += 1
         out = {"critic_loss": critic_loss.item(), "q_mean": q1.detach().mean().item()}
         if self.n_updates % cfg.policy_delay == 0:
-            out["actor_loss"] = self._actor_step(obs, self.critic, self._critic_params, obs).item()
+            out["actor_loss"] = self._actor_step(obs, self.critic, self._critic_params, obs)[0].item()
             self._soft_critic(cfg.tau)
             self._soft_critic2(cfg.tau)
             self._soft_actor(cfg.tau)

@@ -88,3 +88,41 @@ def test_critic_decision_drives_episodes_with_the_fallback_where_mps_are_availab
         HierarchicalConfig(decision="vote")
     with pytest.raises(ValueError, match="interrupt_margin"):
         HierarchicalConfig(interrupt_margin=-1.0)
+
+
+def _learning_steps(agent, episodes: int = 3) -> list[dict]:
+    env, steps = PointMassRoadEnv(), []
+    for ep in range(episodes):
+        obs, _ = env.reset(seed=40 + ep)
+        while True:
+            a = agent.act(obs, explore=True)
+            nxt, r, term, trunc, info = env.step(a)
+            steps.append(agent.observe(obs, a, r, nxt, term, trunc, info))
+            obs = nxt
+            if term or trunc:
+                break
+        agent.end_episode()
+    return steps
+
+
+def test_cloning_pulls_the_fallback_towards_the_mps_only_when_set(plain_agent_dir):
+    """cloning_margin (issue 30, design 1): the fallback's updates carry a cloning term towards an MP (the
+    share of the MP's batch it clones is in the step metrics) and its actor ends elsewhere than without it,
+    on the same seeds; without the setting no update has the term."""
+    import torch
+
+    runs = {}
+    for margin in (None, 0.0):
+        agent = HierarchicalAgent.load(plain_agent_dir)
+        agent.config = dataclasses.replace(agent.config, fallback_update_mode="always", cloning_margin=margin)
+        steps = _learning_steps(agent)
+        runs[margin] = (agent, [m["fallback_cloned_share"] for m in steps if "fallback_cloned_share" in m])
+    assert runs[None][1] == []
+    shares = runs[0.0][1]
+    assert shares and max(shares) > 0.0 and all(0.0 <= s <= 1.0 for s in shares)
+    actors = [runs[m][0].manager.fallback.actor.state_dict() for m in (None, 0.0)]
+    assert not all(torch.equal(actors[0][k], actors[1][k]) for k in actors[0])
+    with pytest.raises(ValueError, match="cloning_margin"):
+        HierarchicalConfig(cloning_margin=-0.1)
+    with pytest.raises(ValueError, match="cloning_weight"):
+        HierarchicalConfig(cloning_weight=0.0)

@@ -8,6 +8,7 @@ import torch
 from torch import nn
 
 from hmp.rl import DDPG, Batch, DDPGConfig, ReplayBuffer
+from hmp.rl.ddpg import CloningTargets
 
 SMALL = DDPGConfig(actor_hidden=(16, 16), critic_hidden=(16, 16))
 
@@ -182,3 +183,58 @@ def test_update_actor_against_ascends_the_other_learners_critic_and_changes_noth
     assert all(torch.equal(v, other.actor.state_dict()[k]) for k, v in other_state.items())
     assert all(p.requires_grad and p.grad is None for p in other.critic.parameters())
     assert not all(torch.equal(a, b) for a, b in zip(actor_target, mp.actor_target.parameters()))
+
+
+class _SignCritic(nn.Module):
+    """Q(s, a) = sign(s_0) * a: a larger action is better where s_0 > 0, worse where s_0 < 0."""
+
+    def forward(self, obs, act):
+        return torch.sign(obs[:, 0]) * act[:, 0]
+
+
+def _constant_teacher(action: float, obs_dim: int = 3) -> DDPG:
+    teacher = DDPG(obs_dim, 1, SMALL, seed=9)
+    with torch.no_grad():
+        teacher.actor.net[-1].weight.zero_()
+        teacher.actor.net[-1].bias.fill_(float(np.arctanh(action)))
+    return teacher
+
+
+def _states(n: int = 64, obs_dim: int = 3, seed: int = 0) -> Batch:
+    obs = np.random.default_rng(seed).uniform(-1, 1, (n, obs_dim)).astype(np.float32)
+    return Batch(obs=obs, action=np.zeros((n, 1), np.float32), reward=np.zeros(n, np.float32), next_obs=obs,
+                 terminated=np.zeros(n, bool), k=np.ones(n, np.int32), next_mask=None)
+
+
+def test_cloning_targets_are_the_states_where_the_critic_prefers_the_teacher():
+    """Q = sign(s_0) * a and a teacher that always says 0.9, above the fresh actor's ~0: the teacher is the
+    better by more than a margin of 0 exactly where s_0 > 0; by a margin above |Q|'s range, nowhere."""
+    learner = DDPG(3, 1, SMALL, seed=1)
+    learner.critic = _SignCritic()
+    batch = _states()
+    targets = learner.cloning_targets(batch, _constant_teacher(0.9), margin=0.0)
+    np.testing.assert_array_equal(targets.better.numpy(), batch.obs[:, 0] > 0)
+    np.testing.assert_allclose(targets.action.numpy(), 0.9, atol=1e-6)
+    assert learner.cloning_targets(batch, _constant_teacher(0.9), margin=5.0) is None
+    learner.critic = lambda obs, act: torch.zeros(len(act))  # every action valued the same: no gain
+    assert learner.cloning_targets(batch, _constant_teacher(0.9), margin=0.0) is None
+
+
+def test_update_with_cloning_pulls_the_actor_to_the_teacher_on_the_better_states_only():
+    """The cloning term of update (issue 30): with a large weight the actor goes to the teacher's 0.9 on the
+    states marked better, and stays away from it on the others; without cloning it does not go there."""
+    runs = {}
+    for weight in (None, 50.0):
+        learner = DDPG(3, 1, replace(SMALL, actor_lr=1e-3), seed=1)
+        batch = _filled_buffer().sample(64)
+        obs = learner._scale(torch.from_numpy(batch.obs))
+        better = torch.from_numpy(batch.obs[:, 0] > 0)
+        targets = CloningTargets(obs, torch.full((64, 1), 0.9), better)
+        for _ in range(300):
+            m = learner.update(batch) if weight is None else learner.update(batch, cloning=targets, cloning_weight=weight)
+        runs[weight] = (learner.act_batch(batch.obs), better.numpy(), m)
+    actions, better, m = runs[50.0]
+    np.testing.assert_allclose(actions[better], 0.9, atol=0.05)
+    assert np.abs(actions[~better] - 0.9).max() > 0.1 and np.abs(runs[None][0][better] - 0.9).max() > 0.1
+    assert m["cloned_share"] == pytest.approx(better.mean()) and m["cloning_loss"] < 0.01
+    assert "cloned_share" not in runs[None][2]
