@@ -11,7 +11,7 @@ RESUME ?= 1
 FORCE ?=
 APT_PACKAGES := xvfb xauth libx11-6 libxext6 libxrender1 libxcb1 libatomic1 libgl1 libglx-mesa0 libgl1-mesa-dri
 
-.PHONY: setup test demo net bench-env bench-learn sb3-example reproduce-table2 clean-venv
+.PHONY: setup test demo net bench-env bench-learn sb3-example reproduce-table2 direct-tables clean-venv
 
 # System packages: Xvfb runs sumo-gui headless for replay screenshots. Installed only if missing.
 .apt.stamp:
@@ -67,3 +67,10 @@ GREEDY_RERUNS := experiments/results/greedy-reruns/runs
 reproduce-table2: $(STAMP)
 	$(HMP) reproduce --profile $(PROFILE) --seeds $(SEEDS) --jobs $(JOBS) $(if $(FORCE),--force,$(if $(RESUME),--resume,)) $(VARIANTS)
 	$(if $(filter full,$(PROFILE)),$(HMP) table $(GREEDY_RERUNS),)
+
+# The direct profile's tables (issue 32): `hmp table` of its committed runs, then each learner staged (the
+# greedy reruns, same machine) beside direct on paired seeds (staged_vs_direct.md and .csv; its README).
+DIRECT := experiments/results/direct
+direct-tables: $(STAMP)
+	$(HMP) table $(DIRECT)/runs
+	$(PY) experiments/staged_vs_direct.py experiments/results/greedy-reruns $(DIRECT)
