@@ -18,7 +18,8 @@ The paper's loop, one env step at a time (:meth:`HierarchicalAgent.act`, then :m
      fallback's (``"fallback"``: actor steps only). With ``cloning_margin`` (issue 30) the fallback's actor
      loss gains a cloning term towards an MP's actions where they are the better ones. The DDQN learns
      from SMDP transitions ``(s0, o, R, s', terminated, k, mask(s'))``, ``R = sum_{i<k} gamma^i r_i``, one per finished MP run
-     (eqs. 6-8; the target discounts by ``gamma**k``). The fallback's runs are not DDQN transitions;
+     (eqs. 6-8; the target discounts by ``gamma**k``). The fallback's runs are not DDQN transitions. With
+     ``decision="critic"`` the DDQN decides nothing, and it takes no steps (its memory still fills);
    * :meth:`_advance`: the SMDP return accumulates; the MP **terminates** in its termination set, at its
      timeout, the goal or the episode's end, and is interrupted where the state is uncovered (a new
      situation: the fallback takes over and the MP manager sees the novelty), and with ``interrupt_margin``
@@ -49,8 +50,8 @@ from hmp.hrl.checkpoint import load_agent, save_agent
 from hmp.hrl.agent_config import HierarchicalConfig
 from hmp.hrl.library import MPLibrary
 from hmp.hrl.manager import MPManager
-from hmp.hrl.strategies import (DECISIONS, FALLBACK, FALLBACK_UPDATE_RULES, MP_UPDATES,  # FALLBACK: its "index"
-                                 cloning_source, yields)
+from hmp.hrl.strategies import FALLBACK  # the fallback's "option index"
+from hmp.hrl.strategies import DDQN_DECIDES, DECISIONS, FALLBACK_UPDATE_RULES, MP_UPDATES, cloning_source, yields
 from hmp.options.chain import TrajectoryRecorder
 from hmp.rl import DDQN
 
@@ -105,6 +106,7 @@ class HierarchicalAgent(Agent):
         self._mp_update = MP_UPDATES[config.mp_critic]
         self._choose = DECISIONS[config.decision]
         self._cloning_targets = cloning_source(config)
+        self._ddqn_learns = DDQN_DECIDES[config.decision]
 
     @property
     def library(self) -> MPLibrary:
@@ -266,7 +268,7 @@ class HierarchicalAgent(Agent):
                     for _ in range(cfg.mp_schedule.gradient_steps):
                         self._mp_update(option, option.buffer.sample(bs), fb)
         ddqn = self.ddqn
-        if cfg.ddqn_schedule.due(self.step) and ddqn is not None \
+        if self._ddqn_learns and cfg.ddqn_schedule.due(self.step) and ddqn is not None \
                 and len(mgr.upper_buffer) >= max(ddqn.config.learning_starts, 1):
             for _ in range(cfg.ddqn_schedule.gradient_steps):
                 m = ddqn.update(mgr.upper_buffer.sample(ddqn.config.batch_size))

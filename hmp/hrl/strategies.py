@@ -35,7 +35,7 @@ from hmp.rl.ddpg import CloningTargets
 
 HierarchicalAgent = Any  # hmp.hrl.agent.HierarchicalAgent (not imported: the agent imports this module)
 
-__all__ = ["FALLBACK_UPDATE_RULES", "MP_UPDATES", "DECISIONS", "candidate_values", "cloning_source"]
+__all__ = ["FALLBACK_UPDATE_RULES", "MP_UPDATES", "DECISIONS", "DDQN_DECIDES", "candidate_values", "cloning_source"]
 
 FALLBACK = -1  # the agent's "option index" of the fallback
 
@@ -109,6 +109,9 @@ def _critic_decision(agent: HierarchicalAgent, obs: np.ndarray, avail: np.ndarra
 
 DECISIONS: dict[str, Callable[[HierarchicalAgent, np.ndarray, np.ndarray, bool], int | None]] = {
     "ddqn": _ddqn_decision, "critic": _critic_decision}
+# Whether the DDQN decides, and so learns: the critic-guided decision never reads it (its updates took 13% of
+# a critic-reuse pilot's wall time, py-spy, 2026-12-18), and with no steps the agent acts exactly as with them
+DDQN_DECIDES = {"ddqn": True, "critic": False}
 
 
 def yields(agent: HierarchicalAgent, obs: np.ndarray, running: int, avail: np.ndarray, margin: float) -> bool:

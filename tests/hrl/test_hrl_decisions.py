@@ -126,3 +126,21 @@ def test_cloning_pulls_the_fallback_towards_the_mps_only_when_set(plain_agent_di
         HierarchicalConfig(cloning_margin=-0.1)
     with pytest.raises(ValueError, match="cloning_weight"):
         HierarchicalConfig(cloning_weight=0.0)
+
+
+def test_under_the_critic_decision_the_ddqn_takes_no_steps_and_the_agent_acts_as_if_it_did(plain_agent_dir):
+    """decision="critic" never reads the DDQN, so it does not learn: the same seeds give the same actions
+    with its updates forced back on, and only then does its update counter move."""
+    runs = []
+    for forced in (False, True):
+        agent = HierarchicalAgent.load(plain_agent_dir)
+        agent.config = dataclasses.replace(agent.config, decision="critic")
+        assert agent._ddqn_learns is False
+        agent._ddqn_learns = forced
+        agent.ddqn.config = dataclasses.replace(agent.ddqn.config, learning_starts=1)  # from its first transition
+        before = agent.ddqn.n_updates
+        steps = _learning_steps(agent)
+        runs.append(([m["option"] for m in steps], agent.manager.fallback.act_batch(np.zeros((1, 8), np.float32)),
+                     agent.ddqn.n_updates - before))
+    assert runs[0][0] == runs[1][0] and np.array_equal(runs[0][1], runs[1][1])
+    assert runs[0][2] == 0 and runs[1][2] > 0
