@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from hmp.analysis.comparisons import verdict
 from hmp.analysis.stats import detectable_difference, paired_improvement, seeds_needed
 
 RESULTS = Path(__file__).resolve().parents[1] / "results" / "pilots"
@@ -132,15 +133,12 @@ def paired(df: pd.DataFrame, against: str = "ddpg") -> pd.DataFrame:
             sd = float(np.std(d, ddof=1)) if len(d) > 1 else np.nan
             need = seeds_needed(float(d.mean()), sd, paired=True)
             det = detectable_difference(sd, len(d), paired=True)
-            if imp.separable:
-                verdict = f"{v} beats {against}" if imp.low > 0.5 else f"{against} beats {v}"
-            else:
-                verdict = (f"not separable with {len(d)} seed{'s' * (len(d) != 1)} (smallest detectable difference: "
-                           + ("none from one seed" if np.isnan(det) else "over 100 points" if det > 100
-                              else f"{det:.0f} points") + ")")
+            said = verdict({"method": v, "baseline": against, "seeds": len(d), "baseline_seeds": len(d),
+                            "separable": imp.separable, "p_low": imp.low, "detectable_points": det},
+                           labels={v: v, against: against})
             rows.append({"variant": v, "statistic": stat, "seeds": len(d), "difference": float(d.mean()), "sd": sd,
                          "p": imp.p, "low": imp.low, "high": imp.high, "detectable": det,
-                         "needed": float(np.ceil(need)) if np.isfinite(need) else np.nan, "verdict": verdict})
+                         "needed": float(np.ceil(need)) if np.isfinite(need) else np.nan, "verdict": said})
     return pd.DataFrame(rows)
 
 
