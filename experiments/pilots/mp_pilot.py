@@ -71,6 +71,11 @@ VARIANTS: dict[str, dict] = {
     # (the yield margin's reasoning), the fallback's updates pull it there with TD3+BC's balance (weight 0.4);
     # fixed on 2026-12-18 before any run of it
     "critic-reuse-clone": {**RSC4, "decision": "critic", "cloning_margin": 1.0, "cloning_weight": 0.4},
+    # ... and instead of cloning, issue 30's design 2: at each stage's end the MPs created in it are fitted to
+    # what worked in their memories (advantage-weighted regression in the fallback's critic, 500 steps, beta 1,
+    # weights capped at 20: Peng et al.'s cap) and then frozen, while the fallback learns on; fixed on
+    # 2026-12-18 before any run of it
+    "critic-reuse-fit": {**RSC4, "decision": "critic", "mp_fit": "awr"},
 }
 
 # Variants whose mechanism left hmp's core in issue 29 (experiments/results/pilots/README.md, "Variants that

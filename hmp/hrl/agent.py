@@ -16,7 +16,8 @@ The paper's loop, one env step at a time (:meth:`HierarchicalAgent.act`, then :m
      or everywhere (``"always"``). At most ``max_mp_updates_per_step`` MPs learn (running MP first), each
      from its own memory once it holds a batch, against its own critic (``mp_critic="own"``) or the
      fallback's (``"fallback"``: actor steps only). With ``cloning_margin`` (issue 30) the fallback's actor
-     loss gains a cloning term towards an MP's actions where they are the better ones. The DDQN learns
+     loss gains a cloning term towards an MP's actions where they are the better ones. With ``mp_fit="awr"``
+     an MP of an earlier stage than the current one takes no steps (it was fitted and frozen, 5.). The DDQN learns
      from SMDP transitions ``(s0, o, R, s', terminated, k, mask(s'))``, ``R = sum_{i<k} gamma^i r_i``, one per finished MP run
      (eqs. 6-8; the target discounts by ``gamma**k``). The fallback's runs are not DDQN transitions. With
      ``decision="critic"`` the DDQN decides nothing, and it takes no steps (its memory still fills);
@@ -28,6 +29,10 @@ The paper's loop, one env step at a time (:meth:`HierarchicalAgent.act`, then :m
 4. At the episode's end the MP manager labels the episode for the gathering MP, adds finished MPs to the
    library and the DDQN, and applies the novelty test (:mod:`hmp.hrl.manager`). The intra-option reward is
    the env reward (eqs. 9-13); ``terminated`` is the env's (collision, goal).
+5. At a stage's end (:meth:`set_stage` with a new label after a set one), with ``mp_fit="awr"`` (issue 30,
+   design 2), each MP created in the ended stage whose memory holds a batch is fitted to what worked there:
+   advantage-weighted regression onto its memory's actions in the fallback's critic (an ``mp_fitted`` event of
+   the manager each); from then on it only acts (:mod:`hmp.hrl.strategies`). By default (``"none"``) nothing.
 
 Exploration is epsilon-greedy in both layers: the DDQN's per decision (raised again after each new MP, so
 the new node gets tried), each MP's per env step it drives (an MP starts as a copy of the trained
@@ -51,7 +56,8 @@ from hmp.hrl.agent_config import HierarchicalConfig
 from hmp.hrl.library import MPLibrary
 from hmp.hrl.manager import MPManager
 from hmp.hrl.strategies import FALLBACK  # the fallback's "option index"
-from hmp.hrl.strategies import DDQN_DECIDES, DECISIONS, FALLBACK_UPDATE_RULES, MP_UPDATES, cloning_source, yields
+from hmp.hrl.strategies import DDQN_DECIDES, DECISIONS, FALLBACK_UPDATE_RULES, MP_LEARNERS, MP_UPDATES, STAGE_END_FITS
+from hmp.hrl.strategies import cloning_source, yields
 from hmp.options.chain import TrajectoryRecorder
 from hmp.rl import DDQN
 
@@ -107,6 +113,8 @@ class HierarchicalAgent(Agent):
         self._choose = DECISIONS[config.decision]
         self._cloning_targets = cloning_source(config)
         self._ddqn_learns = DDQN_DECIDES[config.decision]
+        self._fit_at_stage_end = STAGE_END_FITS[config.mp_fit]
+        self._learning_mps = MP_LEARNERS[config.mp_fit]
 
     @property
     def library(self) -> MPLibrary:
@@ -117,8 +125,13 @@ class HierarchicalAgent(Agent):
         return self.manager.ddqn
 
     def set_stage(self, stage: str) -> None:
-        """Label recorded in the creation metadata of MPs made from now on."""
-        self.manager.stage = str(stage)
+        """Label recorded in the creation metadata of MPs made from now on. A new label after a set one ends
+        that stage: first the config's ``mp_fit`` acts on its MPs (with ``"awr"`` they are fitted, then
+        frozen). The label is saved, so a run resumed from a stage's last checkpoint fits where it would have."""
+        stage, ended = str(stage), self.manager.stage
+        if ended and stage != ended:
+            self._fit_at_stage_end(self, ended)
+        self.manager.stage = stage
 
     def _reset_episode(self) -> None:
         self._cur = None  # None: nothing running; FALLBACK; or a library index
@@ -261,7 +274,7 @@ class HierarchicalAgent(Agent):
                 m = fb.update(batch, cloning=self._cloning_targets(self, receivers), cloning_weight=cfg.cloning_weight)
                 metrics.update({f"fallback_{k}": v for k, v in m.items()})  # critic_loss, actor_loss, q_mean
         if cfg.mp_schedule.due(self.step):
-            for j in receivers[: cfg.max_mp_updates_per_step]:
+            for j in self._learning_mps(self, receivers)[: cfg.max_mp_updates_per_step]:
                 option = self.library[j]
                 bs = option.policy.config.batch_size
                 if len(option.buffer) >= bs:

@@ -81,6 +81,14 @@ class HierarchicalConfig:
     # weight relative to the Q term (hmp.rl.DDPG.update: 0.4 is TD3+BC's balance, alpha = 2.5)
     cloning_margin: float | None = None
     cloning_weight: float = 0.4
+    # MPs fitted from what worked, then frozen (issue 30, design 2; hmp.hrl.strategies): "none" (the paper: every
+    # MP keeps learning) or "awr": at each stage change every MP created in the ended stage is fitted to the
+    # actions of its memory by advantage-weighted regression in the fallback's critic (hmp.rl.DDPG.
+    # fit_advantage_weighted), and from then on takes no gradient steps
+    mp_fit: str = "none"
+    mp_fit_beta: float = 1.0  # AWR's temperature, in standard deviations of the batch's advantages
+    mp_fit_steps: int = 500  # gradient steps of each fit, on batches of the MP's memory
+    mp_fit_max_weight: float = 20.0  # cap of a transition's weight exp(A / (beta * sd_A)) (Peng et al. use 20)
 
     def __post_init__(self) -> None:
         check_choice(self, "fallback_update_mode", ("always", "uncovered"))
@@ -92,6 +100,15 @@ class HierarchicalConfig:
             raise ValueError("HierarchicalConfig.cloning_margin must be >= 0 (or None: never)")
         if not self.cloning_weight > 0:
             raise ValueError("HierarchicalConfig.cloning_weight must be > 0")
+        check_choice(self, "mp_fit", ("none", "awr"))
+        if not self.mp_fit_beta > 0:
+            raise ValueError(f"HierarchicalConfig.mp_fit_beta must be > 0, got {self.mp_fit_beta!r}")
+        steps = self.mp_fit_steps
+        if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
+            raise ValueError(f"HierarchicalConfig.mp_fit_steps must be an integer >= 1, got {steps!r}")
+        if not self.mp_fit_max_weight >= 1:
+            raise ValueError("HierarchicalConfig.mp_fit_max_weight must be >= 1 (a zero advantage weighs 1), "
+                             f"got {self.mp_fit_max_weight!r}")
         if self.max_mp_updates_per_step < 0:
             raise ValueError("HierarchicalConfig.max_mp_updates_per_step must be >= 0")
 

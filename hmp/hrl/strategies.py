@@ -18,6 +18,13 @@
   than the margin (issue 30, design 1: where a candidate beats the fallback, the fallback is pulled towards
   it, and the pull fades as it catches up; CUP, Zhang et al., NeurIPS 2022; the term as in TD3+BC,
   :meth:`hmp.rl.DDPG.update`).
+* Whether an MP learns all its life (``mp_fit="none"``, the paper) or is fitted from what worked, then frozen
+  (``"awr"``, issue 30, design 2): where a stage ends (:meth:`~hmp.hrl.agent.HierarchicalAgent.set_stage`),
+  each MP created in it whose memory holds a batch is fitted to its memory's actions by advantage-weighted
+  regression in the fallback's critic (Peng et al. 2019, :meth:`hmp.rl.DDPG.fit_advantage_weighted`; an
+  ``mp_fitted`` event of the manager each), and an MP of an earlier stage than the current one takes no
+  gradient steps (it still acts and receives transitions): what it learnt where it was made is kept, and
+  the fallback goes on learning the new stage. Derived from ``option.created.stage``: no saved state.
 * When a running MP yields (``interrupt_margin``): never (``None``, the paper) or where another candidate's
   greedy action beats the running MP's by more than the margin in the fallback's critic (interruption
   with a deliberation margin: Sutton, Precup & Singh 1999; Harb et al., AAAI 2018).
@@ -35,7 +42,8 @@ from hmp.rl.ddpg import CloningTargets
 
 HierarchicalAgent = Any  # hmp.hrl.agent.HierarchicalAgent (not imported: the agent imports this module)
 
-__all__ = ["FALLBACK_UPDATE_RULES", "MP_UPDATES", "DECISIONS", "DDQN_DECIDES", "candidate_values", "cloning_source"]
+__all__ = ["FALLBACK_UPDATE_RULES", "MP_UPDATES", "DECISIONS", "DDQN_DECIDES", "STAGE_END_FITS", "MP_LEARNERS",
+           "candidate_values", "cloning_source", "fit_mp"]
 
 FALLBACK = -1  # the agent's "option index" of the fallback
 
@@ -81,6 +89,52 @@ def _cloning_from_an_mp(agent: HierarchicalAgent, receivers: list[int]) -> Cloni
 def cloning_source(config) -> Callable[[HierarchicalAgent, list[int]], CloningTargets | None]:
     """Where the fallback's update finds its cloning targets (``cloning_margin``): nowhere, or an MP."""
     return _no_cloning if config.cloning_margin is None else _cloning_from_an_mp
+
+
+def _mps_learn_all_their_life(agent: HierarchicalAgent, ended_stage: str) -> None:
+    """``mp_fit="none"``: nothing happens to the MPs at a stage's end."""
+
+
+def _fit_the_ended_stages_mps(agent: HierarchicalAgent, ended_stage: str) -> None:
+    """``mp_fit="awr"``: every MP created in ``ended_stage`` is fitted (:func:`fit_mp`) before it freezes."""
+    for option in agent.library:
+        if option.created.stage == ended_stage:
+            fit_mp(agent, option)
+
+
+def fit_mp(agent: HierarchicalAgent, option: Option) -> dict | None:
+    """``config.mp_fit_steps`` AWR steps of ``option``'s actor on batches of its memory (its buffer's own
+    sampling) against the fallback's critic, recorded as an ``mp_fitted`` event of the manager (with the mean
+    weight over the steps and the last step's loss), which it returns; ``None`` where the memory holds less
+    than a batch (an acting-only policy has none): the MP is not fitted."""
+    cfg, policy, fallback = agent.config, option.policy, agent.manager.fallback
+    batch_size = policy.config.batch_size
+    if len(option.buffer) < batch_size:
+        return None
+    steps = [policy.fit_advantage_weighted(option.buffer.sample(batch_size), fallback, cfg.mp_fit_beta,
+                                           cfg.mp_fit_max_weight) for _ in range(cfg.mp_fit_steps)]
+    agent.manager._event("mp_fitted", option, agent.epoch, agent.step, fit_steps=len(steps),
+                         mean_weight=float(np.mean([m["awr_mean_weight"] for m in steps])),
+                         final_loss=steps[-1]["awr_loss"])
+    return agent.manager.events[-1]
+
+
+def _every_receiver_learns(agent: HierarchicalAgent, receivers: list[int]) -> list[int]:
+    return receivers
+
+
+def _receivers_of_this_stage(agent: HierarchicalAgent, receivers: list[int]) -> list[int]:
+    """The receivers not frozen: those created in the current stage (an earlier stage's MP was fitted and kept)."""
+    stage = agent.manager.stage
+    return [j for j in receivers if agent.library[j].created.stage == stage]
+
+
+# What a stage's end does to the MPs (called by set_stage with the ended stage's label), and which of a step's
+# receivers (library indices, the running MP first) may learn on it, by ``mp_fit``
+STAGE_END_FITS: dict[str, Callable[[HierarchicalAgent, str], None]] = {
+    "none": _mps_learn_all_their_life, "awr": _fit_the_ended_stages_mps}
+MP_LEARNERS: dict[str, Callable[[HierarchicalAgent, list[int]], list[int]]] = {
+    "none": _every_receiver_learns, "awr": _receivers_of_this_stage}
 
 
 def candidate_values(agent: HierarchicalAgent, obs: np.ndarray, candidates: list[int]) -> np.ndarray:

@@ -36,6 +36,8 @@ from hmp.rl.torch_scaling import BoxScaler, make_scaler
 
 __all__ = ["DDPGConfig", "DDPG", "SoftUpdate", "soft_update", "hard_update", "seeded_init", "make_adam"]
 
+ADVANTAGE_SD_FLOOR = 1e-6  # AWR's normaliser of the advantages: a batch whose advantages are all equal gets weight 1
+
 
 @dataclass(frozen=True)
 class DDPGConfig:
@@ -325,15 +327,19 @@ class DDPG:
                 gap = both[len(obs):][cloning.better] - cloning.action[cloning.better]
                 cloning_loss = gap.pow(2).sum() / len(cloning.obs)
                 loss = actor_loss + cloning_weight * q.detach().abs().mean() * cloning_loss
-            self.actor_optimizer.zero_grad(set_to_none=True)
-            loss.backward()
+            self._actor_descent(loss)
         finally:
             for p in critic_params:
                 p.requires_grad_(True)
+        return actor_loss, cloning_loss
+
+    def _actor_descent(self, loss: torch.Tensor) -> None:
+        """One optimiser step of the actor down ``loss`` (gradient norm clipped where configured)."""
+        self.actor_optimizer.zero_grad(set_to_none=True)
+        loss.backward()
         if self.config.max_grad_norm is not None:
             nn.utils.clip_grad_norm_(self.actor.parameters(), self.config.max_grad_norm)
         self.actor_optimizer.step()
-        return actor_loss, cloning_loss
 
     def update_actor_against(self, batch: Batch | TensorBatch, other: DDPG) -> dict[str, float]:
         """A policy step only (eq. 4), ascending ``other``'s critic instead of this learner's own, then the
@@ -345,6 +351,39 @@ class DDPG:
         self._soft_actor(self.config.tau)
         self.n_updates += 1
         return {"actor_loss": actor_loss.item()}
+
+    def fit_advantage_weighted(self, batch: Batch | TensorBatch, critic_owner: DDPG, beta: float,
+                               max_weight: float) -> dict[str, float]:
+        """One step of advantage-weighted regression (AWR, Peng et al. 2019) of this actor onto the batch's
+        actions, then the soft update of this actor's target: an MP fitted to what worked in its memory
+        (the MP agent's ``mp_fit="awr"``, issue 30 design 2).
+
+        Loss ``mean_i w_i * ||pi(s_i) - a_i||^2`` with ``w_i = min(exp(A_i / (beta * sd_A)), max_weight)``,
+        ``A_i = Q(s_i, a_i) - Q(s_i, pi_o(s_i))`` in ``critic_owner``'s critic against its own greedy action
+        ``pi_o`` (running BatchNorm statistics), and ``sd_A`` the batch's standard deviation of ``A`` (floored
+        at ``ADVANTAGE_SD_FLOOR``: the weights do not depend on the rewards' scale). ``critic_owner``'s
+        networks are not changed. Returns ``awr_loss`` (before the step) and ``awr_mean_weight``.
+        """
+        b = as_tensors(batch)
+        act = b.action.to(torch.float32).reshape(-1, self.act_dim)
+        weight = critic_owner.advantage_weights(b.obs, act, beta, max_weight)
+        self.actor.train()
+        loss = (weight * (self.actor(self._scale(b.obs)) - act).pow(2).sum(dim=1)).mean()
+        self._actor_descent(loss)
+        self._soft_actor(self.config.tau)
+        self.n_updates += 1
+        return {"awr_loss": loss.item(), "awr_mean_weight": weight.mean().item()}
+
+    @torch.no_grad()
+    def advantage_weights(self, obs: torch.Tensor, action: torch.Tensor, beta: float, max_weight: float
+                          ) -> torch.Tensor:
+        """AWR's weights ``(B,)`` of raw states ``obs`` and actions ``action`` in this learner's critic:
+        ``min(exp(A / (beta * sd_A)), max_weight)``, ``A = Q(s, a) - Q(s, pi(s))`` (:meth:`fit_advantage_weighted`).
+        The exponent is capped at ``log(max_weight)`` before ``exp``, so no weight overflows."""
+        x = self._scale(obs)
+        advantage = (self.critic(x, action) - self.critic(x, self.actor.forward_running_stats(x))).reshape(-1)
+        sd = advantage.std(correction=0).clamp_min(ADVANTAGE_SD_FLOOR)
+        return torch.exp((advantage / (beta * sd)).clamp_max(float(np.log(max_weight))))
 
     def train_from(self, buffer: ReplayBuffer, n_updates: int = 1) -> dict[str, float] | None:
         """``n_updates`` updates on batches of ``config.batch_size`` sampled from ``buffer`` (its RNG),

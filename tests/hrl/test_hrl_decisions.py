@@ -144,3 +144,95 @@ def test_under_the_critic_decision_the_ddqn_takes_no_steps_and_the_agent_acts_as
                      agent.ddqn.n_updates - before))
     assert runs[0][0] == runs[1][0] and np.array_equal(runs[0][1], runs[1][1])
     assert runs[0][2] == 0 and runs[1][2] > 0
+
+
+def _actor_state(policy) -> dict:
+    return {k: v.clone() for k, v in policy.actor.state_dict().items()}
+
+
+def _same(a: dict, b: dict) -> bool:
+    import torch
+
+    return all(torch.equal(a[k], b[k]) for k in a)
+
+
+def _staged_agent(directory, mp_fit: str) -> HierarchicalAgent:
+    """The toy agent in stage "s0", its first MP created in "s0" and the others in "s1" (relabelled: the
+    fixture sets no stage), with short fits."""
+    agent = HierarchicalAgent.load(directory)
+    agent.config = dataclasses.replace(agent.config, mp_fit=mp_fit, mp_fit_steps=20)
+    assert len(agent.library) >= 2, "the toy agent needs two MPs"
+    for j, option in enumerate(agent.library):
+        option.created = dataclasses.replace(option.created, stage="s0" if j == 0 else "s1")
+    agent.set_stage("s0")  # from no stage: nothing ends
+    return agent
+
+
+def test_awr_fits_the_ended_stages_mps_at_the_stage_change_and_freezes_them(plain_agent_dir, tmp_path):
+    """mp_fit="awr" (issue 30, design 2): set_stage("s1") fits exactly the MP created in "s0" (an mp_fitted
+    event), the same in an agent resumed from a checkpoint; then in learning episodes that MP takes no
+    steps while the fallback and the MP of the current stage still learn. Setting the same stage again fits
+    nothing."""
+    agent = _staged_agent(plain_agent_dir, "awr")
+    assert all(len(o.buffer) >= o.policy.config.batch_size for o in agent.library)
+    agent.save_checkpoint(tmp_path / "ckpt")
+    resumed = HierarchicalAgent.load(tmp_path / "ckpt")
+    resumed.config = agent.config
+    before = [_actor_state(o.policy) for o in agent.library]
+    n_events = len(agent.manager.events)
+    agent.set_stage("s1")
+    fitted = agent.manager.events[n_events:]
+    assert [(e["event"], e["mp"], e["stage"], e["fit_steps"]) for e in fitted] == [
+        ("mp_fitted", agent.library[0].id, "s0", 20)]
+    assert fitted[0]["mean_weight"] > 0 and agent.manager.stage == "s1"
+    assert not _same(before[0], _actor_state(agent.library[0].policy))
+    assert all(_same(before[j], _actor_state(o.policy)) for j, o in enumerate(agent.library) if j > 0)
+    resumed.set_stage("s1")
+    assert _same(_actor_state(agent.library[0].policy), _actor_state(resumed.library[0].policy))
+    agent.set_stage("s1")
+    assert len(agent.manager.events) == n_events + 1
+
+    frozen, current = agent.library[0].policy, agent.library[1].policy
+    frozen_state, frozen_updates, current_updates = _actor_state(frozen), frozen.n_updates, current.n_updates
+    fallback_state, frozen_memory = _actor_state(agent.manager.fallback), len(agent.library[0].buffer)
+    agent.config = dataclasses.replace(agent.config, fallback_update_mode="always")  # the toy route is covered
+    _learning_steps(agent)
+    assert _same(frozen_state, _actor_state(frozen)) and frozen.n_updates == frozen_updates
+    assert len(agent.library[0].buffer) > frozen_memory  # it still receives transitions
+    assert current.n_updates > current_updates
+    assert not _same(fallback_state, _actor_state(agent.manager.fallback))
+
+
+def test_by_default_a_stage_change_fits_nothing_and_every_mp_keeps_learning(plain_agent_dir):
+    agent = _staged_agent(plain_agent_dir, "none")
+    before = [_actor_state(o.policy) for o in agent.library]
+    n_events = len(agent.manager.events)
+    agent.set_stage("s1")
+    assert len(agent.manager.events) == n_events
+    assert all(_same(before[j], _actor_state(o.policy)) for j, o in enumerate(agent.library))
+    updates = agent.library[0].policy.n_updates
+    _learning_steps(agent)
+    assert agent.library[0].policy.n_updates > updates  # an MP of the ended stage learns on
+
+
+def test_an_agent_without_replay_memories_changes_stage_with_awr_and_fits_nothing(plain_agent_dir, tmp_path):
+    """An acting-only agent (saved without memories, as a policy artefact holds none) survives a stage change
+    under mp_fit="awr": an MP with less than a batch in memory is not fitted."""
+    _staged_agent(plain_agent_dir, "awr").save(tmp_path / "acting", include_buffers=False)
+    agent = HierarchicalAgent.load(tmp_path / "acting")
+    assert agent.config.mp_fit == "awr" and agent.manager.stage == "s0"
+    assert all(len(o.buffer) == 0 for o in agent.library)
+    before = [_actor_state(o.policy) for o in agent.library]
+    n_events = len(agent.manager.events)
+    agent.set_stage("s1")
+    assert len(agent.manager.events) == n_events and agent.manager.stage == "s1"
+    assert all(_same(before[j], _actor_state(o.policy)) for j, o in enumerate(agent.library))
+
+
+@pytest.mark.parametrize("bad, match", [
+    ({"mp_fit": "bc"}, "mp_fit must be"), ({"mp_fit_beta": 0.0}, "mp_fit_beta"), ({"mp_fit_steps": 0}, "mp_fit_steps"),
+    ({"mp_fit_steps": 2.5}, "mp_fit_steps"), ({"mp_fit_steps": True}, "mp_fit_steps"),
+    ({"mp_fit_max_weight": 0.5}, "mp_fit_max_weight"), ({"mp_fit_beta": float("nan")}, "mp_fit_beta")])
+def test_mp_fit_settings_are_validated(bad, match):
+    with pytest.raises(ValueError, match=match):
+        HierarchicalConfig(**bad)

@@ -238,3 +238,56 @@ def test_update_with_cloning_pulls_the_actor_to_the_teacher_on_the_better_states
     assert np.abs(actions[~better] - 0.9).max() > 0.1 and np.abs(runs[None][0][better] - 0.9).max() > 0.1
     assert m["cloned_share"] == pytest.approx(better.mean()) and m["cloning_loss"] < 0.01
     assert "cloned_share" not in runs[None][2]
+
+
+def _both_actions(obs_dim: int = 3, n_states: int = 32, action: float = 0.8) -> Batch:
+    """Each of ``n_states`` states twice, once with ``action`` and once with ``-action``."""
+    states = _states(n_states, obs_dim)
+    obs = np.concatenate([states.obs, states.obs])
+    actions = np.concatenate([np.full((n_states, 1), action), np.full((n_states, 1), -action)]).astype(np.float32)
+    n = len(obs)
+    return Batch(obs=obs, action=actions, reward=np.zeros(n, np.float32), next_obs=obs,
+                 terminated=np.zeros(n, bool), k=np.ones(n, np.int32), next_mask=None)
+
+
+def _sign_critic_owner() -> DDPG:
+    """A critic owner with Q(s, a) = sign(s_0) * a and a greedy action 0: A(s, a) = sign(s_0) * a."""
+    owner = _constant_teacher(0.0)
+    owner.critic = _SignCritic()
+    return owner
+
+
+def test_awr_weights_are_exponentiated_normalised_advantages_capped_at_max_weight():
+    """A = sign(s_0) * (+-0.8), whose SD over the batch is 0.8: A / sd = +-1, so with beta 0.25 the weights
+    are exp(4) (capped at 20) and exp(-4); a batch whose advantages are all equal weighs 1 everywhere."""
+    batch, owner = _both_actions(), _sign_critic_owner()
+    obs, act = torch.from_numpy(batch.obs), torch.from_numpy(batch.action)
+    good = (np.sign(batch.obs[:, 0]) * batch.action[:, 0]) > 0
+    w = owner.advantage_weights(obs, act, beta=0.25, max_weight=20.0).numpy()
+    np.testing.assert_allclose(w[good], 20.0, rtol=1e-6)
+    np.testing.assert_allclose(w[~good], np.exp(-4.0), rtol=1e-5)
+    w = owner.advantage_weights(obs, act, beta=0.25, max_weight=100.0).numpy()
+    np.testing.assert_allclose(w[good], np.exp(4.0), rtol=1e-5)
+    owner.critic = lambda obs, act: torch.zeros(len(act), 1)  # every action valued the same: sd 0, floored
+    np.testing.assert_array_equal(owner.advantage_weights(obs, act, 1.0, 20.0).numpy(), 1.0)
+
+
+def test_fit_advantage_weighted_goes_to_the_weighted_mean_of_the_actions():
+    """Every state has the action 0.8 and -0.8, and A = sign(s_0) * a: with beta 1 the weights are e and 1/e,
+    so the regression's answer is sign(s_0) * 0.8 * (e - 1/e) / (e + 1/e) = sign(s_0) * 0.8 * tanh(1) (plain
+    cloning would give 0, the better action alone 0.8). The critic owner's networks and this learner's
+    critic do not change; the actor's target follows the actor."""
+    learner, owner = DDPG(3, 1, replace(SMALL, actor_hidden=(32, 32), actor_lr=1e-3), seed=1), _sign_critic_owner()
+    own_critic = [p.clone() for p in learner.critic.parameters()]
+    owner_actor = {k: v.clone() for k, v in owner.actor.state_dict().items()}
+    target_before = [p.clone() for p in learner.actor_target.parameters()]
+    batch = _both_actions()
+    steps = [learner.fit_advantage_weighted(batch, owner, beta=1.0, max_weight=20.0) for _ in range(1500)]
+    away_from_0 = np.abs(batch.obs[:, 0]) > 0.2
+    expected = np.sign(batch.obs[:, 0]) * 0.8 * np.tanh(1.0)
+    np.testing.assert_allclose(learner.act_batch(batch.obs)[away_from_0, 0], expected[away_from_0], atol=0.05)
+    assert steps[-1]["awr_mean_weight"] == pytest.approx(np.cosh(1.0), rel=1e-5)  # (e + 1/e) / 2
+    assert steps[-1]["awr_loss"] < steps[0]["awr_loss"] and learner.n_updates == 1500
+    assert all(torch.equal(a, b) for a, b in zip(own_critic, learner.critic.parameters()))
+    assert all(torch.equal(v, owner.actor.state_dict()[k]) for k, v in owner_actor.items())
+    assert not all(torch.equal(a, b) for a, b in zip(target_before, learner.actor_target.parameters()))
