@@ -16,11 +16,12 @@ The paper's loop, one env step at a time (:meth:`HierarchicalAgent.act`, then :m
      or everywhere (``"always"``). At most ``max_mp_updates_per_step`` MPs learn (running MP first), each
      from its own memory once it holds a batch, against its own critic (``mp_critic="own"``) or the
      fallback's (``"fallback"``: actor steps only). With ``cloning_margin`` (issue 30) the fallback's actor
-     loss gains a cloning term towards an MP's actions where they are the better ones. With ``mp_fit="awr"``
-     an MP of an earlier stage than the current one takes no steps (it was fitted and frozen, 5.). The DDQN learns
-     from SMDP transitions ``(s0, o, R, s', terminated, k, mask(s'))``, ``R = sum_{i<k} gamma^i r_i``, one per finished MP run
-     (eqs. 6-8; the target discounts by ``gamma**k``). The fallback's runs are not DDQN transitions. With
-     ``decision="critic"`` the DDQN decides nothing, and it takes no steps (its memory still fills);
+     loss gains a cloning term towards an MP's actions where they are the better ones. With
+     ``mp_fit="awr"`` an MP of an earlier stage than the current one takes no steps (it was fitted and
+     frozen, 5.). The DDQN learns from SMDP transitions ``(s0, o, R, s', terminated, k, mask(s'))``,
+     ``R = sum_{i<k} gamma^i r_i``, one per finished MP run (eqs. 6-8; the target discounts by
+     ``gamma**k``). The fallback's runs are not DDQN transitions. With ``decision="critic"`` the DDQN
+     decides nothing, and it takes no steps (its memory still fills);
    * :meth:`_advance`: the SMDP return accumulates; the MP **terminates** in its termination set, at its
      timeout, the goal or the episode's end, and is interrupted where the state is uncovered (a new
      situation: the fallback takes over and the MP manager sees the novelty), and with ``interrupt_margin``

@@ -254,7 +254,8 @@ class DDPG:
         b = as_tensors(batch)
         obs = self._scale(b.obs)
         teacher_action = teacher.actor.forward_running_stats(teacher._scale(b.obs))
-        gain = self.critic(obs, teacher_action).reshape(-1) - self.critic(obs, self.actor.forward_running_stats(obs)).reshape(-1)
+        own_action = self.actor.forward_running_stats(obs)
+        gain = self.critic(obs, teacher_action).reshape(-1) - self.critic(obs, own_action).reshape(-1)
         better = gain > margin
         if not bool(better.any()):
             return None

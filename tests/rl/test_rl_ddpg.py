@@ -231,7 +231,7 @@ def test_update_with_cloning_pulls_the_actor_to_the_teacher_on_the_better_states
         better = torch.from_numpy(batch.obs[:, 0] > 0)
         targets = CloningTargets(obs, torch.full((64, 1), 0.9), better)
         for _ in range(300):
-            m = learner.update(batch) if weight is None else learner.update(batch, cloning=targets, cloning_weight=weight)
+            m = learner.update(batch, cloning=None if weight is None else targets, cloning_weight=weight or 0.0)
         runs[weight] = (learner.act_batch(batch.obs), better.numpy(), m)
     actions, better, m = runs[50.0]
     np.testing.assert_allclose(actions[better], 0.9, atol=0.05)
