@@ -3,6 +3,7 @@ show up after a pilot's first stage has run for minutes)."""
 
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 from hmp.config import config_replace
@@ -124,3 +125,24 @@ def test_mp_pilot_puts_its_run_in_place_of_its_seed(tmp_path):
     (tmp_path / cmp.pilot_file("v", 0, tmp_path).name).write_text(_summary(95, (90.0, 90.0, 90.0)))  # replaced
     out = pilot.against_ddpg("v", 0, _summary(70, (90.0, 90.0, 90.0), 71.0), tmp_path)
     assert "| v | test goal, last 100 epochs | 1 | -10.0 | 0.00 [0.00, 0.00] | not separable with 1 seed" in out
+
+
+def test_subtask_goal_splits_the_test_stage_by_presence(tmp_path, capsys):
+    mod = _script("subtask_goal")
+    # 2 offline epochs (ignored), then 4 test epochs: lane change present in the first two, which fail once
+    metrics = pd.DataFrame({
+        "stage": ["stage1_lane_change", "stage1_lane_change", "test", "test", "test", "test"],
+        "goal": [0, 0, 1, 0, 1, 1],
+        "lane_change_present": [1, 1, 1, 1, 0, 0],
+        "u_turn_present": [0, 0, 1, 0, 1, 0],
+    })
+    row = mod.subtask_goal(metrics)
+    assert row == pytest.approx({"epochs": 4, "goal": 75.0, "lane_change_present": 50.0, "lane_change_absent": 100.0,
+                                 "u_turn_present": 100.0, "u_turn_absent": 50.0})
+    run = tmp_path / "run"
+    run.mkdir()
+    metrics.to_csv(run / "metrics.csv", index=False)
+    assert mod.main([str(run), "--out", str(tmp_path / "t.csv")]) == 0
+    assert pd.read_csv(tmp_path / "t.csv")["lane_change_present"].tolist() == [50.0]
+    assert mod.main([str(tmp_path / "missing")]) == 2
+    assert "has no metrics.csv" in capsys.readouterr().err
