@@ -21,7 +21,7 @@ verdict only where the interval of P(variant > DDPG) excludes 0.5.
 
 Usage (repository root, with the venv)::
 
-    python experiments/pilots/compare.py rest-grow-shared-critic-4 rsc4-two-class ddpg [--seeds 0 1 2 3 4]
+    python experiments/pilots/compare.py rest-grow-shared-critic-4 rsc4-two-class ddpg [--seeds 0 1 2 3 4 5 6 7 8 9]
     python experiments/pilots/compare.py --all
 """
 
@@ -47,6 +47,8 @@ PAIRED = {"test_all": "test goal, all epochs", "test_last100": "test goal, last 
 # the fewest paired seeds on which a clean sweep is significant (exact sign test, two-sided 5%: 2 / 2^6 = 0.031;
 # with 5 seeds 2 / 2^5 = 0.0625): below it no verdict (hmp.analysis.stats.enough_seeds)
 MIN_PAIRED_SEEDS = 6
+# the seeds read by default: the 10 the rule decides on (a missing summary is skipped)
+DEFAULT_SEEDS = 10
 
 
 def pilot_file(variant: str, seed: int, directory: Path = RESULTS) -> Path:
@@ -169,7 +171,8 @@ def all_variants(directory: Path = RESULTS) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("variants", nargs="*")
-    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
+    ap.add_argument("--seeds", type=int, nargs="+", default=list(range(DEFAULT_SEEDS)),
+                    help=f"the seeds to read (default 0-{DEFAULT_SEEDS - 1}: the rule's 10; a missing summary is skipped)")
     ap.add_argument("--dir", type=Path, default=RESULTS, help="where the pilot summaries are")
     ap.add_argument("--against", default="ddpg", help="the paired baseline (default: the flat-DDPG pilot)")
     ap.add_argument("--all", action="store_true", help="every variant with a summary in --dir")
