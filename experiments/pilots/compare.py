@@ -40,9 +40,11 @@ from hmp.analysis.stats import detectable_difference, paired_improvement, seeds_
 
 RESULTS = Path(__file__).resolve().parents[1] / "results" / "pilots"
 PROBES = ("lane_change", "left_turn", "u_turn")
-# the paired statistics, goal % per seed: the test stage over all its epochs (summaries from 2026-12-18 on),
-# its last 100 epochs, and the mean of the three subtask probes after it
-PAIRED = {"test_all": "test goal, all epochs", "test_last100": "test goal, last 100 epochs",
+# the paired statistics, goal % per seed: the test stage over all its epochs (summaries from 2026-12-18 on,
+# the rule's deciding statistic), its first 100 epochs (reuse, issue 30's second test-stage target), its last
+# 100 epochs, and the mean of the three subtask probes after it
+PAIRED = {"test_all": "test goal, all epochs", "test_first100": "test goal, first 100 epochs",
+          "test_last100": "test goal, last 100 epochs",
           "probe_subtasks": "subtask probes after the test stage (mean of 3)"}
 # the fewest paired seeds on which a clean sweep is significant (exact sign test, two-sided 5%: 2 / 2^6 = 0.031;
 # with 5 seeds 2 / 2^5 = 0.0625): below it no verdict (hmp.analysis.stats.enough_seeds)
