@@ -111,7 +111,7 @@ def test_compare_pairs_seeds_and_decides_only_with_six(tmp_path, capsys):
     assert probes.p == 0.0 and probes.difference == pytest.approx(np.mean([-3, -10 / 3, -10 / 3, -10 / 3, -10 / 3]))
     assert "test_all" not in p.index  # the DDPG summaries predate the all-epochs line
     first = p.loc["test_first100"]  # 70% on every seed of both: five ties, each won by half
-    assert (first.p, first.difference, first.verdict[:16]) == (0.5, 0.0, "not separable wi")
+    assert (first.p, first.difference) == (0.5, 0.0) and first.verdict.startswith("not separable with 5 seeds")
     six = cmp.paired(cmp.table(["low", "ddpg"], list(range(6)), tmp_path)).set_index("statistic")
     assert six.loc["test_last100"].verdict == "ddpg beats low"
     assert cmp.main(["--all", "--dir", str(tmp_path), "--seeds", "0", "1", "2", "3", "4", "5"]) == 0
