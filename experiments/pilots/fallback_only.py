@@ -3,9 +3,15 @@ probe tasks (the empty road and each subtask alone, its vehicle present and movi
 never an evaluation epoch's) twice: as trained, and with every MP masked out, so that its fallback DDPG
 drives every step. Where the MPs drive better than their own fallback, the first row is higher.
 
+With ``--margins M [M ...]`` (an agent with ``decision="critic"`` only) the policy also drives with each
+decision margin M in between (``HierarchicalConfig.decision_margin``: an MP drives only where the
+fallback's critic values its action above the fallback's own by M): margin 0 is "as trained" there,
+an infinite one "fallback only". This only screens a margin on a trained agent's probes; a run trained
+with the margin learns from other data, and its pilot decides.
+
 Usage (repository root, with the venv)::
 
-    python experiments/pilots/fallback_only.py RUN [RUN ...] [--episodes 50] [--out FILE.csv]
+    python experiments/pilots/fallback_only.py RUN [RUN ...] [--episodes 50] [--margins M ...] [--out FILE.csv]
 
 Prints one row per run, mode and task (goal %, collision %, mean speed, MP share of the steps, and the
 share of the steps an MP drives from a state outside its own initiation set: it runs on there, from a
@@ -27,6 +33,19 @@ from hmp.experiments.probes import EMPTY, probe_seed, probe_tasks
 from hmp.hrl import FALLBACK
 
 MODES = ("as_trained", "fallback_only")
+
+
+def modes(margins: list[float]) -> list[str]:
+    """The modes to drive in: as trained, each margin's (``margin=M``), then fallback only."""
+    return [MODES[0], *(f"margin={m:g}" for m in margins), MODES[1]]
+
+
+def _set_margin(agent, margin: float) -> None:
+    import dataclasses
+
+    if agent.config.decision != "critic":
+        raise SystemExit(f"--margins needs an agent with decision='critic'; this one's is {agent.config.decision!r}")
+    agent.config = dataclasses.replace(agent.config, decision_margin=margin)
 
 
 def _force_fallback(agent) -> None:
@@ -62,7 +81,7 @@ def _count_mp_steps(agent) -> list[int]:
     return counter
 
 
-def drive(run: Path, episodes: int) -> pd.DataFrame:
+def drive(run: Path, episodes: int, margins: list[float] = ()) -> pd.DataFrame:
     import torch
 
     torch.set_num_threads(1)
@@ -78,11 +97,13 @@ def drive(run: Path, episodes: int) -> pd.DataFrame:
     rows = []
     try:
         names = list(env.unwrapped.subtask_names)
-        for mode in MODES:
+        for mode in modes(list(margins)):
             policy = load_policy(run / "policy", env)
             policy.set_stage("probe")
             if mode == "fallback_only":
                 _force_fallback(policy.agent)
+            elif mode.startswith("margin="):
+                _set_margin(policy.agent, float(mode.removeprefix("margin=")))
             mp_steps = _count_mp_steps(policy.agent)
             for k, task in enumerate(probe_tasks(names)):
                 env.unwrapped.set_stage({n: float(n == task) for n in names}, {n: 1.0 for n in names})
@@ -114,12 +135,15 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="+", type=Path)
     ap.add_argument("--episodes", type=int, default=50)
+    ap.add_argument("--margins", type=float, nargs="+", default=[])
     ap.add_argument("--out", type=Path)
     args = ap.parse_args(argv)
+    if any(not (np.isfinite(m) and m >= 0) for m in args.margins):
+        raise SystemExit(f"--margins must be finite numbers >= 0, got {args.margins}")
     for r in args.runs:
         if not (r / "policy" / "policy.json").is_file():
             raise SystemExit(f"{r}: no policy/ (a finished run keeps one)")
-    d = pd.concat([drive(r, args.episodes) for r in args.runs], ignore_index=True)
+    d = pd.concat([drive(r, args.episodes, args.margins) for r in args.runs], ignore_index=True)
     if args.out:
         d.to_csv(args.out, index=False)
     print(summarise(d))

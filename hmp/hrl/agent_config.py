@@ -15,6 +15,9 @@ run did not use the variant) and refused where it does not, naming the commit wh
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+
+import numpy as np
+
 from hmp.config import RETIRED_VARIANTS_COMMIT, check_choice, drop_retired
 from hmp.hrl.manager import RETIRED as MANAGER_RETIRED
 from hmp.hrl.manager import ManagerConfig
@@ -75,6 +78,10 @@ class HierarchicalConfig:
     # highest); and the margin by which another candidate must beat a running MP for it to yield (None: never)
     decision: str = "ddqn"
     interrupt_margin: float | None = None
+    # Under decision="critic", how much an MP's greedy action must beat the fallback's own in the fallback's
+    # critic before the MP drives (0: the plain argmax): the argmax over candidates the critic never saw act
+    # favours those it overvalues, and the fallback keeps the states where an MP is not clearly better
+    decision_margin: float = 0.0
     # Where an MP drives better, the fallback learns from it (issue 30, design 1): each fallback update adds
     # a behaviour-cloning term towards the driving (else a covering) MP's actions, on that MP's states where
     # the fallback's critic values them above its own by more than the margin (None: never), with this
@@ -94,6 +101,12 @@ class HierarchicalConfig:
         check_choice(self, "fallback_update_mode", ("always", "uncovered"))
         check_choice(self, "mp_critic", ("own", "fallback"))
         check_choice(self, "decision", ("ddqn", "critic"))
+        if not (np.isfinite(self.decision_margin) and self.decision_margin >= 0):
+            raise ValueError("HierarchicalConfig.decision_margin must be a finite number >= 0, "
+                             f"got {self.decision_margin!r}")
+        if self.decision_margin > 0 and self.decision != "critic":
+            raise ValueError("HierarchicalConfig.decision_margin applies only to decision='critic' "
+                             f"(decision is {self.decision!r})")
         if self.interrupt_margin is not None and not self.interrupt_margin >= 0:
             raise ValueError("HierarchicalConfig.interrupt_margin must be >= 0 (or None: never)")
         if self.cloning_margin is not None and not self.cloning_margin >= 0:

@@ -9,9 +9,9 @@
   available MPs; the fallback drives only where none is available) or ``"critic"`` (critic-guided reuse,
   issue 30: the candidates are the fallback and every available MP, and the one whose greedy action the
   fallback's critic values highest drives: generalised policy improvement, Barreto et al., NeurIPS 2017;
-  an MP is used only where the critic values it above the fallback). Both explore epsilon-greedily over
-  their choices with the decision layer's schedule. A decision returns ``None`` where there is nothing to
-  choose (no MP available, or no DDQN yet): the fallback drives.
+  an MP is used only where the critic values it above the fallback, by ``decision_margin`` if set). Both
+  explore epsilon-greedily over their choices with the decision layer's schedule. A decision returns
+  ``None`` where there is nothing to choose (no MP available, or no DDQN yet): the fallback drives.
 * Whether the fallback learns from the MPs (``cloning_margin``): never (``None``, the paper) or, in each of
   its updates, by a behaviour-cloning term towards the driving (else the first covering) MP's actions on a
   batch of that MP's memory, on the states where the fallback's critic values them above its own by more
@@ -158,7 +158,9 @@ def _critic_decision(agent: HierarchicalAgent, obs: np.ndarray, avail: np.ndarra
     eps = agent.upper_epsilon() if explore else 0.0
     if eps > 0.0 and agent.rng.random() < eps:
         return candidates[int(agent.rng.integers(len(candidates)))]
-    return candidates[int(np.argmax(candidate_values(agent, obs, candidates)))]
+    values = candidate_values(agent, obs, candidates)
+    values[1:] -= agent.config.decision_margin  # an MP must beat the fallback by the margin; a tie is the fallback's
+    return candidates[int(np.argmax(values))]
 
 
 DECISIONS: dict[str, Callable[[HierarchicalAgent, np.ndarray, np.ndarray, bool], int | None]] = {

@@ -64,6 +64,34 @@ def test_fallback_only_masks_every_mp_of_a_committed_run():
     assert d["run"].iloc[0] == "experiments/results/runs/mps/seed0"  # no path of this machine
 
 
+def test_fallback_only_margins_lie_between_as_trained_and_fallback_only(tmp_path):
+    """A margin of 0 is the critic decision as trained, one no value difference reaches is fallback only
+    (the probes are greedy, so no MP drives), and an agent with the DDQN decision is refused."""
+    import dataclasses
+    import shutil
+
+    from hmp.experiments.policy_artefact import load_policy, read_manifest, save_policy
+
+    mod = _script("fallback_only")
+    run = PILOT.parents[2] / "experiments" / "results" / "runs" / "mps" / "seed0"
+    with pytest.raises(SystemExit, match="decision='critic'"):
+        mod.drive(run, episodes=1, margins=[1.0])
+    critic_run = tmp_path / "seed0"  # the committed run's final policy, its decision made the critic's
+    critic_run.mkdir()
+    shutil.copy(run / "config.json", critic_run)
+    agent = load_policy(run / "policy").agent
+    agent.config = dataclasses.replace(agent.config, decision="critic")
+    manifest = read_manifest(run / "policy")
+    save_policy(agent, "mps", critic_run / "policy", {k: manifest[k] for k in ("run", "checkpoint") if k in manifest})
+    d = mod.drive(critic_run, episodes=1, margins=[0.0, 1e9])
+    assert list(d["mode"].unique()) == ["as_trained", "margin=0", "margin=1e+09", "fallback_only"]
+    cols = ["task", "goal", "steps", "mp_steps"]
+    by_mode = {m: g[cols].reset_index(drop=True) for m, g in d.groupby("mode")}
+    pd.testing.assert_frame_equal(by_mode["margin=0"], by_mode["as_trained"])
+    pd.testing.assert_frame_equal(by_mode["margin=1e+09"], by_mode["fallback_only"])
+    assert (by_mode["as_trained"]["mp_steps"] > 0).any()  # the critic lets some MP drive at margin 0
+
+
 def test_compare_reads_a_committed_pilot_summary_and_refuses_a_broken_one(tmp_path, capsys):
     cmp = _script("compare")
     got = cmp.parse(cmp.pilot_file("rsc4-try-new", 0).read_text())

@@ -14,9 +14,10 @@ from hmp.hrl import strategies
 from hmp.options import PointMassRoadEnv
 
 
-def _stub(values: dict[int, float], eps: float = 0.0, seed: int = 0):
+def _stub(values: dict[int, float], eps: float = 0.0, seed: int = 0, margin: float = 0.0):
     """What the strategies read of an agent, with each candidate's critic value given."""
-    return SimpleNamespace(upper_epsilon=lambda: eps, rng=np.random.default_rng(seed), values=values)
+    return SimpleNamespace(upper_epsilon=lambda: eps, rng=np.random.default_rng(seed), values=values,
+                           config=SimpleNamespace(decision_margin=margin))
 
 
 @pytest.fixture
@@ -37,6 +38,31 @@ def test_critic_decision_picks_the_candidate_the_critic_values_highest(known_val
     draws = [pick(_stub({FALLBACK: 1.0, 0: 3.0, 2: 2.0}, eps=1.0, seed=s), obs, avail, True) for s in range(300)]
     assert set(draws) == {FALLBACK, 0, 2}
     assert all(60 <= draws.count(c) <= 140 for c in (FALLBACK, 0, 2))
+
+
+def test_with_a_decision_margin_an_mp_drives_only_where_it_beats_the_fallback_by_it(known_values):
+    obs = np.zeros(8, np.float32)
+    avail = np.array([True, True])
+    pick = strategies.DECISIONS["critic"]
+    assert pick(_stub({FALLBACK: 5.0, 0: 5.8, 1: 4.0}, margin=1.0), obs, avail, False) == FALLBACK  # 0.8 < 1
+    assert pick(_stub({FALLBACK: 5.0, 0: 5.8, 1: 4.0}, margin=0.5), obs, avail, False) == 0
+    assert pick(_stub({FALLBACK: 5.0, 0: 6.0, 1: 4.0}, margin=1.0), obs, avail, False) == FALLBACK  # a tie: the fallback
+    # between MPs the margin changes nothing: the better of two that both clear it drives
+    assert pick(_stub({FALLBACK: 5.0, 0: 6.5, 1: 7.0}, margin=1.0), obs, avail, False) == 1
+    # exploring still draws the MPs uniformly: the margin is on the greedy choice only
+    draws = [pick(_stub({FALLBACK: 9.0, 0: 3.0, 1: 2.0}, eps=1.0, seed=s, margin=5.0), obs, avail, True)
+             for s in range(300)]
+    assert set(draws) == {FALLBACK, 0, 1}
+
+
+@pytest.mark.parametrize("bad, match", [
+    ({"decision": "critic", "decision_margin": -0.1}, "decision_margin must be"),
+    ({"decision": "critic", "decision_margin": float("nan")}, "decision_margin must be"),
+    ({"decision": "critic", "decision_margin": float("inf")}, "decision_margin must be"),
+    ({"decision": "ddqn", "decision_margin": 1.0}, "applies only to decision='critic'")])
+def test_decision_margin_is_validated(bad, match):
+    with pytest.raises(ValueError, match=match):
+        HierarchicalConfig(**bad)
 
 
 def test_a_running_mp_yields_only_to_a_candidate_better_by_the_margin(known_values):
