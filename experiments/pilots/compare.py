@@ -23,6 +23,7 @@ Usage (repository root, with the venv)::
 
     python experiments/pilots/compare.py rest-grow-shared-critic-4 rsc4-two-class ddpg [--seeds 0 1 2 3 4 5 6 7 8 9]
     python experiments/pilots/compare.py --all
+    python experiments/pilots/compare.py critic-reuse ddpg --per-seed   # + the per-seed Markdown table
 """
 
 from __future__ import annotations
@@ -163,6 +164,30 @@ def paired_report(p: pd.DataFrame, against: str = "ddpg") -> str:
     return "\n".join(lines)
 
 
+def per_seed(df: pd.DataFrame, variant: str, against: str = "ddpg") -> str:
+    """One variant beside ``against`` seed by seed, as a Markdown table (the pilots README's per-design
+    tables): test_all of both and their difference, first / last 100, the three probes after the test,
+    the variant's library size and MP share of the recorded evaluation steps, and both wall times."""
+    mine, base = df[df.variant == variant].set_index("seed"), df[df.variant == against].set_index("seed")
+    seeds = sorted(set(mine.index) & set(base.index))
+    if not seeds:
+        return f"no seed has summaries of both {variant} and {against}"
+    pct = lambda x: "–" if pd.isna(x) else f"{x:.1f}%"  # noqa: E731
+    wall = lambda x: "–" if x is None or pd.isna(x) else f"{x:.1f}"  # noqa: E731
+    probes = lambda r: " / ".join(f"{r[f'probe_{p}']:.0f}" for p in PROBES)  # noqa: E731
+    lines = [f"| seed | test_all: {variant} | {against} | difference | first / last 100: {variant} | {against} "
+             f"| probes after the test (lane / left / U): {variant} | {against} | MPs | MPs drove (eval steps) "
+             f"| wall min: {variant} / {against} |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for s in seeds:
+        a, b = mine.loc[s], base.loc[s]
+        diff = "–" if pd.isna(a.test_all) or pd.isna(b.test_all) else f"{a.test_all - b.test_all:+.1f}"
+        drove = "–" if a.mp_steps is None or pd.isna(a.mp_steps) else f"{int(a.mp_steps)}%"
+        lines.append(f"| {s} | {pct(a.test_all)} | {pct(b.test_all)} | {diff} | {a.test_first100} / {a.test_last100} "
+                     f"| {b.test_first100} / {b.test_last100} | {probes(a)} | {probes(b)} | {a.n_mps} | {drove} "
+                     f"| {wall(a.wall_min)} / {wall(b.wall_min)} |")
+    return "\n".join(lines)
+
+
 def all_variants(directory: Path = RESULTS) -> list[str]:
     """Every variant with a summary for seed 0 in ``directory`` (``ddpg`` last)."""
     names = sorted(f.stem.removeprefix("mp_pilot_") for f in directory.glob("mp_pilot_*.txt")
@@ -178,6 +203,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--dir", type=Path, default=RESULTS, help="where the pilot summaries are")
     ap.add_argument("--against", default="ddpg", help="the paired baseline (default: the flat-DDPG pilot)")
     ap.add_argument("--all", action="store_true", help="every variant with a summary in --dir")
+    ap.add_argument("--per-seed", action="store_true",
+                    help="also each variant beside --against seed by seed, as a Markdown table")
     args = ap.parse_args(argv)
     if args.all:
         args.variants = list(dict.fromkeys([*args.variants, *all_variants(args.dir)]))
@@ -196,6 +223,9 @@ def main(argv: list[str] | None = None) -> int:
     print(report(df))
     if args.against in set(df.variant) and len(set(df.variant)) > 1:
         print("\n" + paired_report(paired(df, args.against), args.against))
+        if args.per_seed:
+            for v in [v for v in dict.fromkeys(df.variant) if v != args.against]:
+                print("\n" + per_seed(df, v, args.against))
     return 0
 
 

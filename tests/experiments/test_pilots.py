@@ -176,3 +176,16 @@ def test_subtask_goal_splits_the_test_stage_by_presence(tmp_path, capsys):
     assert pd.read_csv(tmp_path / "t.csv")["lane_change_present"].tolist() == [50.0]
     assert mod.main([str(tmp_path / "missing")]) == 2
     assert "has no metrics.csv" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("variant, start, end", [
+    ("critic-reuse-clone", "<!-- per-seed table: from the summaries -->", "<!-- end of per-seed table -->"),
+    ("critic-reuse", "<!-- critic-reuse table -->", "<!-- end of critic-reuse table -->")])
+def test_the_readmes_per_seed_tables_are_what_compare_prints(variant, start, end):
+    """Each per-seed table of the pilots README is ``compare.py VARIANT ddpg --per-seed``'s, row for row."""
+    cmp = _script("compare")
+    text = (cmp.RESULTS / "README.md").read_text()
+    block = text.split(start, 1)[1].split(end, 1)[0]
+    readme_rows = [line for line in block.splitlines() if line.startswith("|")]
+    printed = cmp.per_seed(cmp.table([variant, "ddpg"], list(range(10))), variant).splitlines()
+    assert readme_rows == printed
