@@ -1,9 +1,13 @@
 """The hierarchical agent's policy artefact: what greedy acting needs, nothing to resume learning.
 
 A :class:`~hmp.hrl.HierarchicalAgent` acts greedily from its MP library (each MP's initiation classifier,
-termination, timeout and intra-option actor), the DDQN's online Q-network and the fallback's actor. This
-module writes exactly those (:func:`save_mp_policy`) and rebuilds an agent that acts as the saved one did
-(:func:`load_mp_policy`; the critics are untrained, the replay memories empty, so it must not learn).
+termination, timeout and intra-option actor), the DDQN's online Q-network and the fallback's actor, and,
+where its decision is the critic's or a running MP yields by a margin
+(:func:`~hmp.hrl.strategies.acts_on_the_critic`), the fallback's online critic. This module writes
+exactly those (:func:`save_mp_policy`) and rebuilds an agent that acts as the saved one did
+(:func:`load_mp_policy`; every other critic is untrained, the replay memories empty, so it must not
+learn). A policy of such an agent saved without its critic (hmp before 2026-12-18's fix: it then chose
+by an untrained critic) is refused, with the command that exports it again from its run.
 It reads the agent through its public attributes only (``config``, ``manager.library``,
 ``manager.fallback``, ``manager.ddqn``, the options' fields), apart from the agent's own save format, so
 a new checkpoint layout leaves it working. Files::
@@ -11,7 +15,8 @@ a new checkpoint layout leaves it working. Files::
     mp_policy.json     settings, observation bounds, seed, counters, one entry per MP (id, name, phase,
                        termination, parent, timeout, creation metadata, counters, DDPG settings), and the
                        library's `hmp mps list` table and `hmp mps show` rows as they were at export
-    actors.pt          the fallback's and every MP's online actor, the DDQN's online Q-network
+    actors.pt          the fallback's and every MP's online actor, the DDQN's online Q-network, and the
+                       fallback's online critic where acting reads it (``fallback_critic``)
     classifiers.npz    every MP's initiation classifier (support vectors, coefficients, offset, threshold)
 """
 
@@ -30,6 +35,7 @@ from hmp.files import UnsafeOrCorruptFile, load_arrays, one_line
 from hmp.hrl.agent import HierarchicalAgent
 from hmp.hrl.agent_config import HierarchicalConfig, upgrade_saved_config
 from hmp.hrl.library import MPLibrary, check_entry
+from hmp.hrl.strategies import acts_on_the_critic
 from hmp.options.classifier import InitiationClassifier
 from hmp.options.option import CreationInfo, Option, OptionStats, Phase, TerminationKind
 from hmp.rl import DDPG, DDPGConfig, DDQN, ReplayBuffer
@@ -54,6 +60,8 @@ def save_mp_policy(agent: HierarchicalAgent, directory: str | Path) -> dict:
     d.mkdir(parents=True, exist_ok=True)
     mgr, lib = agent.manager, agent.library
     weights = {"fallback": acting_state(mgr.fallback)}
+    if acts_on_the_critic(agent.config):
+        weights["fallback_critic"] = mgr.fallback.critic.state_dict()
     arrays: dict[str, np.ndarray] = {}
     entries = []
     for o in lib:
@@ -110,6 +118,8 @@ def load_mp_policy(directory: str | Path) -> HierarchicalAgent:
         weights = load_weights(d / "actors.pt")
         mgr = agent.manager
         load_acting_state(mgr.fallback, weights["fallback"], f"{d / 'actors.pt'}: fallback")
+        if acts_on_the_critic(config):
+            _load_critic(mgr.fallback, weights, d)
         arrays = load_arrays(d / "classifiers.npz")
         lib = MPLibrary(mgr.chain.feature_map, config.chain.classifier)
         by_id: dict[int, Option] = {}
@@ -132,6 +142,19 @@ def load_mp_policy(directory: str | Path) -> HierarchicalAgent:
     except (KeyError, TypeError, ValueError, OSError) as exc:
         raise WeightsError(f"{d}: corrupt MP policy ({one_line(exc)})") from None
     return agent
+
+
+def _load_critic(fallback: DDPG, weights: dict, d: Path) -> None:
+    where = d / "actors.pt"
+    if "fallback_critic" not in weights:
+        raise WeightsError(f"{where}: no fallback critic, which this agent acts on (its decision is the critic's or "
+                           "its MPs yield by a margin); it was saved by an hmp that left the critic out, so it would "
+                           "choose by an untrained one. Export it again from its run: hmp policy export --run RUN")
+    try:
+        fallback.critic.load_state_dict(weights["fallback_critic"])
+    except (RuntimeError, KeyError, TypeError) as exc:
+        raise WeightsError(f"{where}: fallback_critic: the weights do not fit the network "
+                           f"({str(exc).splitlines()[0]})") from None
 
 
 def _option(e: dict, weights: dict, arrays: dict, lib: MPLibrary, low, high, by_id: dict, d: Path) -> Option:

@@ -43,7 +43,7 @@ from hmp.rl.ddpg import CloningTargets
 HierarchicalAgent = Any  # hmp.hrl.agent.HierarchicalAgent (not imported: the agent imports this module)
 
 __all__ = ["FALLBACK_UPDATE_RULES", "MP_UPDATES", "DECISIONS", "DDQN_DECIDES", "STAGE_END_FITS", "MP_LEARNERS",
-           "candidate_values", "cloning_source", "fit_mp"]
+           "acts_on_the_critic", "candidate_values", "cloning_source", "fit_mp"]
 
 FALLBACK = -1  # the agent's "option index" of the fallback
 
@@ -168,6 +168,12 @@ DECISIONS: dict[str, Callable[[HierarchicalAgent, np.ndarray, np.ndarray, bool],
 # Whether the DDQN decides, and so learns: the critic-guided decision never reads it (its updates took 13% of
 # a critic-reuse pilot's wall time, py-spy, 2026-12-18), and with no steps the agent acts exactly as with them
 DDQN_DECIDES = {"ddqn": True, "critic": False}
+
+
+def acts_on_the_critic(config) -> bool:
+    """Whether greedy acting reads the fallback's critic (the critic-guided decision, or yielding by a
+    margin), so that a policy artefact must carry it (:mod:`hmp.hrl.policy`)."""
+    return config.decision == "critic" or config.interrupt_margin is not None
 
 
 def yields(agent: HierarchicalAgent, obs: np.ndarray, running: int, avail: np.ndarray, margin: float) -> bool:

@@ -60,3 +60,47 @@ def test_the_policy_keeps_the_library_table_as_it_was(agent, tmp_path):
     rows = agent.library.describe()
     assert [r["id"] for r in meta["library_rows"]] == [r["id"] for r in rows]
     assert all(str(a[k]) == str(b[k]) for a, b in zip(meta["library_rows"], rows) for k in b)
+
+
+def test_an_agent_that_acts_on_its_critic_keeps_it_in_the_policy(plain_agent_dir, tmp_path):
+    """With the critic-guided decision (or yielding by a margin) acting reads the fallback's critic: the
+    artefact carries it, the rebuilt agent values and picks the candidates as the trained one, and an
+    artefact of such an agent without it (hmp before the fix) is refused rather than choosing by an
+    untrained critic."""
+    import dataclasses
+
+    from hmp.hrl import FALLBACK
+    from hmp.hrl import strategies
+    from hmp.rl.weights import WeightsError, save_weights
+
+    trained = HierarchicalAgent.load(plain_agent_dir)
+    trained.config = dataclasses.replace(trained.config, decision="critic")
+    save_mp_policy(trained, tmp_path)
+    w = load_weights(tmp_path / "actors.pt")
+    assert set(w["fallback_critic"]) == set(trained.manager.fallback.critic.state_dict())
+    rebuilt = load_mp_policy(tmp_path)
+    candidates = [FALLBACK, *range(len(trained.library))]
+    env = PointMassRoadEnv()
+    obs, _ = env.reset(seed=4)
+    steps = 0
+    while True:
+        np.testing.assert_array_equal(strategies.candidate_values(rebuilt, obs, candidates),
+                                      strategies.candidate_values(trained, obs, candidates))
+        a = trained.act(obs, explore=False)
+        assert np.array_equal(a, rebuilt.act(obs, explore=False))
+        obs, _, term, trunc, _ = env.step(a)
+        steps += 1
+        if term or trunc:
+            break
+    assert steps > 20
+    del w["fallback_critic"]
+    save_weights(w, tmp_path / "actors.pt")
+    with pytest.raises(WeightsError, match="no fallback critic.*hmp policy export --run RUN"):
+        load_mp_policy(tmp_path)
+
+
+def test_an_agent_that_never_reads_its_critic_leaves_it_out(agent, tmp_path):
+    """The paper's DDQN decision: the artefact is what it was (no critic), and loads as before."""
+    save_mp_policy(agent, tmp_path)
+    assert "fallback_critic" not in load_weights(tmp_path / "actors.pt")
+    load_mp_policy(tmp_path)
