@@ -95,7 +95,12 @@ def main(argv: list[str] | None = None) -> None:
     for r in args.runs:
         if not (r / "policy" / "policy.json").is_file():
             raise SystemExit(f"{r}: no policy/ (a finished run keeps one)")
-    d = pd.concat([gaps(r, args.episodes) for r in args.runs], ignore_index=True)
+    from hmp.experiments.policy_artefact import PolicyError
+
+    try:
+        d = pd.concat([gaps(r, args.episodes) for r in args.runs], ignore_index=True)
+    except PolicyError as exc:
+        raise SystemExit(f"error: {exc}") from None
     if d.empty:
         raise SystemExit("no decision found an MP available")
     with pd.option_context("display.width", 200, "display.max_columns", 20):

@@ -143,7 +143,12 @@ def main(argv: list[str] | None = None) -> None:
     for r in args.runs:
         if not (r / "policy" / "policy.json").is_file():
             raise SystemExit(f"{r}: no policy/ (a finished run keeps one)")
-    d = pd.concat([drive(r, args.episodes, args.margins) for r in args.runs], ignore_index=True)
+    from hmp.experiments.policy_artefact import PolicyError
+
+    try:
+        d = pd.concat([drive(r, args.episodes, args.margins) for r in args.runs], ignore_index=True)
+    except PolicyError as exc:
+        raise SystemExit(f"error: {exc}") from None
     if args.out:
         d.to_csv(args.out, index=False)
     print(summarise(d))

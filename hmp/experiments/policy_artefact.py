@@ -97,7 +97,7 @@ def save_policy(agent, method: str, directory: str | Path, source: dict[str, Any
 def read_manifest(directory: str | Path) -> dict:
     path = Path(directory) / MANIFEST
     if not path.is_file():
-        raise PolicyError(f"{Path(directory)}: no policy here (no {MANIFEST}); `hmp policy export --run RUN` "
+        raise PolicyError(f"{Path(directory)}: no policy here (no {MANIFEST}); `hmp policy export RUN` "
                           "makes one from a run's latest checkpoint")
     try:
         manifest = json.loads(path.read_text())

@@ -149,7 +149,7 @@ def _load_critic(fallback: DDPG, weights: dict, d: Path) -> None:
     if "fallback_critic" not in weights:
         raise WeightsError(f"{where}: no fallback critic, which this agent acts on (its decision is the critic's or "
                            "its MPs yield by a margin); it was saved by an hmp that left the critic out, so it would "
-                           "choose by an untrained one. Export it again from its run: hmp policy export --run RUN")
+                           "choose by an untrained one. Export it again from its run: hmp policy export RUN")
     try:
         fallback.critic.load_state_dict(weights["fallback_critic"])
     except (RuntimeError, KeyError, TypeError) as exc:

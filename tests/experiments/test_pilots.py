@@ -3,6 +3,7 @@ show up after a pilot's first stage has run for minutes)."""
 
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -64,25 +65,34 @@ def test_fallback_only_masks_every_mp_of_a_committed_run():
     assert d["run"].iloc[0] == "experiments/results/runs/mps/seed0"  # no path of this machine
 
 
-def test_fallback_only_margins_lie_between_as_trained_and_fallback_only(tmp_path):
-    """A margin of 0 is the critic decision as trained, one no value difference reaches is fallback only
-    (the probes are greedy, so no MP drives), and an agent with the DDQN decision is refused."""
+COMMITTED_MP_RUN = PILOT.parents[2] / "experiments" / "results" / "runs" / "mps" / "seed0"
+
+
+def _critic_decision_run(tmp_path: Path) -> Path:
+    """The committed MP run's final policy with its decision made the critic's, as a run directory (its
+    fallback critic untrained: the DDQN-decision artefact does not carry one)."""
     import dataclasses
     import shutil
 
     from hmp.experiments.policy_artefact import load_policy, read_manifest, save_policy
 
-    mod = _script("fallback_only")
-    run = PILOT.parents[2] / "experiments" / "results" / "runs" / "mps" / "seed0"
-    with pytest.raises(SystemExit, match="decision='critic'"):
-        mod.drive(run, episodes=1, margins=[1.0])
-    critic_run = tmp_path / "seed0"  # the committed run's final policy, its decision made the critic's
+    critic_run = tmp_path / "seed0"
     critic_run.mkdir()
-    shutil.copy(run / "config.json", critic_run)
-    agent = load_policy(run / "policy").agent
+    shutil.copy(COMMITTED_MP_RUN / "config.json", critic_run)
+    agent = load_policy(COMMITTED_MP_RUN / "policy").agent
     agent.config = dataclasses.replace(agent.config, decision="critic")
-    manifest = read_manifest(run / "policy")
+    manifest = read_manifest(COMMITTED_MP_RUN / "policy")
     save_policy(agent, "mps", critic_run / "policy", {k: manifest[k] for k in ("run", "checkpoint") if k in manifest})
+    return critic_run
+
+
+def test_fallback_only_margins_lie_between_as_trained_and_fallback_only(tmp_path):
+    """A margin of 0 is the critic decision as trained, one no value difference reaches is fallback only
+    (the probes are greedy, so no MP drives), and an agent with the DDQN decision is refused."""
+    mod = _script("fallback_only")
+    with pytest.raises(SystemExit, match="decision='critic'"):
+        mod.drive(COMMITTED_MP_RUN, episodes=1, margins=[1.0])
+    critic_run = _critic_decision_run(tmp_path)
     d = mod.drive(critic_run, episodes=1, margins=[0.0, 1e9])
     assert list(d["mode"].unique()) == ["as_trained", "margin=0", "margin=1e+09", "fallback_only"]
     cols = ["task", "goal", "steps", "mp_steps"]
@@ -189,3 +199,19 @@ def test_the_readmes_per_seed_tables_are_what_compare_prints(variant, start, end
     readme_rows = [line for line in block.splitlines() if line.startswith("|")]
     printed = cmp.per_seed(cmp.table([variant, "ddpg"], list(range(10))), variant).splitlines()
     assert readme_rows == printed
+
+
+def test_decision_gaps_are_the_best_mps_value_over_the_fallbacks(tmp_path):
+    """Every recorded gap is the critic's best MP value minus the fallback's at a decision with MPs
+    available, so an MP won exactly where it is positive; a DDQN-decision run is refused."""
+    mod = _script("decision_gaps")
+    with pytest.raises(SystemExit, match="needs 'critic'"):
+        mod.gaps(COMMITTED_MP_RUN, episodes=1)
+    d = mod.gaps(_critic_decision_run(tmp_path), episodes=1)
+    assert len(d) > 0 and set(d["task"]) <= {"empty", "lane_change", "left_turn", "u_turn"}
+    # (the committed run's policy carries no critic, its decision being the DDQN's: the values here are an
+    # untrained critic's; tests/hrl/test_hrl_policy.py holds a critic-decision policy to its trained critic)
+    s = mod.summarise(d)
+    assert (s["gap min"] <= s["gap median"]).all() and (s["gap median"] <= s["gap max"]).all()
+    wins = 100 * d.assign(won=d["gap"] > 0).groupby(["seed", "task"], sort=False)["won"].mean()
+    np.testing.assert_allclose(s["MP wins %"].to_numpy(), wins.to_numpy())

@@ -95,7 +95,7 @@ def test_an_agent_that_acts_on_its_critic_keeps_it_in_the_policy(plain_agent_dir
     assert steps > 20
     del w["fallback_critic"]
     save_weights(w, tmp_path / "actors.pt")
-    with pytest.raises(WeightsError, match="no fallback critic.*hmp policy export --run RUN"):
+    with pytest.raises(WeightsError, match="no fallback critic.*hmp policy export RUN"):
         load_mp_policy(tmp_path)
 
 
