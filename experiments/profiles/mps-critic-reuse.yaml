@@ -3,8 +3,9 @@
 # every layer every 4 env steps, the novelty rest and growth), with one change: when nothing runs, the
 # candidates are the fallback and every available MP, and the one whose greedy action the fallback's
 # critic values highest drives (HierarchicalConfig.decision = "critic"; hmp.hrl.strategies). An MP is
-# used only where the critic values it above the fallback, never forced. Not yet piloted: its pilots
-# (experiments/pilots/mp_pilot.py critic-reuse) decide on the test stage first (pilots README).
+# used only where the critic values it above the fallback, never forced. Its pilots
+# (experiments/pilots/mp_pilot.py critic-reuse, 10 paired seeds) are level with flat DDPG on the test stage
+# and behind it on the greedy probes (pilots README), so the issue's rule gives it no full run yet.
 # `hmp reproduce --profile mps-critic-reuse` writes to experiments/results/mps-critic-reuse/.
 extends: mps-shared-critic
 agents:
