@@ -190,7 +190,8 @@ def test_subtask_goal_splits_the_test_stage_by_presence(tmp_path, capsys):
 
 @pytest.mark.parametrize("variant, start, end", [
     ("critic-reuse-clone", "<!-- per-seed table: from the summaries -->", "<!-- end of per-seed table -->"),
-    ("critic-reuse", "<!-- critic-reuse table -->", "<!-- end of critic-reuse table -->")])
+    ("critic-reuse", "<!-- critic-reuse table -->", "<!-- end of critic-reuse table -->"),
+    ("critic-reuse-fit", "<!-- critic-reuse-fit table -->", "<!-- end of critic-reuse-fit table -->")])
 def test_the_readmes_per_seed_tables_are_what_compare_prints(variant, start, end):
     """Each per-seed table of the pilots README is ``compare.py VARIANT ddpg --per-seed``'s, row for row."""
     cmp = _script("compare")
