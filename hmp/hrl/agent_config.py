@@ -80,7 +80,8 @@ class HierarchicalConfig:
     interrupt_margin: float | None = None
     # Under decision="critic", how much an MP's greedy action must beat the fallback's own in the fallback's
     # critic before the MP drives (0: the plain argmax): the argmax over candidates the critic never saw act
-    # favours those it overvalues, and the fallback keeps the states where an MP is not clearly better
+    # favours those it overvalues, and the fallback keeps the states where an MP is not clearly better (screened
+    # on trained critic-reuse agents up to 1.0: no probe moved, experiments/results/pilots/README.md)
     decision_margin: float = 0.0
     # Where an MP drives better, the fallback learns from it (issue 30, design 1): each fallback update adds
     # a behaviour-cloning term towards the driving (else a covering) MP's actions, on that MP's states where
