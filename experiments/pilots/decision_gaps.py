@@ -16,14 +16,13 @@ median and interquartile range: the scale a gap is measured against).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from hmp.experiments.probes import probe_seed, probe_tasks
+from hmp.experiments.probes import probe_episodes
 from hmp.hrl import FALLBACK, strategies
 
 
@@ -45,13 +44,11 @@ def gaps(run: Path, episodes: int) -> pd.DataFrame:
     import torch
 
     torch.set_num_threads(1)
-    from hmp.experiments.policy_artefact import load_policy
+    from hmp.experiments.policy_artefact import finished_run_config, load_policy
     from hmp.experiments.rundir import eval_env
     from hmp.experiments.runner import _run_epoch
 
-    cfg = json.loads((run / "config.json").read_text())
-    if cfg["method"] != "mps":
-        raise SystemExit(f"{run}: an MP run is needed, this one is {cfg['method']}")
+    cfg = finished_run_config(run, "mps")
     env = eval_env(cfg)
     records: list[tuple[float, float]] = []
     rows = []
@@ -62,14 +59,11 @@ def gaps(run: Path, episodes: int) -> pd.DataFrame:
         if policy.agent.config.decision != "critic":
             raise SystemExit(f"{run}: its decision is {policy.agent.config.decision!r}; this needs 'critic'")
         policy.set_stage("probe")
-        names = list(env.unwrapped.subtask_names)
-        for k, task in enumerate(probe_tasks(names)):
-            env.unwrapped.set_stage({n: float(n == task) for n in names}, {n: 1.0 for n in names})
-            for ep in range(episodes):
-                records.clear()
-                _run_epoch(env, policy, probe_seed(k, ep), False, None, "mps", None)
-                rows += [{"seed": int(cfg["seed"]), "task": task, "episode": ep, "gap": g, "fallback_q": q}
-                         for g, q in records]
+        records.clear()
+        for task, ep, _, _ in probe_episodes(env, policy, _run_epoch, episodes, "mps"):
+            rows += [{"seed": int(cfg["seed"]), "task": task, "episode": ep, "gap": g, "fallback_q": q}
+                     for g, q in records]
+            records.clear()
     finally:
         strategies.candidate_values = original
         env.close()
@@ -92,12 +86,11 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("runs", nargs="+", type=Path)
     ap.add_argument("--episodes", type=int, default=10)
     args = ap.parse_args(argv)
-    for r in args.runs:
-        if not (r / "policy" / "policy.json").is_file():
-            raise SystemExit(f"{r}: no policy/ (a finished run keeps one)")
-    from hmp.experiments.policy_artefact import PolicyError
+    from hmp.experiments.policy_artefact import PolicyError, finished_run_config
 
     try:
+        for r in args.runs:  # every run is checked before the first one drives
+            finished_run_config(r, "mps")
         d = pd.concat([gaps(r, args.episodes) for r in args.runs], ignore_index=True)
     except PolicyError as exc:
         raise SystemExit(f"error: {exc}") from None

@@ -22,14 +22,13 @@ state where it was chosen, because no termination, timeout or novelty ended it) 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from hmp.experiments.probes import EMPTY, probe_seed, probe_tasks
+from hmp.experiments.probes import EMPTY, probe_episodes
 from hmp.hrl import FALLBACK
 
 MODES = ("as_trained", "fallback_only")
@@ -85,18 +84,15 @@ def drive(run: Path, episodes: int, margins: list[float] = ()) -> pd.DataFrame:
     import torch
 
     torch.set_num_threads(1)
-    from hmp.experiments.policy_artefact import load_policy
+    from hmp.experiments.policy_artefact import finished_run_config, load_policy
     from hmp.experiments.rundir import eval_env
     from hmp.experiments.runner import _run_epoch
     from hmp.paths import repo_relative
 
-    cfg = json.loads((run / "config.json").read_text())
-    if cfg["method"] != "mps":
-        raise SystemExit(f"{run}: an MP run is needed, this one is {cfg['method']}")
-    env = eval_env(cfg)  # the run's scenario and episode cap; each probe task sets its own presence below
+    cfg = finished_run_config(run, "mps")
+    env = eval_env(cfg)  # the run's scenario and episode cap; each probe task sets its own presence
     rows = []
     try:
-        names = list(env.unwrapped.subtask_names)
         for mode in modes(list(margins)):
             policy = load_policy(run / "policy", env)
             policy.set_stage("probe")
@@ -105,15 +101,12 @@ def drive(run: Path, episodes: int, margins: list[float] = ()) -> pd.DataFrame:
             elif mode.startswith("margin="):
                 _set_margin(policy.agent, float(mode.removeprefix("margin=")))
             mp_steps = _count_mp_steps(policy.agent)
-            for k, task in enumerate(probe_tasks(names)):
-                env.unwrapped.set_stage({n: float(n == task) for n in names}, {n: 1.0 for n in names})
-                for ep in range(episodes):
-                    mp_steps[:] = [0, 0]
-                    row = _run_epoch(env, policy, probe_seed(k, ep), False, None, "mps", None)
-                    rows.append({"run": repo_relative(run), "seed": int(cfg["seed"]), "mode": mode, "task": task, "episode": ep,
-                                 "goal": row["goal"], "collision": row["collision"], "steps": row["steps"],
-                                 "mean_speed_mps": row["mean_speed_mps"], "mp_steps": mp_steps[0],
-                                 "mp_outside_own_steps": mp_steps[1]})
+            for task, ep, _, row in probe_episodes(env, policy, _run_epoch, episodes, "mps"):
+                rows.append({"run": repo_relative(run), "seed": int(cfg["seed"]), "mode": mode, "task": task,
+                             "episode": ep, "goal": row["goal"], "collision": row["collision"],
+                             "steps": row["steps"], "mean_speed_mps": row["mean_speed_mps"],
+                             "mp_steps": mp_steps[0], "mp_outside_own_steps": mp_steps[1]})
+                mp_steps[:] = [0, 0]
     finally:
         env.close()
     return pd.DataFrame(rows)
@@ -140,12 +133,11 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     if any(not (np.isfinite(m) and m >= 0) for m in args.margins):
         raise SystemExit(f"--margins must be finite numbers >= 0, got {args.margins}")
-    for r in args.runs:
-        if not (r / "policy" / "policy.json").is_file():
-            raise SystemExit(f"{r}: no policy/ (a finished run keeps one)")
-    from hmp.experiments.policy_artefact import PolicyError
+    from hmp.experiments.policy_artefact import PolicyError, finished_run_config
 
     try:
+        for r in args.runs:  # every run is checked before the first one drives
+            finished_run_config(r, "mps")
         d = pd.concat([drive(r, args.episodes, args.margins) for r in args.runs], ignore_index=True)
     except PolicyError as exc:
         raise SystemExit(f"error: {exc}") from None

@@ -209,13 +209,34 @@ def run_source(run_dir: Path, checkpoint: Path | None, next_epoch: int, finished
             "run_finished": finished, "exported_by": code_version()}
 
 
+def run_config(run_dir: str | Path) -> dict:
+    """``<run>/config.json``, or a PolicyError where ``run_dir`` is not a run directory."""
+    cfg_file = Path(run_dir) / "config.json"
+    if not cfg_file.is_file():
+        raise PolicyError(f"{run_dir}: not a run directory (no config.json)")
+    try:
+        cfg = json.loads(cfg_file.read_text())
+    except (OSError, ValueError) as exc:
+        raise PolicyError(f"{cfg_file}: unreadable ({one_line(exc)})") from None
+    if not isinstance(cfg, dict) or "method" not in cfg:
+        raise PolicyError(f"{cfg_file}: not an hmp run configuration (no method)")
+    return cfg
+
+
+def finished_run_config(run_dir: str | Path, method: str) -> dict:
+    """The configuration of a run of ``method`` that keeps a policy (``<run>/policy/``), checked before
+    any work starts: a script that drives several runs' policies fails on the first bad one at once."""
+    cfg = run_config(run_dir)
+    if cfg["method"] != method:
+        raise PolicyError(f"{run_dir}: a run of method {method!r} is needed, this one's is {cfg['method']!r}")
+    read_manifest(Path(run_dir) / POLICY_DIR)
+    return cfg
+
+
 def export_run(run_dir: str | Path) -> dict:
     """``<run>/policy/`` from the run's latest checkpoint (``<run>/checkpoints/LATEST``); returns the manifest."""
     run_dir = Path(run_dir)
-    cfg_file = run_dir / "config.json"
-    if not cfg_file.is_file():
-        raise PolicyError(f"{run_dir}: not a run directory (no config.json)")
-    method = json.loads(cfg_file.read_text())["method"]
+    method = run_config(run_dir)["method"]
     latest = Checkpoints(run_dir).latest()
     if latest is None:
         raise PolicyError(f"{run_dir}: no checkpoint to export (checkpoints/LATEST is missing)")
@@ -224,5 +245,5 @@ def export_run(run_dir: str | Path) -> dict:
                        run_source(run_dir, latest, next_epoch, (run_dir / "DONE").is_file()))
 
 
-__all__ = ["ActingPolicy", "FORMAT", "MANIFEST", "POLICY_DIR", "PolicyError", "export_run", "load_policy",
-           "read_manifest", "run_source", "save_policy", "verify"]
+__all__ = ["ActingPolicy", "FORMAT", "MANIFEST", "POLICY_DIR", "PolicyError", "export_run", "finished_run_config",
+           "load_policy", "read_manifest", "run_config", "run_source", "save_policy", "verify"]

@@ -68,23 +68,38 @@ def apart_from_the_run(env):
         _set_global_rng_state(rng_state)
 
 
+def probe_episodes(env, agent, run_epoch, episodes: int, method: str = "", recording=None):
+    """Drive ``agent`` greedily, without learning, through ``episodes`` episodes of each probe task, each
+    from its own probe seed; yields ``(task, episode, seed, row)`` after each, ``row`` being
+    ``run_epoch``'s epoch row. ``recording(task, episode)`` gives the ``(recorder, path)`` an episode is
+    saved with, or ``(None, None)``. The caller keeps the run apart (``apart_from_the_run``) where the env
+    or the agent go on learning afterwards."""
+    names = list(env.unwrapped.subtask_names)
+    for k, task in enumerate(probe_tasks(names)):
+        env.unwrapped.set_stage({n: float(n == task) for n in names}, {n: 1.0 for n in names})
+        for ep in range(episodes):
+            seed = probe_seed(k, ep)
+            rec, path = recording(task, ep) if recording else (None, None)
+            yield task, ep, seed, run_epoch(env, agent, seed, False, rec, method, path)
+
+
 def run_probes(env, agent, run_epoch, episodes: int, stage_name: str, after_epoch: int, record: int = 0,
                record_dir: Path | None = None, recorder_factory=None, method: str = "") -> list[dict]:
     """Probe rows for one stage end. ``run_epoch(env, agent, seed, learn, recorder, method, path)`` is the
     runner's epoch loop; ``record`` episodes of each subtask probe are saved under ``record_dir``."""
     names = list(env.unwrapped.subtask_names)
     probe_agent = copy.deepcopy(agent)  # whatever acting touches (RNGs, running option) stays in the copy
+
+    def recording(task, ep):
+        if task == EMPTY or ep >= record or not recorder_factory:
+            return None, None
+        return recorder_factory(), record_dir / f"{method}_probe_{stage_name}_{task}_{ep:02d}.npz"
+
     rows = []
-    with apart_from_the_run(env) as u:
-        for k, task in enumerate(probe_tasks(names)):
-            u.set_stage({n: float(n == task) for n in names}, {n: 1.0 for n in names})
-            for ep in range(episodes):
-                seed = probe_seed(k, ep)
-                rec = recorder_factory() if (task != EMPTY and ep < record and recorder_factory) else None
-                path = None if rec is None else record_dir / f"{method}_probe_{stage_name}_{task}_{ep:02d}.npz"
-                row = run_epoch(env, probe_agent, seed, False, rec, method, path)
-                rows.append({"after_epoch": after_epoch, "after_stage": stage_name, "probe": task, "episode": ep,
-                             "seed": seed, **{c: row[c] for c in ("return", "steps", "collision", "goal", "timeout",
-                                                                  "mean_speed_mps")},
-                             **{f"{n}_passed": row[f"{n}_passed"] for n in names}})
+    with apart_from_the_run(env):
+        for task, ep, seed, row in probe_episodes(env, probe_agent, run_epoch, episodes, method, recording):
+            rows.append({"after_epoch": after_epoch, "after_stage": stage_name, "probe": task, "episode": ep,
+                         "seed": seed, **{c: row[c] for c in ("return", "steps", "collision", "goal", "timeout",
+                                                              "mean_speed_mps")},
+                         **{f"{n}_passed": row[f"{n}_passed"] for n in names}})
     return rows

@@ -216,3 +216,31 @@ def test_decision_gaps_are_the_best_mps_value_over_the_fallbacks(tmp_path):
     assert (s["gap min"] <= s["gap median"]).all() and (s["gap median"] <= s["gap max"]).all()
     wins = 100 * d.assign(won=d["gap"] > 0).groupby(["seed", "task"], sort=False)["won"].mean()
     np.testing.assert_allclose(s["MP wins %"].to_numpy(), wins.to_numpy())
+
+
+@pytest.mark.parametrize("script", ["decision_gaps", "fallback_only"])
+def test_the_policy_scripts_check_every_run_before_the_first_drives(script, tmp_path, capsys):
+    """A wrong method, a run without its policy or a folder that is no run is one ``error:`` line, found
+    before the good run given first has driven a single episode."""
+    import json
+    import shutil
+
+    mod = _script(script)
+    called = []
+    mod.gaps = mod.drive = lambda *a, **k: called.append(a)  # whichever the script drives with
+    ddpg = COMMITTED_MP_RUN.parents[1] / "ddpg" / "seed0"
+    no_policy = tmp_path / "no_policy"
+    no_policy.mkdir()
+    shutil.copy(COMMITTED_MP_RUN / "config.json", no_policy / "config.json")
+    corrupt = tmp_path / "corrupt"
+    corrupt.mkdir()
+    (corrupt / "config.json").write_text("{not json")
+    not_hmp = tmp_path / "not_hmp"
+    not_hmp.mkdir()
+    (not_hmp / "config.json").write_text(json.dumps({"seed": 0}))
+    for bad, message in [(ddpg, "a run of method 'mps' is needed, this one's is 'ddpg'"), (no_policy, "no policy here"),
+                         (tmp_path / "missing", "not a run directory"), (corrupt, "unreadable"),
+                         (not_hmp, "not an hmp run configuration")]:
+        with pytest.raises(SystemExit, match=f"^error: .*{message}"):
+            mod.main([str(COMMITTED_MP_RUN), str(bad), "--episodes", "1"])
+    assert called == []
