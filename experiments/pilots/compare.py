@@ -24,6 +24,12 @@ Usage (repository root, with the venv)::
     python experiments/pilots/compare.py rest-grow-shared-critic-4 rsc4-two-class ddpg [--seeds 0 1 2 3 4 5 6 7 8 9]
     python experiments/pilots/compare.py --all
     python experiments/pilots/compare.py critic-reuse ddpg --per-seed   # + the per-seed Markdown table
+    python experiments/pilots/compare.py --write-readme   # the README's tables from the summaries
+
+``--write-readme`` rewrites the tables of ``../results/pilots/README.md`` that sit between a marker pair
+``<!-- compare.py ARGS -->`` ... ``<!-- end of compare.py ARGS -->``: ARGS ``--all`` is the paired table of
+every variant, ``--per-seed VARIANT`` that variant's per-seed table against flat DDPG (the rule's 10 seeds,
+the summaries in ``RESULTS``). Only the table rows change; the prose in a block stays as written.
 """
 
 from __future__ import annotations
@@ -38,6 +44,7 @@ import pandas as pd
 
 from hmp.analysis.comparisons import verdict
 from hmp.analysis.stats import detectable_difference, paired_improvement, seeds_needed
+from hmp.files import atomic_write
 
 RESULTS = Path(__file__).resolve().parents[1] / "results" / "pilots"
 PROBES = ("lane_change", "left_turn", "u_turn")
@@ -195,6 +202,39 @@ def all_variants(directory: Path = RESULTS) -> list[str]:
     return [n for n in names if n != "ddpg"] + (["ddpg"] if "ddpg" in names else [])
 
 
+README = RESULTS / "README.md"
+BLOCK = re.compile(r"(<!-- compare\.py (?P<args>[^>]*?) -->\n)(?P<body>.*?)(<!-- end of compare\.py (?P=args) -->)", re.S)
+
+
+def block_table(args: str, directory: Path = RESULTS) -> list[str]:
+    """The Markdown table rows a README block ``<!-- compare.py ARGS -->`` holds."""
+    seeds = list(range(DEFAULT_SEEDS))
+    if args == "--all":
+        text = paired_report(paired(table(all_variants(directory), seeds, directory)))
+    elif args.startswith("--per-seed ") and len(args.split()) == 2:
+        variant = args.split()[1]
+        text = per_seed(table([variant, "ddpg"], seeds, directory), variant)
+    else:
+        raise ValueError(f"unknown README block <!-- compare.py {args} --> (known: --all, --per-seed VARIANT)")
+    return [line for line in text.splitlines() if line.startswith("|")]
+
+
+def write_tables(text: str, directory: Path = RESULTS) -> str:
+    """``text`` with the table of every ``compare.py`` block rewritten from the summaries in ``directory``:
+    the block's first run of table rows is replaced (or, where it has none, the table opens the block)."""
+    def one(m: re.Match) -> str:
+        lines = m["body"].split("\n")
+        rows = [i for i, line in enumerate(lines) if line.startswith("|")]
+        first = rows[0] if rows else 0
+        last = first
+        while last + 1 < len(lines) and lines[last + 1].startswith("|"):
+            last += 1
+        lines[first:last + 1 if rows else first] = block_table(m["args"], directory)
+        return m.group(1) + "\n".join(lines) + m.group(4)
+
+    return BLOCK.sub(one, text)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("variants", nargs="*")
@@ -205,7 +245,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--all", action="store_true", help="every variant with a summary in --dir")
     ap.add_argument("--per-seed", action="store_true",
                     help="also each variant beside --against seed by seed, as a Markdown table")
+    ap.add_argument("--write-readme", action="store_true",
+                    help="rewrite the tables of the pilots README (experiments/results/pilots/README.md) from the summaries")
     args = ap.parse_args(argv)
+    if args.write_readme:
+        try:
+            text = README.read_text()
+            new = write_tables(text)
+        except (OSError, ValueError) as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        if new != text:
+            atomic_write(README, lambda f: f.write(new.encode()))
+        n = len(BLOCK.findall(text))
+        print(f"{README}: {n} tables, {'rewritten' if new != text else 'already what the summaries give'}")
+        return 0
     if args.all:
         args.variants = list(dict.fromkeys([*args.variants, *all_variants(args.dir)]))
     if not args.variants:

@@ -188,18 +188,35 @@ def test_subtask_goal_splits_the_test_stage_by_presence(tmp_path, capsys):
     assert "has no metrics.csv" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("variant, start, end", [
-    ("critic-reuse-clone", "<!-- per-seed table: from the summaries -->", "<!-- end of per-seed table -->"),
-    ("critic-reuse", "<!-- critic-reuse table -->", "<!-- end of critic-reuse table -->"),
-    ("critic-reuse-fit", "<!-- critic-reuse-fit table -->", "<!-- end of critic-reuse-fit table -->")])
-def test_the_readmes_per_seed_tables_are_what_compare_prints(variant, start, end):
-    """Each per-seed table of the pilots README is ``compare.py VARIANT ddpg --per-seed``'s, row for row."""
+def test_the_readmes_tables_are_what_compare_prints():
+    """The pilots README's paired table and per-seed tables are ``compare.py``'s, row for row, and so are
+    the ones ``--write-readme`` would write; the paired table has every committed variant."""
     cmp = _script("compare")
-    text = (cmp.RESULTS / "README.md").read_text()
-    block = text.split(start, 1)[1].split(end, 1)[0]
-    readme_rows = [line for line in block.splitlines() if line.startswith("|")]
-    printed = cmp.per_seed(cmp.table([variant, "ddpg"], list(range(10))), variant).splitlines()
-    assert readme_rows == printed
+    text = cmp.README.read_text()
+    blocks = [m["args"] for m in cmp.BLOCK.finditer(text)]
+    assert blocks[0] == "--all" and {"--per-seed critic-reuse", "--per-seed critic-reuse-fit"} <= set(blocks)
+    assert cmp.write_tables(text) == text
+    paired_rows = cmp.block_table("--all")
+    assert {r.split(" | ")[0].removeprefix("| ") for r in paired_rows[2:]} == set(cmp.all_variants()) - {"ddpg"}
+
+
+def test_write_tables_rewrites_only_a_blocks_rows(tmp_path, monkeypatch, capsys):
+    cmp = _script("compare")
+    per_seed = cmp.block_table("--per-seed critic-reuse")
+    stale = ("intro\n<!-- compare.py --per-seed critic-reuse -->\nabove\n| old | row |\n|---|---|\n\nprose kept\n"
+             "<!-- end of compare.py --per-seed critic-reuse -->\nafter\n")
+    assert cmp.write_tables(stale) == stale.replace("| old | row |\n|---|---|", "\n".join(per_seed))
+    empty = "<!-- compare.py --per-seed critic-reuse -->\n<!-- end of compare.py --per-seed critic-reuse -->"
+    assert cmp.write_tables(empty) == empty.replace("-->\n<", "-->\n" + "\n".join(per_seed) + "\n<", 1)
+    with pytest.raises(ValueError, match="unknown README block"):
+        cmp.write_tables("<!-- compare.py --sideways -->\n| a |\n<!-- end of compare.py --sideways -->")
+    readme = tmp_path / "README.md"
+    readme.write_text(stale)
+    monkeypatch.setattr(cmp, "README", readme)
+    assert cmp.main(["--write-readme"]) == 0 and "1 tables, rewritten" in capsys.readouterr().out
+    assert readme.read_text() == cmp.write_tables(stale)
+    readme.write_text("<!-- compare.py --per-seed x y -->\n| a |\n<!-- end of compare.py --per-seed x y -->")
+    assert cmp.main(["--write-readme"]) == 2 and "error: unknown README block" in capsys.readouterr().err
 
 
 def test_decision_gaps_are_the_best_mps_value_over_the_fallbacks(tmp_path):
