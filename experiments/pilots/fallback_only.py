@@ -6,12 +6,16 @@ drives every step. Where the MPs drive better than their own fallback, the first
 With ``--margins M [M ...]`` (an agent with ``decision="critic"`` only) the policy also drives with each
 decision margin M in between (``HierarchicalConfig.decision_margin``: an MP drives only where the
 fallback's critic values its action above the fallback's own by M): margin 0 is "as trained" there,
-an infinite one "fallback only". This only screens a margin on a trained agent's probes; a run trained
-with the margin learns from other data, and its pilot decides.
+an infinite one "fallback only". With ``--yield-margins M [M ...]`` it drives with each interruption
+margin M (``HierarchicalConfig.interrupt_margin``, issue 30's design 3: a running MP yields where
+another candidate's action beats its own by more than M in the fallback's critic; an agent whose
+policy carries its trained critic only): an infinite one is "as trained" for an agent trained without
+interruption. This only screens a margin on a trained agent's probes; a run trained with the margin
+learns from other data, and its pilot decides.
 
 Usage (repository root, with the venv)::
 
-    python experiments/pilots/fallback_only.py RUN [RUN ...] [--episodes 50] [--margins M ...] [--out FILE.csv]
+    python experiments/pilots/fallback_only.py RUN [RUN ...] [--episodes 50] [--margins M ...] [--yield-margins M ...] [--out FILE.csv]
 
 Prints one row per run, mode and task (goal %, collision %, mean speed, MP share of the steps, and the
 share of the steps an MP drives from a state outside its own initiation set: it runs on there, from a
@@ -34,9 +38,10 @@ from hmp.hrl import FALLBACK
 MODES = ("as_trained", "fallback_only")
 
 
-def modes(margins: list[float]) -> list[str]:
-    """The modes to drive in: as trained, each margin's (``margin=M``), then fallback only."""
-    return [MODES[0], *(f"margin={m:g}" for m in margins), MODES[1]]
+def modes(margins: list[float], yield_margins: list[float] = ()) -> list[str]:
+    """The modes to drive in: as trained, each decision margin's (``margin=M``), each interruption
+    margin's (``yield=M``), then fallback only."""
+    return [MODES[0], *(f"margin={m:g}" for m in margins), *(f"yield={m:g}" for m in yield_margins), MODES[1]]
 
 
 def _set_margin(agent, margin: float) -> None:
@@ -45,6 +50,17 @@ def _set_margin(agent, margin: float) -> None:
     if agent.config.decision != "critic":
         raise SystemExit(f"--margins needs an agent with decision='critic'; this one's is {agent.config.decision!r}")
     agent.config = dataclasses.replace(agent.config, decision_margin=margin)
+
+
+def _set_yield_margin(agent, margin: float) -> None:
+    import dataclasses
+
+    from hmp.hrl import strategies
+
+    if not strategies.acts_on_the_critic(agent.config):
+        raise SystemExit("--yield-margins needs an agent whose policy carries its trained critic (decision='critic' "
+                         f"or an interrupt_margin); this one's decision is {agent.config.decision!r}")
+    agent.config = dataclasses.replace(agent.config, interrupt_margin=margin)
 
 
 def _force_fallback(agent) -> None:
@@ -80,7 +96,7 @@ def _count_mp_steps(agent) -> list[int]:
     return counter
 
 
-def drive(run: Path, episodes: int, margins: list[float] = ()) -> pd.DataFrame:
+def drive(run: Path, episodes: int, margins: list[float] = (), yield_margins: list[float] = ()) -> pd.DataFrame:
     import torch
 
     torch.set_num_threads(1)
@@ -93,13 +109,15 @@ def drive(run: Path, episodes: int, margins: list[float] = ()) -> pd.DataFrame:
     env = eval_env(cfg)  # the run's scenario and episode cap; each probe task sets its own presence
     rows = []
     try:
-        for mode in modes(list(margins)):
+        for mode in modes(list(margins), list(yield_margins)):
             policy = load_policy(run / "policy", env)
             policy.set_stage("probe")
             if mode == "fallback_only":
                 _force_fallback(policy.agent)
             elif mode.startswith("margin="):
                 _set_margin(policy.agent, float(mode.removeprefix("margin=")))
+            elif mode.startswith("yield="):
+                _set_yield_margin(policy.agent, float(mode.removeprefix("yield=")))
             mp_steps = _count_mp_steps(policy.agent)
             for task, ep, _, row in probe_episodes(env, policy, _run_epoch, episodes, "mps"):
                 rows.append({"run": repo_relative(run), "seed": int(cfg["seed"]), "mode": mode, "task": task,
@@ -129,16 +147,19 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("runs", nargs="+", type=Path)
     ap.add_argument("--episodes", type=int, default=50)
     ap.add_argument("--margins", type=float, nargs="+", default=[])
+    ap.add_argument("--yield-margins", type=float, nargs="+", default=[])
     ap.add_argument("--out", type=Path)
     args = ap.parse_args(argv)
-    if any(not (np.isfinite(m) and m >= 0) for m in args.margins):
-        raise SystemExit(f"--margins must be finite numbers >= 0, got {args.margins}")
+    for name, given in (("--margins", args.margins), ("--yield-margins", args.yield_margins)):
+        if any(not (np.isfinite(m) and m >= 0) for m in given):
+            raise SystemExit(f"{name} must be finite numbers >= 0, got {given}")
     from hmp.experiments.policy_artefact import PolicyError, finished_run_config
 
     try:
         for r in args.runs:  # every run is checked before the first one drives
             finished_run_config(r, "mps")
-        d = pd.concat([drive(r, args.episodes, args.margins) for r in args.runs], ignore_index=True)
+        d = pd.concat([drive(r, args.episodes, args.margins, args.yield_margins) for r in args.runs],
+                      ignore_index=True)
     except PolicyError as exc:
         raise SystemExit(f"error: {exc}") from None
     if args.out:

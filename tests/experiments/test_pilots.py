@@ -102,6 +102,22 @@ def test_fallback_only_margins_lie_between_as_trained_and_fallback_only(tmp_path
     assert (by_mode["as_trained"]["mp_steps"] > 0).any()  # the critic lets some MP drive at margin 0
 
 
+def test_fallback_only_yield_margins_an_unreachable_one_is_as_trained(tmp_path):
+    """An interruption margin no value difference reaches never makes a running MP yield, so the agent
+    drives as trained (it was trained without interruption); a margin of 0 lets the MPs yield and drives
+    in its own mode; a policy without its trained critic is refused."""
+    mod = _script("fallback_only")
+    with pytest.raises(SystemExit, match="--yield-margins needs .* trained critic"):
+        mod.drive(COMMITTED_MP_RUN, episodes=1, yield_margins=[1.0])
+    d = mod.drive(_critic_decision_run(tmp_path), episodes=1, yield_margins=[0.0, 1e9])
+    assert list(d["mode"].unique()) == ["as_trained", "yield=0", "yield=1e+09", "fallback_only"]
+    cols = ["task", "goal", "steps", "mp_steps"]
+    by_mode = {m: g[cols].reset_index(drop=True) for m, g in d.groupby("mode")}
+    pd.testing.assert_frame_equal(by_mode["yield=1e+09"], by_mode["as_trained"])
+    with pytest.raises(SystemExit, match="--yield-margins must be finite"):
+        mod.main([str(COMMITTED_MP_RUN), "--yield-margins", "-1"])
+
+
 def test_compare_reads_a_committed_pilot_summary_and_refuses_a_broken_one(tmp_path, capsys):
     cmp = _script("compare")
     got = cmp.parse(cmp.pilot_file("rsc4-try-new", 0).read_text())
