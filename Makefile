@@ -73,4 +73,4 @@ reproduce-table2: $(STAMP)
 DIRECT := experiments/results/direct
 direct-tables: $(STAMP)
 	$(HMP) table $(DIRECT)/runs
-	$(PY) experiments/staged_vs_direct.py experiments/results/greedy-reruns $(DIRECT)
+	$(PY) experiments/staged_vs_direct.py experiments/results/greedy-reruns experiments/results $(DIRECT)

@@ -23,7 +23,7 @@ import pandas as pd
 from .comparisons import STATISTICS, method_label, ordered_methods, verdict
 from .stats import POWER, detectable_difference, paired_improvement
 
-__all__ = ["COMPARED", "SCORES_FILE", "read_scores", "paired_scores", "profile_comparison",
+__all__ = ["COMPARED", "SCORES_FILE", "read_scores", "staged_scores", "paired_scores", "profile_comparison",
            "profile_comparison_markdown"]
 
 COMPARED = ("test_goal", "test_first100_goal", "table2_goal", "late_greedy_goal")  # in this order
@@ -42,6 +42,21 @@ def read_scores(folder: str | Path) -> pd.DataFrame:
     if not f.is_file():
         raise FileNotFoundError(f"no {SCORES_FILE} in {folder} (`hmp table` writes it beside the runs folder it reads)")
     return pd.read_csv(f)
+
+
+def staged_scores(tables: list[pd.DataFrame], direct: pd.DataFrame) -> pd.DataFrame:
+    """One staged score table from several (folders of staged runs made at different times, e.g. reruns
+    with greedy checkpoints for some learners and a later sweep for another): each learner's rows come from
+    the first table that has it, so no seed is scored twice. The first table gives all its learners; a later
+    one only those the ``direct`` table has (a sweep's other learners have nothing to pair with)."""
+    if not tables:
+        raise ValueError("no staged score table")
+    kept, seen = [tables[0]], set(tables[0]["method"])
+    for t in tables[1:]:
+        new = [m for m in t["method"].unique() if m not in seen and m in set(direct["method"])]
+        kept.append(t.loc[t["method"].isin(new)])
+        seen.update(new)
+    return pd.concat(kept, ignore_index=True)
 
 
 def compared_statistics(staged: pd.DataFrame, direct: pd.DataFrame) -> list[str]:
