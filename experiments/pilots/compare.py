@@ -1,6 +1,7 @@
 """Compare committed MP-manager pilots (issue 12): per seed and on average, the test stage's goal rate over
 its first and last 100 epochs, the greedy probes after the test stage, the library size and who drove
-the recorded evaluation episodes, read from the summaries ``mp_pilot.py`` printed
+the recorded evaluation episodes, and each subtask's probe after its own offline stage beside its probe after
+the test stage (retention), read from the summaries ``mp_pilot.py`` printed
 (``experiments/results/pilots/mp_pilot_<variant>[_seed<N>].txt``; flat DDPG is ``ddpg``).
 
 The evaluation epochs are not compared: a pilot chooses on the test stage and the probes.
@@ -48,6 +49,8 @@ from hmp.files import atomic_write
 
 RESULTS = Path(__file__).resolve().parents[1] / "results" / "pilots"
 PROBES = ("lane_change", "left_turn", "u_turn")
+# the offline stage that teaches each subtask: its probe after that stage is what retention starts from
+OWN_STAGE = {"lane_change": "stage1_lane_change", "left_turn": "stage2_left_turn", "u_turn": "stage3_u_turn"}
 # the paired statistics, goal % per seed: the test stage over all its epochs (summaries from 2026-12-18 on,
 # the rule's deciding statistic), its first 100 epochs (reuse, issue 30's second test-stage target), its last
 # 100 epochs, and the mean of the three subtask probes after it
@@ -80,6 +83,9 @@ def parse(text: str) -> dict:
     for name, v in zip(("empty", *PROBES), m.groups()):
         out[f"probe_{name}"] = float(v)
     out["probe_subtasks"] = float(np.mean([out[f"probe_{p}"] for p in PROBES]))
+    for i, (probe, stage) in enumerate(OWN_STAGE.items()):  # the columns after "empty"
+        m = re.search(rf"^{stage}\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s*$", text, re.M)
+        out[f"own_{probe}"] = float(m[i + 2]) if m else np.nan
     m = re.search(r"^MPs: (\d+)", text, re.M)
     out["n_mps"] = int(m[1]) if m else 0
     m = re.search(r"MPs drove (\d+)% of \d+ steps and (\d+)% of the", text)
@@ -115,6 +121,10 @@ def report(df: pd.DataFrame) -> str:
     probes = df.groupby("variant")[[f"probe_{p}" for p in PROBES]].mean().round(1)
     probes.columns = list(PROBES)
     lines.append("greedy probes after the test stage, goal %, mean over the seeds\n" + probes.to_string())
+    own = df.groupby("variant")[[f"own_{p}" for p in PROBES]].mean().round(1)
+    own.columns = list(PROBES)
+    lines.append("retention: each subtask's probe after its own offline stage -> after the test stage, goal %, "
+                 "mean over the seeds\n" + (own.astype(str) + " -> " + probes.astype(str)).to_string())
     def span(x: pd.Series) -> str:
         x = x.dropna()
         return "-" if x.empty else f"{int(x.min())}-{int(x.max())}"

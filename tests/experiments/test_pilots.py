@@ -124,9 +124,13 @@ def test_compare_reads_a_committed_pilot_summary_and_refuses_a_broken_one(tmp_pa
     assert (got["test_first100"], got["test_last100"], got["n_mps"]) == (70, 68, 12)
     assert [got[f"probe_{p}"] for p in cmp.PROBES] == [97.0, 100.0, 10.0]
     assert (got["mp_steps"], got["mp_vehicle_steps"]) == (79, 73)
+    # retention starts from each subtask's probe after its own stage: stage 1's lane change, 2's left turn, 3's U-turn
+    assert [got[f"own_{p}"] for p in cmp.PROBES] == [0.0, 83.0, 27.0]
     assert cmp.main(["rsc4-try-new", "ddpg", "--seeds", "0", "1"]) == 0
     out = capsys.readouterr().out
     assert "70 / 68" in out and "ddpg" in out
+    assert cmp.main(["rsc4-try-new", "--seeds", "0"]) == 0
+    assert "0.0 -> 97.0  83.0 -> 100.0  27.0 -> 10.0" in capsys.readouterr().out
     (tmp_path / "mp_pilot_broken.txt").write_text("mps variant broken, seed 0\nwall 1.0 min\n")
     assert cmp.main(["broken", "--dir", str(tmp_path)]) == 2
     assert "mp_pilot_broken.txt: no 'test: first 100 goal' line" in capsys.readouterr().err
