@@ -3,9 +3,9 @@ on paired seeds (``hmp.analysis.profile_comparison``), from the ``run_scores.csv
 (``hmp table FOLDER/runs`` writes it). Writes ``staged_vs_direct.md`` and ``staged_vs_direct.csv`` into
 the direct folder (or ``--out``).
 
-Several staged folders may be given, before the direct one: each learner's staged runs come from the first
-that has it (``hmp.analysis.profile_comparison.staged_scores``). The committed table takes DDPG's from the
-greedy reruns (the same machine as the direct runs) and TD3's from the sweep.
+Several staged folders may be given, before the direct one: each learner's seed comes from the first that
+has it (``hmp.analysis.profile_comparison.staged_scores``). The committed table takes DDPG's seeds 0-1 from
+the greedy reruns (the direct runs' machine, with greedy checkpoints), its seeds 2-4 and TD3's from the sweep.
 
 Usage (repository root, with the venv)::
 
@@ -31,14 +31,14 @@ def provenance(staged_dirs: list[Path], direct_dir: Path, n_staged: int, n_direc
     s, d = [repo_relative(x) for x in staged_dirs], repo_relative(direct_dir)
     files = " and ".join(f"`{x}/{SCORES_FILE}`" for x in s)
     return (f"Produced by `python experiments/staged_vs_direct.py {' '.join(map(str, s))} {d}` from {files} "
-            f"({n_staged} staged runs; each learner's from the first that has it) and `{d}/{SCORES_FILE}` "
+            f"({n_staged} staged runs; each learner's seed from the first that has it) and `{d}/{SCORES_FILE}` "
             f"({n_direct} direct runs), on {time.strftime('%Y-%m-%d')}.")
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("staged_dirs", type=Path, nargs="+", metavar="staged_dir",
-                    help="results folder(s) of the staged (full) runs; a learner's come from the first that has it")
+                    help="results folder(s) of the staged (full) runs; a learner's seed comes from the first that has it")
     ap.add_argument("direct_dir", type=Path, help="results folder of the direct runs")
     ap.add_argument("--out", type=Path, default=None, help="where to write (default: the direct folder)")
     args = ap.parse_args(argv)

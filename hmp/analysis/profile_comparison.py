@@ -45,17 +45,17 @@ def read_scores(folder: str | Path) -> pd.DataFrame:
 
 
 def staged_scores(tables: list[pd.DataFrame], direct: pd.DataFrame) -> pd.DataFrame:
-    """One staged score table from several (folders of staged runs made at different times, e.g. reruns
-    with greedy checkpoints for some learners and a later sweep for another): each learner's rows come from
-    the first table that has it, so no seed is scored twice. The first table gives all its learners; a later
-    one only those the ``direct`` table has (a sweep's other learners have nothing to pair with)."""
+    """One staged score table from several (folders of staged runs made at different times: reruns with greedy
+    checkpoints for some seeds of some learners, a sweep for the rest): each (learner, seed) comes from the
+    first table that has it, so no seed is scored twice. The first table gives all its rows; a later one only
+    learners the ``direct`` table has (a sweep's other learners have nothing to pair with)."""
     if not tables:
         raise ValueError("no staged score table")
-    kept, seen = [tables[0]], set(tables[0]["method"])
+    kept, seen = [tables[0]], set(zip(tables[0]["method"], tables[0]["seed"]))
     for t in tables[1:]:
-        new = [m for m in t["method"].unique() if m not in seen and m in set(direct["method"])]
-        kept.append(t.loc[t["method"].isin(new)])
-        seen.update(new)
+        new = [(m, sd) not in seen and m in set(direct["method"]) for m, sd in zip(t["method"], t["seed"])]
+        kept.append(t.loc[new])
+        seen.update(zip(t.loc[new, "method"], t.loc[new, "seed"]))
     return pd.concat(kept, ignore_index=True)
 
 

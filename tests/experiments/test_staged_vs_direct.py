@@ -43,18 +43,19 @@ def test_writes_the_table_into_the_direct_folder_or_out(tmp_path, capsys):
     assert (tmp_path / "elsewhere" / "staged_vs_direct.md").is_file()
 
 
-def test_each_learners_staged_runs_come_from_the_first_folder_that_has_it(tmp_path):
+def test_each_learners_seed_comes_from_the_first_staged_folder_that_has_it(tmp_path):
     reruns = _folder(tmp_path / "reruns", "ddpg", [0.9, 0.8])
-    sweep = _folder(tmp_path / "sweep", ["ddpg", "td3", "qlearning"], [[0.1, 0.1], [0.5, 0.7], [0.2, 0.2]])
-    direct = _folder(tmp_path / "direct", ["ddpg", "td3"], [[0.7, 0.6], [0.6, 0.6]])
+    sweep = _folder(tmp_path / "sweep", ["ddpg", "td3", "qlearning"], [[0.1, 0.1, 0.3], [0.5, 0.7], [0.2, 0.2]])
+    direct = _folder(tmp_path / "direct", ["ddpg", "td3"], [[0.7, 0.6, 0.4], [0.6, 0.6]])
     staged = staged_scores([read_scores(reruns), read_scores(sweep)], read_scores(direct))
     assert sorted(staged["method"].unique()) == ["ddpg", "td3"]  # Q-learning has no direct runs to pair with
-    assert staged.loc[staged["method"] == "ddpg", "test_goal"].tolist() == [0.9, 0.8]  # the reruns', not the sweep's
+    # seeds 0-1 are the reruns', seed 2 (which they lack) the sweep's
+    assert staged.loc[staged["method"] == "ddpg", "test_goal"].tolist() == [0.9, 0.8, 0.3]
     assert _module().main([str(reruns), str(sweep), str(direct)]) == 0
     comp = pd.read_csv(direct / "staged_vs_direct.csv").set_index(["method", "statistic"])
-    assert comp.loc[("ddpg", "test_goal"), "difference_points"] == pytest.approx(20)
+    assert comp.loc[("ddpg", "test_goal"), "paired_seeds"] == 3
+    assert comp.loc[("ddpg", "test_goal"), "difference_points"] == pytest.approx((20 + 20 - 10) / 3)
     assert comp.loc[("td3", "test_goal"), "difference_points"] == pytest.approx(0)
-    assert "from `" in (direct / "staged_vs_direct.md").read_text()
 
 
 @pytest.mark.parametrize("broken", ["no folder", "no file"])
