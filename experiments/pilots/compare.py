@@ -68,6 +68,12 @@ def pilot_file(variant: str, seed: int, directory: Path = RESULTS) -> Path:
     return directory / (f"mp_pilot_{variant}.txt" if seed == 0 else f"mp_pilot_{variant}_seed{seed}.txt")
 
 
+def probe_row(text: str, after_stage: str) -> dict[str, float] | None:
+    """The probe goal % (empty road and each subtask) of the summary's row for ``after_stage``; None if absent."""
+    m = re.search(rf"^{after_stage}\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s*$", text, re.M)
+    return dict(zip(("empty", *PROBES), map(float, m.groups()))) if m else None
+
+
 def parse(text: str) -> dict:
     """The numbers of one ``mp_pilot.py`` summary (``ValueError`` naming what is missing)."""
     out: dict = {}
@@ -77,15 +83,15 @@ def parse(text: str) -> dict:
     out["test_first100"], out["test_last100"] = int(m[1]), int(m[2])
     m = re.search(r"^test: .*; all \d+ goal ([\d.]+)%", text, re.M)
     out["test_all"] = float(m[1]) if m else np.nan
-    m = re.search(r"^test\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s*$", text, re.M)
-    if not m:
+    after_test = probe_row(text, "test")
+    if after_test is None:
         raise ValueError("no probe row after the test stage")
-    for name, v in zip(("empty", *PROBES), m.groups()):
-        out[f"probe_{name}"] = float(v)
+    for name, v in after_test.items():
+        out[f"probe_{name}"] = v
     out["probe_subtasks"] = float(np.mean([out[f"probe_{p}"] for p in PROBES]))
-    for i, (probe, stage) in enumerate(OWN_STAGE.items()):  # the columns after "empty"
-        m = re.search(rf"^{stage}\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s*$", text, re.M)
-        out[f"own_{probe}"] = float(m[i + 2]) if m else np.nan
+    for probe, stage in OWN_STAGE.items():
+        own = probe_row(text, stage)
+        out[f"own_{probe}"] = own[probe] if own else np.nan
     m = re.search(r"^MPs: (\d+)", text, re.M)
     out["n_mps"] = int(m[1]) if m else 0
     m = re.search(r"MPs drove (\d+)% of \d+ steps and (\d+)% of the", text)

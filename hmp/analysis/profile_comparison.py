@@ -51,12 +51,10 @@ def staged_scores(tables: list[pd.DataFrame], direct: pd.DataFrame) -> pd.DataFr
     learners the ``direct`` table has (a sweep's other learners have nothing to pair with)."""
     if not tables:
         raise ValueError("no staged score table")
-    kept, seen = [tables[0]], set(zip(tables[0]["method"], tables[0]["seed"]))
-    for t in tables[1:]:
-        new = [(m, sd) not in seen and m in set(direct["method"]) for m, sd in zip(t["method"], t["seed"])]
-        kept.append(t.loc[new])
-        seen.update(zip(t.loc[new, "method"], t.loc[new, "seed"]))
-    return pd.concat(kept, ignore_index=True)
+    pairable = set(direct["method"])
+    later = [t.loc[t["method"].isin(pairable)] for t in tables[1:]]
+    return (pd.concat([tables[0], *later], ignore_index=True)
+            .drop_duplicates(["method", "seed"], keep="first").reset_index(drop=True))
 
 
 def compared_statistics(staged: pd.DataFrame, direct: pd.DataFrame) -> list[str]:
