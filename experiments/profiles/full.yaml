@@ -1,10 +1,10 @@
 # The paper's schedule (III.B): offline stages of 400 epochs (empty road, then each subtask alone),
 # 1000 test epochs with every subtask present with probability 0.5 (learning continues), then 200
 # evaluation epochs that act greedily and do not learn (Table II). The reference drivers (blind cruise at
-# 5 m/s, the privileged yielding rule) drive the same evaluation epochs and nothing else.
+# 5 m/s, the privileged and the causal yielding rules) drive the same evaluation epochs and nothing else.
 env: hmp/Intersection-v1      # scenario v1: conflicts timed to the host's arrival (v0.yaml: the first sweep's)
 seeds: 5
-methods: [mps, ddpg, qlearning, td3, blind, privileged]   # td3: a reference learner (issue 32), not the paper's
+methods: [mps, ddpg, qlearning, td3, blind, privileged, causal, causal-nearest]   # td3: a reference learner (issue 32), not the paper's; causal(-nearest): the ceiling (issue 40)
 checkpoint_every: 50          # epochs; also at every stage end
 record_eval_episodes: 5       # the first N evaluation epochs are saved for replay, Fig. 6 and drivers.md
 probe_episodes: 50            # greedy probes of each task (empty road, each subtask alone) after each learning stage

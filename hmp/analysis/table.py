@@ -16,13 +16,30 @@ SUBTASKS = ("lane_change", "left_turn", "u_turn")
 ROW_LABELS = {"lane_change": "Other vehicles change lane", "left_turn": "Unprotected left turn",
               "u_turn": "Other vehicles turn around", "goal": "Goal", "return": "Mean return (eqs. 9-13)"}
 METHOD_LABELS = {"mps": "MPs", "ddpg": "DDPG", "qlearning": "Q Learning", "td3": "TD3 (reference learner)",
-                 "blind": "Blind cruise (reference)", "privileged": "Privileged yielding (reference)"}
-METHOD_ORDER = ("mps", "ddpg", "qlearning", "td3", "blind", "privileged")  # the learners, then the reference drivers
+                 "blind": "Blind cruise (reference)", "privileged": "Privileged yielding (reference)",
+                 "causal": "Causal yielding (reference, sees all)",
+                 "causal-nearest": "Causal yielding (reference, sees the nearest)",
+                 "imitation": "Imitation of the causal rule (DAgger; not a learner)"}
+REFERENCE_DRIVERS = ("blind", "privileged", "causal", "causal-nearest")
+# the learners, then the reference drivers, then the imitation bound
+METHOD_ORDER = ("mps", "ddpg", "qlearning", "td3", *REFERENCE_DRIVERS, "imitation")
 PAPER_TABLE2 = {  # He et al., ITSC 2022, Table II (3 runs, 200 evaluation epochs)
     "mps": {"lane_change": 0.71, "left_turn": 0.68, "u_turn": 0.40, "goal": 0.40},
     "ddpg": {"lane_change": 0.50, "left_turn": 0.49, "u_turn": 0.28, "goal": 0.28},
     "qlearning": {"lane_change": 0.58, "left_turn": 0.55, "u_turn": 0.27, "goal": 0.27},
 }
+
+
+REFERENCE_NOTE = (
+    "The reference columns are not learners; they drive the same evaluation epochs (seeds) and bracket the table: "
+    "*blind cruise* holds a set speed (5 m/s unless the profile says otherwise; config.json records it) and perceives "
+    "nothing, the floor; *privileged yielding* reads every vehicle's true path, speed and trigger state from the "
+    "simulation, which no learner sees, and yields by gap acceptance; *causal yielding* is the same rule from what is "
+    "public or sensed (the map, the scripted paths, the scenario's ranges and trigger distances, poses and speeds; "
+    "never an episode's draw), the ceiling a learner is measured against, reading every vehicle or only the nearest "
+    "one, as the 8-d observation does (`hmp.reference`). The *imitation* column is Table I's actor trained by "
+    "DAgger on the causal rule (sees the nearest), evaluated greedily: whether the network and the observation can "
+    "express the ceiling, not a learner (docs/scenario.md).")
 
 
 def seeds_label(n: int) -> str:
@@ -154,13 +171,8 @@ def to_markdown(t: pd.DataFrame, provenance: str = "", per_seed: pd.DataFrame | 
         lines.append("| Goal per seed (seed: rate) | " + " | ".join(
             ", ".join(f"{int(r.seed)}: {100 * r.goal:.0f}%" for r in by[m].itertuples()) if m in by else "–"
             for m in methods) + " |")
-    refs = [m for m in methods if m in ("blind", "privileged")]
-    if refs:
-        lines += ["", "The reference columns are not learners; they drive the same evaluation epochs (seeds) and bracket "
-                  "the table: *blind cruise* holds a set speed (5 m/s unless the profile says otherwise; config.json "
-                  "records it) and perceives nothing, the floor; *privileged yielding* reads every vehicle's true path, "
-                  "speed and trigger state from the simulation, which no learner sees, and yields by gap acceptance, "
-                  "the ceiling (`hmp.reference`)."]
+    if any(m in REFERENCE_DRIVERS or m == "imitation" for m in methods):
+        lines += ["", REFERENCE_NOTE]
     if provenance:
         lines += ["", provenance]
     return "\n".join(lines) + "\n"

@@ -1,6 +1,6 @@
 """The methods behind one agent interface (``hmp.agent_interface``): name -> factory. The paper's three
 learners (mps, ddpg, qlearning), a reference learner of today (td3: ``hmp.baselines.flat_td3``) and the
-reference drivers (blind, privileged; ``hmp.reference``).
+reference drivers (blind, privileged, causal and causal-nearest; ``hmp.reference``).
 
 Each agent package is imported when a method is asked for: this module is on ``hmp``'s start-up path
 (profiles check method names against it), and the agent packages load torch (``hmp.baselines``,
@@ -13,7 +13,9 @@ from hmp.config import config_replace
 PAPER_LEARNERS = ("mps", "ddpg", "qlearning")  # the paper's three methods
 REFERENCE_LEARNERS = ("td3",)  # learners that are not the paper's, for Table II to set beside them
 LEARNERS = PAPER_LEARNERS + REFERENCE_LEARNERS
-REFERENCES = ("blind", "privileged")  # reference drivers (hmp.reference): evaluation epochs only, no learning
+# reference drivers (hmp.reference): evaluation epochs only, no learning. causal-nearest is the causal rule
+# with ``sees: nearest`` (one method per Table II column)
+REFERENCES = ("blind", "privileged", "causal", "causal-nearest")
 METHODS = LEARNERS + REFERENCES
 
 
@@ -43,6 +45,10 @@ def default_config(method: str):
         from hmp.reference import PrivilegedYieldConfig
 
         return PrivilegedYieldConfig()
+    if method in ("causal", "causal-nearest"):
+        from hmp.reference import CausalYieldConfig
+
+        return CausalYieldConfig(sees="nearest" if method == "causal-nearest" else "all")
     raise ValueError(f"unknown method {method!r}; known: {list(METHODS)}")
 
 
@@ -87,6 +93,10 @@ def make_agent(method: str, env, seed: int, config=None):
         from hmp.reference import PrivilegedYield
 
         return PrivilegedYield(env, config)
+    if method in ("causal", "causal-nearest"):
+        from hmp.reference import CausalYield
+
+        return CausalYield(env, config)
     from hmp.hrl import HierarchicalAgent
 
     return HierarchicalAgent.from_env(env, config, seed=seed)
@@ -118,4 +128,8 @@ def make_agent_class(method: str) -> type:
         from hmp.reference import PrivilegedYield
 
         return PrivilegedYield
+    if method in ("causal", "causal-nearest"):
+        from hmp.reference import CausalYield
+
+        return CausalYield
     raise ValueError(f"unknown method {method!r}; known: {list(METHODS)}")

@@ -82,8 +82,8 @@ class PrivilegedYield(ReferenceDriver):
     # --- the rule ------------------------------------------------------------------------------------
     def act(self, obs: np.ndarray, explore: bool = False) -> np.ndarray:
         if self.env is None:
-            raise RuntimeError("PrivilegedYield needs the env it drives in: bind(env) first")
-        host, others = self.env.privileged_state()
+            raise RuntimeError(f"{type(self).__name__} needs the env it drives in: bind(env) first")
+        host, others = self._state(obs)
         c = self.config
         accel = c.cruise_gain_per_s * (c.speed_mps - host.v_mps)
         centre_m = host.s_m + host.rear_to_centre_m
@@ -98,9 +98,23 @@ class PrivilegedYield(ReferenceDriver):
             if inside and ahead and aligned and (abs(lat) < c.lane_half_width_m or merging):
                 gap = route_m - centre_m - host.length_m
                 accel = min(accel, self._idm(host.v_mps, gap, o.v_mps))
-            elif o.will_move and o.conflict is not None and not aligned:
+            elif o.conflict is not None and not aligned and self._may_cross(o, host):
                 accel = min(accel, self._crossing(host, o, centre_m))
         return accel_to_action(accel)
+
+    # --- what the rule knows: the ground truth (a causal rule overrides these three) -----------------
+    def _state(self, obs: np.ndarray):
+        """The host and the other vehicles this rule reads, this step."""
+        return self.env.privileged_state()
+
+    def _may_cross(self, o, host) -> bool:
+        """Whether ``o`` can still come through its crossing: the episode's draw (it moves or stays)."""
+        return o.will_move
+
+    def _window(self, o, enter_m: float, exit_m: float) -> tuple[float, float]:
+        """When a vehicle that has set off reaches ``enter_m`` and ``exit_m`` on its path (s): its true
+        set point and speed profile."""
+        return self._time_to(o, enter_m), self._time_to(o, exit_m)
 
     def _idm(self, v: float, gap_m: float, v_lead: float) -> float:
         c = self.config
@@ -124,8 +138,7 @@ class PrivilegedYield(ReferenceDriver):
             t_in, t_out = math.inf, math.inf  # it will come, when is not settled yet: the zone is closed
         else:
             rc = host.rear_to_centre_m
-            t_in = self._time_to(o, path_m - half - rc)
-            t_out = self._time_to(o, path_m + half - rc)
+            t_in, t_out = self._window(o, path_m - half - rc, path_m + half - rc)
             v = max(host.v_mps, 0.5)
             host_clear_s = (route_m + half - centre_m) / v
             if host_clear_s + c.time_margin_s < t_in:
