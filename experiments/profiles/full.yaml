@@ -4,7 +4,7 @@
 # 5 m/s, the privileged and the causal yielding rules) drive the same evaluation epochs and nothing else.
 env: hmp/Intersection-v1      # scenario v1: conflicts timed to the host's arrival (v0.yaml: the first sweep's)
 seeds: 5
-methods: [mps, ddpg, qlearning, td3, blind, privileged, causal, causal-nearest]   # td3: a reference learner (issue 32), not the paper's; causal(-nearest): the ceiling (issue 40)
+methods: [mps, ddpg, qlearning, td3, blind, privileged, causal, causal-nearest, imitation]  # td3: a reference learner (issue 32), not the paper's; causal(-nearest): the ceiling, imitation: DAgger of it (issue 40)
 checkpoint_every: 50          # epochs; also at every stage end
 record_eval_episodes: 5       # the first N evaluation epochs are saved for replay, Fig. 6 and drivers.md
 probe_episodes: 50            # greedy probes of each task (empty road, each subtask alone) after each learning stage

@@ -9,3 +9,5 @@ probe_episodes: 0             # tests/experiments/test_probes.py switches them o
 record_probe_episodes: 0
 probe_episodes_by_method: {}
 greedy_evals: null            # tests/experiments/test_greedy_evals.py switches them on
+agents:                       # the imitation bound's DAgger fit, cut to seconds
+  imitation: {rounds: 2, episodes_per_round: 1, gradient_steps_per_round: 10, batch_size: 32}

@@ -88,7 +88,7 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
             if state.get("format") != cls.CHECKPOINT_FORMAT:
                 raise ValueError(f"format {state.get('format')!r}, expected {cls.CHECKPOINT_FORMAT}")
             agent = cls(np.asarray(state["obs_low"], np.float32), np.asarray(state["obs_high"], np.float32),
-                        config_from_dict(FlatDDPGConfig, state["config"]), int(state["seed"]))
+                        config_from_dict(cls.CONFIG, state["config"]), int(state["seed"]))
             agent.ddpg.load_state_dict(state["ddpg"])
             agent.steps = int(state["steps"])
         except (AttributeError, KeyError, TypeError, ValueError, RuntimeError) as exc:

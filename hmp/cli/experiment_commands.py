@@ -236,6 +236,7 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
     import pandas as pd
 
     from hmp.analysis.comparison_report import load_variants, write_comparisons
+    from hmp.analysis.failures import write_failures
     from hmp.analysis.table import find_runs, load_metrics, per_seed_rates, table2, to_markdown
 
     out.mkdir(parents=True, exist_ok=True)
@@ -272,10 +273,11 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
         (out / "drivers.md").write_text(drivers_markdown(drivers, prov))
     _write_zone_usage(runs, out, prov)
     _write_retention(runs, metrics, out, prov)
+    write_failures(runs + v_all, both, out, prov_v, labels)
     write_robustness(runs, out, prov)
     _write_figures(metrics, runs, out)
     console.print(f"wrote {out / 'table2.md'}, {out / 'table2.csv'}, comparisons, durations, drivers, zones, retention, "
-                  "reuse, robustness and figures")
+                  "reuse, robustness, failures and figures")
     typer.echo((out / "table2.md").read_text())
     typer.echo(decisive)
 

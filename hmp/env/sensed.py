@@ -28,6 +28,7 @@ from .ground_truth import HostTruth, _background_truths
 from .scenario import ArrivalTrigger, GapTrigger, ScenarioError
 
 STANDING_MPS = 0.05  # a vehicle slower than this is seen as standing
+CONFLICT_ENTRY_M = 5.0  # the failure decomposition's "enters the conflict zone": front this close to the conflict point
 
 
 @dataclass(frozen=True)
@@ -103,4 +104,4 @@ class SensedView:
         return host, out
 
 
-__all__ = ["PublicTrigger", "STANDING_MPS", "SensedVehicle", "SensedView", "public_trigger"]
+__all__ = ["CONFLICT_ENTRY_M", "PublicTrigger", "STANDING_MPS", "SensedVehicle", "SensedView", "public_trigger"]

@@ -16,7 +16,10 @@ LEARNERS = PAPER_LEARNERS + REFERENCE_LEARNERS
 # reference drivers (hmp.reference): evaluation epochs only, no learning. causal-nearest is the causal rule
 # with ``sees: nearest`` (one method per Table II column)
 REFERENCES = ("blind", "privileged", "causal", "causal-nearest")
-METHODS = LEARNERS + REFERENCES
+# Table I's actor fitted by DAgger to causal-nearest before the evaluation epochs (hmp.baselines.imitation):
+# a bound on what the network and the observation can express, not a learner
+BOUNDS = ("imitation",)
+METHODS = LEARNERS + REFERENCES + BOUNDS
 
 
 def default_config(method: str):
@@ -29,6 +32,10 @@ def default_config(method: str):
         from hmp.baselines import FlatTD3Config
 
         return FlatTD3Config()
+    if method == "imitation":
+        from hmp.baselines import ImitationConfig
+
+        return ImitationConfig()
     if method == "qlearning":
         from hmp.baselines import TabularQConfig
 
@@ -81,6 +88,10 @@ def make_agent(method: str, env, seed: int, config=None):
         from hmp.baselines import FlatTD3
 
         return FlatTD3(low, high, config, seed=seed)
+    if method == "imitation":
+        from hmp.baselines import CausalImitation
+
+        return CausalImitation(low, high, config, seed=seed)
     if method == "qlearning":
         from hmp.baselines import TabularQ
 
@@ -112,6 +123,10 @@ def make_agent_class(method: str) -> type:
         from hmp.baselines import FlatTD3
 
         return FlatTD3
+    if method == "imitation":
+        from hmp.baselines import CausalImitation
+
+        return CausalImitation
     if method == "qlearning":
         from hmp.baselines import TabularQ
 

@@ -51,11 +51,11 @@ def _sha256(path: Path) -> str:
 
 
 def _kind(agent) -> str:
-    from hmp.baselines import FlatDDPG, FlatTD3, TabularQ
+    from hmp.baselines import CausalImitation, FlatDDPG, FlatTD3, TabularQ
     from hmp.hrl import HierarchicalAgent
     from hmp.reference.base import ReferenceDriver
 
-    for cls, kind in ((HierarchicalAgent, "mps"), (FlatDDPG, "ddpg"), (FlatTD3, "td3"),
+    for cls, kind in ((HierarchicalAgent, "mps"), (CausalImitation, "imitation"), (FlatDDPG, "ddpg"), (FlatTD3, "td3"),
                       (TabularQ, "qlearning"),
                       (ReferenceDriver, "reference")):
         if isinstance(agent, cls):
@@ -164,13 +164,13 @@ class ActingPolicy(Agent):
 def load_policy(directory: str | Path, env=None) -> ActingPolicy:
     """Load and check a policy directory; ``env`` binds a reference driver that reads the env (privileged).
     Loading a network policy sets torch to one thread, as the runs that trained it ran."""
-    from hmp.baselines import CheckpointError, FlatDDPG, FlatTD3, TabularQ
+    from hmp.baselines import CausalImitation, CheckpointError, FlatDDPG, FlatTD3, TabularQ
     from hmp.rl.weights import WeightsError
 
     directory = Path(directory)
     manifest = verify(directory)
     kind = manifest.get("kind")
-    if kind in ("mps", "ddpg", "td3"):
+    if kind in ("mps", "ddpg", "td3", "imitation"):
         import torch
 
         # runs act on one thread (DESIGN §8); more threads round matrix products differently, and a
@@ -185,6 +185,8 @@ def load_policy(directory: str | Path, env=None) -> ActingPolicy:
             agent = FlatDDPG.load_policy(directory, manifest["agent"])
         elif kind == "td3":
             agent = FlatTD3.load_policy(directory, manifest["agent"])
+        elif kind == "imitation":
+            agent = CausalImitation.load_policy(directory, manifest["agent"])
         elif kind == "qlearning":
             agent = TabularQ.load_policy(directory, manifest["agent"])
         elif kind == "reference":

@@ -134,6 +134,9 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
                       "numerics": numeric_environment()}
             atomic_write_text(run_dir / "config.json", json.dumps(config, indent=2))
         (run_dir / "episodes").mkdir(exist_ok=True)
+        fit = getattr(agent, "fit", None)  # the imitation bound: DAgger before the evaluation epochs (resumable)
+        if callable(fit) and reference:
+            fit(env, run_dir, profile.stages[-1].presence)
         writer = MetricsWriter(run_dir / "metrics.csv", metric_columns(env.subtask_names))
         truncate_metrics(run_dir / "timing.csv", start)
         timing = MetricsWriter(run_dir / "timing.csv", ["epoch", "wall_s"])  # kept apart: metrics stay deterministic
