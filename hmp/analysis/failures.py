@@ -60,10 +60,11 @@ def episode_table(runs: list[Path], metrics: pd.DataFrame) -> pd.DataFrame:
     ev = ev.merge(entries, on=["method", "seed", "epoch"], how="left")
     if "collided_with" not in ev:
         ev["collided_with"] = np.nan
-    hit = ev["collided_with"].fillna("unknown").astype(str)
+    known = ev["collided_with"].notna()  # the run has a replay of its evaluation epochs
+    hit = ev["collided_with"].astype(object).fillna("").astype(str)
     hit = hit.where(~hit.str.startswith("bg"), "background")
     hit = hit.where(ev["collision_kind"].fillna("").astype(str) != "offroad", "offroad")
-    ev["hit"] = hit.where(ev["collision"] == 1, "")
+    ev["hit"] = hit.where(ev["collision"] == 1, "").where(known, "unknown")
     for c in entry_cols:
         if c not in ev:
             ev[c] = np.nan
@@ -82,7 +83,7 @@ def failure_table(episodes: pd.DataFrame) -> pd.DataFrame:
             ks = known.groupby("seed")
             for v in HIT:
                 stats[f"hit_{v}"] = ks["hit"].apply(lambda h, v=v: float((h == v).mean()))
-        speed = g[f"{n}_entry_speed_mps"].astype(float)
+        speed = pd.to_numeric(g[f"{n}_entry_speed_mps"], errors="coerce")
         if speed.notna().any():
             stats["entry_speed_mps"] = g.assign(s=speed).groupby("seed")["s"].mean()
         for stat, values in stats.items():

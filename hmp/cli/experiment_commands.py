@@ -236,6 +236,7 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
     import pandas as pd
 
     from hmp.analysis.comparison_report import load_variants, write_comparisons
+    from hmp.analysis.ceiling import write_ceiling
     from hmp.analysis.failures import write_failures
     from hmp.analysis.table import find_runs, load_metrics, per_seed_rates, table2, to_markdown
 
@@ -274,10 +275,11 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
     _write_zone_usage(runs, out, prov)
     _write_retention(runs, metrics, out, prov)
     write_failures(runs + v_all, both, out, prov_v, labels)
+    write_ceiling(per_seed, out, prov_v, labels)
     write_robustness(runs, out, prov)
     _write_figures(metrics, runs, out)
     console.print(f"wrote {out / 'table2.md'}, {out / 'table2.csv'}, comparisons, durations, drivers, zones, retention, "
-                  "reuse, robustness, failures and figures")
+                  "reuse, robustness, failures, ceiling and figures")
     typer.echo((out / "table2.md").read_text())
     typer.echo(decisive)
 

@@ -2,7 +2,8 @@
 
 ``entry_speeds(run)`` drives the run's policy (``<run>/policy/``) greedily, without learning, through its
 evaluation epochs, exactly as ``hmp robustness`` does under ``none`` (same epoch seeds, same episode loop,
-so the outcomes equal the run's ``metrics.csv`` rows: checked, and a mismatch is an error), and records per
+so the outcomes equal the run's ``metrics.csv`` rows: checked, and a different goal or collision is an
+error; on another CPU an episode can end a step apart, cross_cpu.md, and the count is recorded), and records per
 episode the host's speed on the first step its front is within
 :data:`hmp.env.sensed.CONFLICT_ENTRY_M` of each present subtask's conflict point (empty where the episode
 ended before). The run's own files are not touched except ``<run>/failures/conflict_entry.csv`` (and its
@@ -80,16 +81,16 @@ def entry_speeds(run_dir: str | Path) -> Path:
         buf = io.StringIO()
         writer = csv.DictWriter(buf, fieldnames=["epoch", "goal", "collision", *[f"{n}_entry_speed_mps" for n in names]])
         writer.writeheader()
-        t0 = time.perf_counter()
+        t0, longer = time.perf_counter(), 0
         for k in range(stage.epochs):
             epoch = start + k
             row = _run_epoch(env, policy, epoch_seed(seed, epoch + prof.epoch_seed_offset), False, None, method, Path())
             want = recorded.loc[epoch]
-            if (row["goal"], row["collision"], row["steps"]) != (want["goal"], want["collision"], want["steps"]):
-                raise RunDirError(f"{run_dir}: epoch {epoch} replays to goal {row['goal']}, collision {row['collision']}, "
-                                  f"{row['steps']} steps; metrics.csv has {want['goal']}, {want['collision']}, "
-                                  f"{want['steps']}: this machine does not reproduce the run (experiments/"
-                                  "check_reproduction.py says where)")
+            if (row["goal"], row["collision"]) != (want["goal"], want["collision"]):
+                raise RunDirError(f"{run_dir}: epoch {epoch} replays to goal {row['goal']}, collision {row['collision']}; "
+                                  f"metrics.csv has {want['goal']}, {want['collision']}: this machine does not "
+                                  "reproduce the run's outcomes (experiments/check_reproduction.py says where)")
+            longer += int(row["steps"] != want["steps"])  # another CPU can end an episode a step apart (cross_cpu.md)
             writer.writerow({"epoch": epoch, "goal": row["goal"], "collision": row["collision"],
                              **{f"{n}_entry_speed_mps": env.speeds.get(n, "") for n in names}})
         wall = time.perf_counter() - t0
@@ -99,7 +100,7 @@ def entry_speeds(run_dir: str | Path) -> Path:
     out.parent.mkdir(exist_ok=True)
     atomic_write_text(out, buf.getvalue())
     atomic_write_text(out.with_suffix(".json"), json.dumps({
-        "episodes": stage.epochs, "first_epoch": start, "entry_m": CONFLICT_ENTRY_M, "wall_s": round(wall, 2),
+        "episodes": stage.epochs, "first_epoch": start, "length_differs_from_metrics": longer, "entry_m": CONFLICT_ENTRY_M, "wall_s": round(wall, 2),
         "code_version": code_version(), "machine": machine_line()}, indent=2))
     return out
 
