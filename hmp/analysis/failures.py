@@ -63,7 +63,7 @@ def episode_table(runs: list[Path], metrics: pd.DataFrame) -> pd.DataFrame:
     known = ev["collided_with"].notna()  # the run has a replay of its evaluation epochs
     hit = ev["collided_with"].astype(object).fillna("").astype(str)
     hit = hit.where(~hit.str.startswith("bg"), "background")
-    hit = hit.where(ev["collision_kind"].fillna("").astype(str) != "offroad", "offroad")
+    hit = hit.where(ev["collision_kind"].astype(object).fillna("").astype(str) != "offroad", "offroad")
     ev["hit"] = hit.where(ev["collision"] == 1, "").where(known, "unknown")
     for c in entry_cols:
         if c not in ev:

@@ -22,11 +22,12 @@ from hmp.cli import app
 from cli_helpers import one_error_line
 
 cli = CliRunner()
-METHODS = ("mps", "ddpg", "qlearning", "td3", "blind", "privileged")
+METHODS = ("mps", "ddpg", "qlearning", "td3", "blind", "privileged", "causal", "imitation")
 ALL = {"lane_change": 1.0, "left_turn": 1.0, "u_turn": 1.0}
 PROFILE = {
     "extends": "full", "seeds": 1, "checkpoint_every": 1000, "record_eval_episodes": 1, "max_steps": 60,
     "probe_episodes": 0, "record_probe_episodes": 0,
+    "agents": {"imitation": {"rounds": 1, "episodes_per_round": 1, "gradient_steps_per_round": 5, "batch_size": 16}},
     "stages": [{"name": "stage0_empty", "epochs": 2, "learn": True, "presence": {k: 0.0 for k in ALL}},
                {"name": "stage1_lane_change", "epochs": 1, "learn": True, "presence": {**{k: 0.0 for k in ALL}, "lane_change": 1.0}},
                {"name": "test", "epochs": 2, "learn": True, "presence": ALL},
@@ -54,8 +55,9 @@ def test_a_finished_run_writes_its_policy_without_memories_or_optimisers(runs, m
     names = set(m["files"])
     assert names == {"mps": {"mp_policy.json", "actors.pt", "classifiers.npz"}, "ddpg": {"actor.pt"},
                      "td3": {"actor.pt"}, "qlearning": {"q_table.npz"}, "blind": {"reference.json"},
-                     "privileged": {"reference.json"}}[method]
-    if method in ("mps", "ddpg", "td3"):  # the online actors only: no critic, no target, no optimiser state
+                     "privileged": {"reference.json"}, "causal": {"reference.json"},
+                     "imitation": {"actor.pt"}}[method]
+    if method in ("mps", "ddpg", "td3", "imitation"):  # the online actors only: no critic, no target, no optimiser state
         from hmp.rl import DDPG, TD3
         from hmp.rl.weights import load_weights
 
