@@ -1,7 +1,8 @@
 """How long the protocol takes, from saved run directories: each run's ``timing.csv`` (wall seconds per
 epoch, kept apart from the deterministic ``metrics.csv``) and its env steps. The stage-end probes
 (``probe_timing.csv``) and the greedy checkpoint evaluations of the test stage (``greedy_eval_timing.csv``)
-run between epochs and count in the run's wall time; their shares are shown beside it. A greedy
+run between epochs and count in the run's wall time; their shares are shown beside it; so does the
+imitation bound's DAgger fit before its evaluation epochs (``imitation/fit.json``). A greedy
 evaluation episode costs what an evaluation epoch costs (no learning, the evaluation setting), so the mean
 wall time of a run's evaluation epochs (``eval_epoch_s``) sizes the checkpoint evaluations (docs/protocol.md).
 
@@ -22,7 +23,7 @@ import pandas as pd
 __all__ = ["run_durations", "sweep_estimate", "durations_markdown"]
 
 COLUMNS = ["method", "seed", "epochs", "wall_min", "env_steps", "ms_per_step", "probe_min", "probe_share", "greedy_min",
-           "greedy_share", "eval_epoch_s", "machine"]
+           "greedy_share", "fit_min", "eval_epoch_s", "machine"]
 
 
 def machine_of(cfg: dict) -> str:
@@ -35,6 +36,12 @@ def machine_of(cfg: dict) -> str:
 
 def _timing_s(path: Path) -> float:
     return float(pd.read_csv(path)["wall_s"].sum()) if path.is_file() else 0.0
+
+
+def _fit_s(run: Path) -> float:
+    """The imitation bound's DAgger fit before its evaluation epochs (``imitation/fit.json``), else 0."""
+    f = run / "imitation" / "fit.json"
+    return float(sum(r["wall_s"] for r in json.loads(f.read_text())["rounds"])) if f.is_file() else 0.0
 
 
 def _eval_epoch_s(cfg: dict, timing: pd.DataFrame, metrics: pd.DataFrame) -> float:
@@ -60,14 +67,16 @@ def run_durations(runs: list[Path]) -> pd.DataFrame:
         timing_rows = pd.read_csv(timing)
         wall = timing_rows["wall_s"]
         probe_s, greedy_s = _timing_s(r / "probe_timing.csv"), _timing_s(r / "greedy_eval_timing.csv")
-        wall_s = float(wall.sum()) + probe_s + greedy_s
+        fit_s = _fit_s(r)
+        wall_s = float(wall.sum()) + probe_s + greedy_s + fit_s
         metrics = pd.read_csv(r / "metrics.csv")
         steps = int(metrics["steps"].sum())
         rows.append({"method": cfg["method"], "seed": int(cfg["seed"]), "epochs": len(wall),
                      "wall_min": wall_s / 60.0, "env_steps": steps,
-                     "ms_per_step": 1e3 * (wall_s - probe_s - greedy_s) / steps if steps else float("nan"),
+                     "ms_per_step": 1e3 * (wall_s - probe_s - greedy_s - fit_s) / steps if steps else float("nan"),
                      "probe_min": probe_s / 60.0, "probe_share": probe_s / wall_s if wall_s else float("nan"),
                      "greedy_min": greedy_s / 60.0, "greedy_share": greedy_s / wall_s if wall_s else float("nan"),
+                     "fit_min": fit_s / 60.0,
                      "eval_epoch_s": _eval_epoch_s(cfg, timing_rows, metrics),
                      "machine": machine_of(cfg)})
     return pd.DataFrame(rows, columns=COLUMNS)
@@ -83,7 +92,7 @@ def sweep_estimate(d: pd.DataFrame, seeds: int = 5, jobs: int = 2) -> dict:
 
 def durations_markdown(d: pd.DataFrame, seeds: int = 5, jobs: int = 2, provenance: str = "") -> str:
     est = sweep_estimate(d, seeds, jobs)
-    lines = ["## Duration of the runs (from each run's timing.csv, probe_timing.csv and greedy_eval_timing.csv)", "",
+    lines = ["## Duration of the runs (from each run's timing.csv, probe_timing.csv, greedy_eval_timing.csv and imitation/fit.json)", "",
              "| run | epochs | wall time | env steps | ms per step | probes | probe share | greedy evals | greedy share "
              "| machine |",
              "|---|---|---|---|---|---|---|---|---|---|"]
@@ -95,7 +104,8 @@ def durations_markdown(d: pd.DataFrame, seeds: int = 5, jobs: int = 2, provenanc
     lines += ["", f"Mean run-minutes per seed: {terms} = {est['per_seed_min']:.1f}. {seeds} seeds: "
               f"{est['run_min']:.0f} run-minutes; on {jobs} parallel jobs about {est['sweep_min']:.0f} minutes "
               f"= {est['sweep_min'] / 60:.2f} hours (if the jobs stay busy)."]
-    for col, what in (("probe_min", "Probes"), ("greedy_min", "Greedy checkpoint evaluations")):
+    for col, what in (("probe_min", "Probes"), ("greedy_min", "Greedy checkpoint evaluations"),
+                      ("fit_min", "The imitation bound's DAgger fits (imitation/fit.json, before its evaluation epochs)")):
         if len(d) and d[col].sum() > 0:
             per_method = d.groupby("method")[[col, "wall_min"]].sum()
             shares = ", ".join(f"{k} {100 * r[col] / r.wall_min:.1f}%" for k, r in per_method.iterrows() if r[col] > 0)

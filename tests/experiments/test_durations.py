@@ -96,3 +96,12 @@ def test_the_evaluation_epochs_wall_time_is_reported_per_method(tmp_path):
     assert d[d.method == "ddpg"].sort_values("seed")["eval_epoch_s"].tolist() == pytest.approx([0.2, 0.4])
     assert d[d.method == "mps"]["eval_epoch_s"].isna().all()
     assert "wall seconds each, mean (range over runs): ddpg 0.300 (0.200-0.400)." in durations_markdown(d)
+
+
+def test_the_imitation_fit_counts_in_its_run_and_is_named(tmp_path):
+    run = fake_run(tmp_path, "imitation", 0, [60.0], [300])  # 1 min of evaluation epochs
+    (run / "imitation").mkdir()
+    (run / "imitation" / "fit.json").write_text(json.dumps({"rounds": [{"wall_s": 120.0}, {"wall_s": 240.0}]}))
+    row = run_durations([run]).iloc[0]
+    assert row.fit_min == 6.0 and row.wall_min == 7.0 and row.ms_per_step == pytest.approx(200.0)
+    assert "The imitation bound's DAgger fits" in durations_markdown(run_durations([run]))
