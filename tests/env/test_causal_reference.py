@@ -138,3 +138,13 @@ def test_set_off_is_what_a_sensor_sees(make_env):
             break
     else:
         raise AssertionError("the left-turn vehicle never set off")
+
+
+def test_hmp_eval_of_the_causal_rule_on_v0_is_one_line(tmp_path):
+    from typer.testing import CliRunner
+
+    from cli_helpers import one_error_line
+    from hmp.cli import app
+
+    r = CliRunner().invoke(app, ["eval", "--method", "causal", "--profile", "v0", "--out", str(tmp_path / "c")])
+    one_error_line(r, "subtasks.left_turn.vehicle.trigger.min_distance_m: the causal reference driver needs it")
