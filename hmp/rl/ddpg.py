@@ -30,6 +30,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from hmp.rl import lean
 from hmp.rl.buffer import Batch, ReplayBuffer, TensorBatch, as_tensors
 from hmp.rl.networks import DDPG_FINAL_INIT, Actor, Critic
 from hmp.rl.torch_scaling import BoxScaler, make_scaler
@@ -182,8 +183,17 @@ class DDPG:
         self.rng = np.random.default_rng(self.seed)
         self.n_updates = 0
         self._critic_params = list(self.critic.parameters())  # frozen during the actor step
+        self._actor_params = list(self.actor.parameters())
         self._soft_critic = SoftUpdate(self.critic_target, self.critic)
         self._soft_actor = SoftUpdate(self.actor_target, self.actor)
+        self.lean = self._lean_supported()
+
+    def _lean_supported(self) -> bool:
+        """Whether :meth:`update` takes the lean path (:mod:`hmp.rl.lean`, the same bits as the autograd
+        reference :meth:`update_reference`): decided once, from the config and the networks and optimisers
+        built for it. Set ``lean = False`` to run the reference."""
+        return lean.lean_supported(self.actor, [self.critic], [self.actor_optimizer, self.critic_optimizer],
+                                   self.config.max_grad_norm)
 
     # ------------------------------------------------------------------ helpers
     def _scale(self, obs: torch.Tensor) -> torch.Tensor:
@@ -263,7 +273,45 @@ class DDPG:
 
     def update(self, batch: Batch | TensorBatch, next_action: torch.Tensor | None = None,
                cloning: CloningTargets | None = None, cloning_weight: float = 0.0) -> dict[str, float]:
-        """One gradient step on critic (eq. 3) and actor (eq. 4), then soft target updates (eq. 5);
+        """:meth:`update_reference`, through the lean path (:mod:`hmp.rl.lean`: the same numbers, bit for
+        bit) where :attr:`lean` is set and no cloning term is asked for."""
+        if self.lean and cloning is None:
+            return self._update_lean(batch, next_action)
+        return self.update_reference(batch, next_action, cloning, cloning_weight)
+
+    def _update_lean(self, batch: Batch | TensorBatch, next_action: torch.Tensor | None) -> dict[str, float]:
+        """:meth:`update_reference` without cloning, by :mod:`hmp.rl.lean`'s hand-written backward."""
+        cfg = self.config
+        b = as_tensors(batch)
+        obs = self._scale(b.obs)
+        act = b.action.to(torch.float32).reshape(-1, self.act_dim)
+        y = self._lean_targets(b, next_action)
+        critic_loss, q, grads = lean.critic_step_grads([self.critic], obs, act, y)
+        lean.adam_step(self.critic_optimizer, self._critic_params, grads)
+        if not self.actor.training:  # the reference leaves the actor in train mode
+            self.actor.train()
+        actor_loss, grads = lean.actor_step_grads(self.actor, self.critic, obs, obs)
+        lean.adam_step(self.actor_optimizer, self._actor_params, grads)
+        self._soft_critic(cfg.tau)
+        self._soft_actor(cfg.tau)
+        self.n_updates += 1
+        return {"critic_loss": critic_loss.item(), "actor_loss": actor_loss.item(), "q_mean": q.mean().item()}
+
+    @torch.no_grad()
+    def _lean_targets(self, b: TensorBatch, next_action: torch.Tensor | None) -> torch.Tensor:
+        """:meth:`compute_targets` with the target critic's functional forward (the same kernels)."""
+        next_obs = self._scale(b.next_obs)
+        if next_action is None:
+            next_action = self._target_policy(next_obs)
+        q_next = lean.mlp_q(self.critic_target, next_obs, next_action.reshape(-1, self.act_dim))
+        discount = torch.pow(self.config.gamma, b.k.to(torch.float32))
+        not_done = 1.0 - b.terminated.to(torch.float32)
+        return b.reward + discount * not_done * q_next
+
+    def update_reference(self, batch: Batch | TensorBatch, next_action: torch.Tensor | None = None,
+                         cloning: CloningTargets | None = None, cloning_weight: float = 0.0) -> dict[str, float]:
+        """The pinned autograd reference of :meth:`update` (kept for the equality tests, ``hmp bench learn``
+        and what the lean path does not cover). One gradient step on critic (eq. 3) and actor (eq. 4), then soft target updates (eq. 5);
         ``next_action`` as in :meth:`compute_targets`.
 
         ``cloning`` (from :meth:`cloning_targets`) adds a behaviour-cloning term to the actor's loss, as
@@ -348,7 +396,14 @@ class DDPG:
         MP's actor improves on the fallback's value of every step instead of a critic learned from the
         MP's own, narrow data. ``other``'s networks are not changed."""
         b = as_tensors(batch)
-        actor_loss, _ = self._actor_step(self._scale(b.obs), other.critic, other._critic_params, other._scale(b.obs))
+        if self.lean and type(other.critic) is Critic:
+            if not self.actor.training:
+                self.actor.train()
+            actor_loss, grads = lean.actor_step_grads(self.actor, other.critic, self._scale(b.obs), other._scale(b.obs))
+            lean.adam_step(self.actor_optimizer, self._actor_params, grads)
+        else:
+            actor_loss, _ = self._actor_step(self._scale(b.obs), other.critic, other._critic_params,
+                                             other._scale(b.obs))
         self._soft_actor(self.config.tau)
         self.n_updates += 1
         return {"actor_loss": actor_loss.item()}

@@ -31,6 +31,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from hmp.rl import lean
 from hmp.rl.buffer import Batch, TensorBatch, as_tensors
 from hmp.rl.ddpg import DDPG, SoftUpdate, make_adam, seeded_init
 from hmp.rl.networks import Actor, Critic
@@ -109,9 +110,16 @@ class TD3(DDPG):
         self.target_rng = np.random.default_rng([self.seed, 1])  # target-policy smoothing noise
         self.n_updates = 0
         self._critic_params = list(self.critic.parameters())  # frozen during the actor step
+        self._critics_params = [*self.critic.parameters(), *self.critic2.parameters()]  # critic_optimizer's
+        self._actor_params = list(self.actor.parameters())
         self._soft_critic = SoftUpdate(self.critic_target, self.critic)
         self._soft_critic2 = SoftUpdate(self.critic2_target, self.critic2)
         self._soft_actor = SoftUpdate(self.actor_target, self.actor)
+        self.lean = self._lean_supported()
+
+    def _lean_supported(self) -> bool:
+        return lean.lean_supported(self.actor, [self.critic, self.critic2],
+                                   [self.actor_optimizer, self.critic_optimizer], self.config.max_grad_norm)
 
     # ------------------------------------------------------------------ acting
     def act(self, obs: np.ndarray, noise_std: float = 0.0, rng: np.random.Generator | None = None) -> np.ndarray:
@@ -148,7 +156,43 @@ class TD3(DDPG):
         return b.reward + discount * not_done * q_next
 
     def update(self, batch: Batch | TensorBatch, noise: torch.Tensor | None = None) -> dict[str, float]:
-        """One step of both critics on ``MSE(Q1, y) + MSE(Q2, y)``; on every ``policy_delay``-th call also
+        """:meth:`update_reference` through the lean path (:mod:`hmp.rl.lean`, bit for bit) where
+        :attr:`lean` is set."""
+        if not self.lean:
+            return self.update_reference(batch, noise)
+        cfg = self.config
+        b = as_tensors(batch)
+        obs = self._scale(b.obs)
+        act = b.action.to(torch.float32).reshape(-1, self.act_dim)
+        y = self._lean_targets(b, noise)
+        critic_loss, q1, grads = lean.critic_step_grads([self.critic, self.critic2], obs, act, y)
+        lean.adam_step(self.critic_optimizer, self._critics_params, grads)
+        self.n_updates += 1
+        out = {"critic_loss": critic_loss.item(), "q_mean": q1.mean().item()}
+        if self.n_updates % cfg.policy_delay == 0:
+            if not self.actor.training:  # the reference leaves the actor in train mode
+                self.actor.train()
+            actor_loss, grads = lean.actor_step_grads(self.actor, self.critic, obs, obs)
+            lean.adam_step(self.actor_optimizer, self._actor_params, grads)
+            out["actor_loss"] = actor_loss.item()
+            self._soft_critic(cfg.tau)
+            self._soft_critic2(cfg.tau)
+            self._soft_actor(cfg.tau)
+        return out
+
+    @torch.no_grad()
+    def _lean_targets(self, b: TensorBatch, noise: torch.Tensor | None) -> torch.Tensor:
+        """:meth:`compute_targets` with the target critics' functional forward (the same kernels)."""
+        next_obs = self._scale(b.next_obs)
+        a_next = self.smoothed_target_action(next_obs, noise)
+        q_next = torch.minimum(lean.mlp_q(self.critic_target, next_obs, a_next),
+                               lean.mlp_q(self.critic2_target, next_obs, a_next))
+        discount = torch.pow(self.config.gamma, b.k.to(torch.float32))
+        not_done = 1.0 - b.terminated.to(torch.float32)
+        return b.reward + discount * not_done * q_next
+
+    def update_reference(self, batch: Batch | TensorBatch, noise: torch.Tensor | None = None) -> dict[str, float]:
+        """The pinned autograd reference of :meth:`update`. One step of both critics on ``MSE(Q1, y) + MSE(Q2, y)``; on every ``policy_delay``-th call also
         one actor step (ascending ``Q1(s, pi(s))``) and the soft update of all three targets.
 
         Returns ``critic_loss`` (the sum of both MSEs), ``q_mean`` (``mean Q1(s, a)`` before the step)
