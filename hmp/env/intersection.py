@@ -118,6 +118,27 @@ def _trigger_range(trigger):
     return None
 
 
+def _action_value(action) -> float:
+    """The one finite number an action holds, as a Python float (float64); ``ValueError`` otherwise.
+
+    The common forms (a float ndarray of one element, a Python float) are read directly; anything else goes
+    through ``np.asarray(action, float64)``: the same value either way (a float32 or float64 element
+    converts to float64 exactly), at a fraction of the cost (issue 42: the array check took ~18 us a step)."""
+    if type(action) is np.ndarray and action.size == 1 and action.dtype.kind == "f":
+        value = float(action.reshape(-1)[0])
+    elif type(action) is float:
+        value = action
+    else:
+        try:
+            a = np.asarray(action, dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError):
+            a = np.empty(0)
+        value = float(a[0]) if a.size == 1 else math.nan
+    if not math.isfinite(value):
+        raise ValueError(f"action must be one finite number in [-1, 1] (throttle > 0, brake < 0); got {action!r}")
+    return value
+
+
 class IntersectionEnv(gym.Env):
     metadata = {"render_modes": []}
 
@@ -224,15 +245,10 @@ class IntersectionEnv(gym.Env):
         return obs, self._info(obs_only=True)
 
     def step(self, action):
-        try:
-            a = np.asarray(action, dtype=np.float64).reshape(-1)
-        except (TypeError, ValueError):
-            a = np.empty(0)
-        if a.size != 1 or not np.all(np.isfinite(a)):
-            raise ValueError(f"action must be one finite number in [-1, 1] (throttle > 0, brake < 0); got {action!r}")
+        value = _action_value(action)
         if not self._episode:
             raise RuntimeError("call reset() before step()")
-        throttle_brake = min(max(float(a[0]), -1.0), 1.0)  # out-of-range actions are clipped
+        throttle_brake = min(max(value, -1.0), 1.0)  # out-of-range actions are clipped
         lim = self.config.bridge.limits
         accel = throttle_brake * (lim.max_accel_mps2 if throttle_brake >= 0 else lim.max_decel_mps2)
         out = self.bridge.step(accel)

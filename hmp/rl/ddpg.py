@@ -183,10 +183,18 @@ class DDPG:
         self.rng = np.random.default_rng(self.seed)
         self.n_updates = 0
         self._critic_params = list(self.critic.parameters())  # frozen during the actor step
-        self._actor_params = list(self.actor.parameters())
         self._soft_critic = SoftUpdate(self.critic_target, self.critic)
         self._soft_actor = SoftUpdate(self.actor_target, self.actor)
         self.lean = self._lean_supported()
+
+    _NETS = frozenset({"actor", "critic", "actor_target", "critic_target", "critic2", "critic2_target",
+                       "actor_optimizer", "critic_optimizer"})
+
+    def __setattr__(self, name: str, value) -> None:
+        # a network or optimiser put in after construction (tests, experiments) re-decides the path
+        object.__setattr__(self, name, value)
+        if name in DDPG._NETS and "lean" in self.__dict__:
+            object.__setattr__(self, "lean", self._lean_supported())
 
     def _lean_supported(self) -> bool:
         """Whether :meth:`update` takes the lean path (:mod:`hmp.rl.lean`, the same bits as the autograd
@@ -204,12 +212,19 @@ class DDPG:
         return ReplayBuffer(self.config.buffer_size, self.obs_dim, self.act_dim, seed=seed)
 
     # ------------------------------------------------------------------ acting
-    @torch.inference_mode()
     def act_batch(self, obs: np.ndarray) -> np.ndarray:
         """Greedy actions ``(B, obs_dim) -> (B, act_dim)`` float32 in [-1, 1] (BatchNorm running stats,
         as in eval mode; the actor's train/eval mode is left as it is)."""
         x = torch.from_numpy(np.ascontiguousarray(obs, dtype=np.float32).reshape(-1, self.obs_dim))
-        return self.actor.forward_running_stats(self._scale(x)).numpy()
+        if not self.lean:
+            return self._act_batch_reference(x)
+        with torch.no_grad():  # inference_mode's context costs more than it saves on one row
+            return self.actor.forward_running_stats(self._scale(x)).numpy()
+
+    @torch.inference_mode()
+    def _act_batch_reference(self, x: torch.Tensor) -> np.ndarray:
+        """The acting path before issue 42 (the pinned reference of :meth:`act_batch`)."""
+        return self.actor.forward_running_stats_reference(self._scale(x)).numpy()
 
     def act(self, obs: np.ndarray, epsilon: float = 0.0, rng: np.random.Generator | None = None) -> np.ndarray:
         """Epsilon-greedy action ``(act_dim,)`` float32 in [-1, 1] (paper II.E(2)).
@@ -287,11 +302,11 @@ class DDPG:
         act = b.action.to(torch.float32).reshape(-1, self.act_dim)
         y = self._lean_targets(b, next_action)
         critic_loss, q, grads = lean.critic_step_grads([self.critic], obs, act, y)
-        lean.adam_step(self.critic_optimizer, self._critic_params, grads)
+        lean.adam_step(self.critic_optimizer, grads)
         if not self.actor.training:  # the reference leaves the actor in train mode
             self.actor.train()
         actor_loss, grads = lean.actor_step_grads(self.actor, self.critic, obs, obs)
-        lean.adam_step(self.actor_optimizer, self._actor_params, grads)
+        lean.adam_step(self.actor_optimizer, grads)
         self._soft_critic(cfg.tau)
         self._soft_actor(cfg.tau)
         self.n_updates += 1
@@ -400,7 +415,7 @@ class DDPG:
             if not self.actor.training:
                 self.actor.train()
             actor_loss, grads = lean.actor_step_grads(self.actor, other.critic, self._scale(b.obs), other._scale(b.obs))
-            lean.adam_step(self.actor_optimizer, self._actor_params, grads)
+            lean.adam_step(self.actor_optimizer, grads)
         else:
             actor_loss, _ = self._actor_step(self._scale(b.obs), other.critic, other._critic_params,
                                              other._scale(b.obs))

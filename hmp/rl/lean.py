@@ -191,10 +191,13 @@ def actor_step_grads(actor: Actor, critic: Critic, obs: torch.Tensor, critic_obs
     return loss, grads
 
 
-def adam_step(opt: torch.optim.Adam, params: list[torch.Tensor], grads: list[torch.Tensor]) -> None:
-    """One ``Adam(fused=True).step()`` of ``params`` (the optimiser's whole, single group, in its order)
-    with ``grads``: ``_foreach_add_(steps, 1)`` and ``torch._fused_adam_``, as ``Adam.step`` calls them.
-    The first step (no state yet) runs ``Adam.step`` itself, which creates the state."""
+def adam_step(opt: torch.optim.Adam, grads: list[torch.Tensor]) -> None:
+    """One ``Adam(fused=True).step()`` of the optimiser's parameters (its single group, in its order) with
+    ``grads``: ``_foreach_add_(steps, 1)`` and ``torch._fused_adam_``, as ``Adam.step`` calls them. The
+    first step (no state yet) runs ``Adam.step`` itself, which creates the state."""
+    params = opt.param_groups[0]["params"]
+    if len(params) != len(grads):
+        raise ValueError(f"adam_step: {len(grads)} gradients for {len(params)} parameters")
     state = opt.state
     states = [state.get(p) for p in params]
     if not all(states):

@@ -92,7 +92,32 @@ class Actor(nn.Module):
         The same kernels as ``self.eval(); self(obs)`` (bit-identical, tested), without switching the
         mode of every submodule and back: acting on one observation per env step takes half the time.
         Call it under ``torch.no_grad()`` / ``torch.inference_mode()``; it updates no statistics.
+
+        The layers are walked through a plan made once (no ``isinstance`` per layer), and BatchNorm calls
+        ``torch.native_batch_norm``, the kernel ``F.batch_norm`` reaches on the CPU, without its Python
+        (issue 42; :meth:`forward_running_stats_reference` is the earlier form, kept for the tests).
         """
+        plan = self.__dict__.get("_eval_plan")
+        if plan is None:
+            plan = self.__dict__["_eval_plan"] = [
+                (1, m) if isinstance(m, nn.Linear) else (2, m) if isinstance(m, nn.ReLU)
+                else (3, m) if isinstance(m, nn.BatchNorm1d) and m.running_mean is not None else (0, m)
+                for m in self.net]
+        x = obs
+        for kind, layer in plan:
+            if kind == 1:
+                x = F.linear(x, layer.weight, layer.bias)
+            elif kind == 2:
+                x = torch.relu(x)
+            elif kind == 3:
+                x = torch.native_batch_norm(x, layer.weight, layer.bias, layer.running_mean, layer.running_var,
+                                            False, 0.0, layer.eps)[0]
+            else:
+                x = layer(x)
+        return torch.tanh(x)
+
+    def forward_running_stats_reference(self, obs: torch.Tensor) -> torch.Tensor:
+        """:meth:`forward_running_stats` as it was before issue 42 (the layers' functional forms)."""
         x = obs
         for layer in self.net:  # the layers' functional forms: no module-call overhead, the same kernels
             if isinstance(layer, nn.BatchNorm1d):

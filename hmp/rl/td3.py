@@ -110,8 +110,6 @@ class TD3(DDPG):
         self.target_rng = np.random.default_rng([self.seed, 1])  # target-policy smoothing noise
         self.n_updates = 0
         self._critic_params = list(self.critic.parameters())  # frozen during the actor step
-        self._critics_params = [*self.critic.parameters(), *self.critic2.parameters()]  # critic_optimizer's
-        self._actor_params = list(self.actor.parameters())
         self._soft_critic = SoftUpdate(self.critic_target, self.critic)
         self._soft_critic2 = SoftUpdate(self.critic2_target, self.critic2)
         self._soft_actor = SoftUpdate(self.actor_target, self.actor)
@@ -166,14 +164,14 @@ class TD3(DDPG):
         act = b.action.to(torch.float32).reshape(-1, self.act_dim)
         y = self._lean_targets(b, noise)
         critic_loss, q1, grads = lean.critic_step_grads([self.critic, self.critic2], obs, act, y)
-        lean.adam_step(self.critic_optimizer, self._critics_params, grads)
+        lean.adam_step(self.critic_optimizer, grads)
         self.n_updates += 1
         out = {"critic_loss": critic_loss.item(), "q_mean": q1.mean().item()}
         if self.n_updates % cfg.policy_delay == 0:
             if not self.actor.training:  # the reference leaves the actor in train mode
                 self.actor.train()
             actor_loss, grads = lean.actor_step_grads(self.actor, self.critic, obs, obs)
-            lean.adam_step(self.actor_optimizer, self._actor_params, grads)
+            lean.adam_step(self.actor_optimizer, grads)
             out["actor_loss"] = actor_loss.item()
             self._soft_critic(cfg.tau)
             self._soft_critic2(cfg.tau)

@@ -74,13 +74,13 @@ class Vehicle:
         return self.x + self.rear_to_centre * math.cos(self.yaw), self.y + self.rear_to_centre * math.sin(self.yaw)
 
     def box(self) -> tuple[float, float, float, float, float]:
-        cx, cy = self.centre
-        return cx, cy, self.yaw, self.half_length, self.half_width
+        yaw, r = self.yaw, self.rear_to_centre  # the centre, inline (called several times a step)
+        return self.x + r * math.cos(yaw), self.y + r * math.sin(yaw), yaw, self.half_length, self.half_width
 
     def state(self) -> tuple[float, float, float, float]:
         """(x_m, y_m, yaw_rad, v_mps) of the body centre: the paper's per-vehicle state (eq. 1)."""
-        cx, cy = self.centre
-        return cx, cy, self.yaw, self.v
+        yaw, r = self.yaw, self.rear_to_centre
+        return self.x + r * math.cos(yaw), self.y + r * math.sin(yaw), yaw, self.v
 
 
 @dataclass(frozen=True)

@@ -86,12 +86,18 @@ class DrivableArea:
             mask[j0:j1, i0:i1] |= inside.reshape(xx.shape)
         return cls(mask, float(x0), float(y0), resolution_m)
 
+    def __post_init__(self) -> None:
+        # the mask as bytes, row-major: a point lookup indexes a bytes object instead of a NumPy array (~4x
+        # cheaper; the host's footprint takes 5 a step). The mask is fixed once the area is built.
+        self._ny, self._nx = self.mask.shape
+        self._cells = np.ascontiguousarray(self.mask, dtype=bool).tobytes()
+
     def contains(self, x_m: float, y_m: float) -> bool:
         i = int((x_m - self.x0_m) / self.resolution_m)
         j = int((y_m - self.y0_m) / self.resolution_m)
-        if i < 0 or j < 0 or j >= self.mask.shape[0] or i >= self.mask.shape[1]:
+        if i < 0 or j < 0 or j >= self._ny or i >= self._nx:
             return False
-        return bool(self.mask[j, i])
+        return self._cells[j * self._nx + i] != 0
 
     def footprint_on_road(self, cx: float, cy: float, yaw: float, half_length: float, half_width: float) -> bool:
         """True if the box's four corners and its centre all lie on asphalt."""

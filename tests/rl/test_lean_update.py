@@ -157,3 +157,46 @@ def test_uncovered_configs_take_the_reference(config):
     plain = DDPG(8, 1, DDPGConfig())
     plain.actor_optimizer = torch.optim.Adam(plain.actor.parameters(), lr=1e-4)  # not fused
     assert not plain._lean_supported()
+
+
+@pytest.mark.parametrize("cls, config", [(DDPG, DDPGConfig()), (TD3, TD3Config())])
+def test_lean_acting_equals_reference(cls, config):
+    """act / act_batch through the lean forward give the reference's bits, one row or many, whatever the
+    actor's mode, before and after updates (BatchNorm running statistics that moved)."""
+    ref, new = _pair(cls, config)
+    obs = np.random.default_rng(4).normal(0, 3, (50, 8)).astype(np.float32)
+    for round_ in range(3):
+        for i in range(len(obs)):
+            assert np.array_equal(ref.act_batch(obs[i]), new.act_batch(obs[i]))
+            assert np.array_equal(ref.act(obs[i]), new.act(obs[i]))
+        assert np.array_equal(ref.act_batch(obs), new.act_batch(obs))
+        _run_pair(ref, new, 5, 64, seed=round_)
+        new.actor.eval() if round_ == 1 else new.actor.train()
+    with torch.no_grad():
+        x = torch.from_numpy(obs)
+        assert torch.equal(new.actor.forward_running_stats(x), new.actor.forward_running_stats_reference(x))
+
+
+def test_lean_kernels_are_what_autograd_calls():
+    """The lean path mirrors the kernels a dispatch trace of the reference update lists (torch 2.13): if a
+    torch release routes autograd or Adam.step through other kernels, this names the change (the equality
+    tests above then say whether the bits moved)."""
+    from torch.utils._python_dispatch import TorchDispatchMode
+
+    seen = set()
+
+    class Trace(TorchDispatchMode):
+        def __torch_dispatch__(self, func, types, args=(), kwargs=None):
+            seen.add(str(func.overloadpacket.__name__))
+            return func(*args, **(kwargs or {}))
+
+    ref, _ = _pair(DDPG, DDPGConfig())
+    buf = _buffer(ref)
+    ref.update(buf.sample(64))
+    with Trace():
+        ref.update(buf.sample(64))
+    mirrored = {"addmm", "relu", "native_batch_norm", "tanh", "cat", "mse_loss", "mse_loss_backward",
+                "threshold_backward", "tanh_backward", "native_batch_norm_backward", "mm", "sum", "_fused_adam_",
+                "_foreach_add_", "_foreach_mul_"}
+    assert mirrored <= seen, f"the reference no longer calls {sorted(mirrored - seen)}"
+    assert not {"convolution", "linear_backward", "_batch_norm_with_update"} & seen
