@@ -69,8 +69,12 @@ def bench_learn(steps: int = typer.Option(2000, min=100, help="Timed learning st
                f"  -> {r['td3_vs_ddpg_step']:.2f}x the DDPG step's time")
     typer.echo(f"(c) bare TD3 update        : {1e3 / r['td3_bare_update_ms']:7.1f} updates/s "
                f"({r['td3_bare_update_ms']:.2f} ms)  -> {r['td3_vs_ddpg_update']:.2f}x the bare DDPG update's time")
-    for name, label in (("bare", "(a)"), ("hmp", "hmp"), ("tb", "tb "), ("sb3", "(b)"), ("td3_bare", "(c)"),
-                        ("td3", "td3")):
+    typer.echo(f"lean path vs the pinned reference (autograd + Adam.step, same process, bit-identical): "
+               f"DDPG update {r['lean_update']:.3f}x, DDPG env step + update {r['lean_step']:.3f}x, "
+               f"TD3 update {r['lean_td3_update']:.3f}x, TD3 env step + update {r['lean_td3_step']:.3f}x faster")
+    for name, label in (("bare", "(a)"), ("bare_ref", "(a) ref"), ("hmp", "hmp"), ("hmp_ref", "hmp ref"),
+                        ("tb", "tb "), ("sb3", "(b)"), ("td3_bare", "(c)"), ("td3_bare_ref", "(c) ref"),
+                        ("td3", "td3"), ("td3_ref", "td3 ref")):
         if name in r["per_round"]:
             typer.echo(f"  {label} ms per round: " + " ".join(f"{x:.2f}" for x in r["per_round"][name]))
     typer.echo(f"medians of {r['rounds']} interleaved rounds of {r['block']} steps; networks: actor/critic 400-300, "

@@ -32,7 +32,9 @@ def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: 
     logging (:class:`hmp.experiments.tensorboard_log.RunLog`, as the runner calls it: every step, and each
     episode's end), and (td3) one env step + one TD3 update (:class:`hmp.baselines.FlatTD3`, its own
     defaults but one update per env step) with (td3_bare) its bare update, all in this process on one
-    thread.
+    thread. Beside each of hmp's four, the same with the pinned reference implementation of the update and
+    of acting (``DDPG.update_reference``, autograd and ``Adam.step``; ``lean = False``): ``*_ref``, and
+    ``lean_*`` the speed-ups of the lean path (:mod:`hmp.rl.lean`, bit-identical) over it.
 
     The contenders are timed in ``rounds`` interleaved blocks of ``steps // rounds`` (a, hmp, tb, b, a,
     ...), so a slow spell of the machine hits all of them; the figures are the medians over rounds, and
@@ -41,11 +43,16 @@ def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: 
     torch.set_num_threads(1)
     block = max(1, steps // rounds)
     bare, bare_td3 = ddpg_update_step(seed=seed), td3_update_step(seed=seed)
+    bare_ref, bare_td3_ref = ddpg_update_step(seed=seed, lean=False), td3_update_step(seed=seed, lean=False)
     env = IntersectionEnv(presence=1.0)
     cfg = FlatDDPGConfig(ddpg=replace(DDPGConfig(), learning_starts=warmup // 2), train_every_steps=1, gradient_steps=1)
     agent = FlatDDPG(env.observation_space.low, env.observation_space.high, cfg, seed=seed)
     td3_cfg = FlatTD3Config(td3=replace(TD3Config(), learning_starts=warmup // 2), train_every_steps=1, gradient_steps=1)
     td3_agent = FlatTD3(env.observation_space.low, env.observation_space.high, td3_cfg, seed=seed)
+    agent_ref = FlatDDPG(env.observation_space.low, env.observation_space.high, cfg, seed=seed)
+    agent_ref.ddpg.lean = False
+    td3_ref = FlatTD3(env.observation_space.low, env.observation_space.high, td3_cfg, seed=seed)
+    td3_ref.td3.lean = False
 
     def learner_steps(learner, n: int) -> None:
         obs = env.reset()[0]  # libsumo runs one simulation per process: every learner shares this env,
@@ -61,15 +68,22 @@ def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: 
     def td3_steps(n: int) -> None:
         learner_steps(td3_agent, n)
 
-    def bare_steps(n: int) -> None:
-        for _ in range(n):
-            bare()
+    def hmp_ref_steps(n: int) -> None:
+        learner_steps(agent_ref, n)
 
-    def td3_bare_steps(n: int) -> None:
-        for _ in range(n):
-            bare_td3()
+    def td3_ref_steps(n: int) -> None:
+        learner_steps(td3_ref, n)
 
-    timed = {"bare": bare_steps, "hmp": hmp_steps, "td3_bare": td3_bare_steps, "td3": td3_steps}
+    def repeat(f):
+        def run(n: int) -> None:
+            for _ in range(n):
+                f()
+        return run
+
+    bare_steps, td3_bare_steps = repeat(bare), repeat(bare_td3)
+    timed = {"bare": bare_steps, "bare_ref": repeat(bare_ref), "hmp": hmp_steps, "hmp_ref": hmp_ref_steps,
+             "td3_bare": td3_bare_steps, "td3_bare_ref": repeat(bare_td3_ref), "td3": td3_steps,
+             "td3_ref": td3_ref_steps}
     tb_dir = tempfile.TemporaryDirectory(prefix="hmp-bench-tb-")
     log = RunLog.open(Path(tb_dir.name), agent, resume=False)
     if log is not None:  # the tensorboard package is installed
@@ -111,6 +125,10 @@ def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: 
     hmp_steps(warmup)
     td3_bare_steps(warmup // 4)
     td3_steps(warmup)
+    repeat(bare_ref)(warmup // 4)
+    repeat(bare_td3_ref)(warmup // 4)
+    hmp_ref_steps(warmup)
+    td3_ref_steps(warmup)
     if "tb" in timed:
         timed["tb"](warmup // 4)
     if "sb3" in timed:
@@ -143,6 +161,9 @@ def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: 
     out["td3_vs_ddpg_update"] = float(np.median(ms["td3_bare"] / ms["bare"]))
     out["tb_step_ms"] = float(np.median(ms["tb"])) if "tb" in ms else float("nan")
     out["tb_slowdown"] = float(np.median(ms["tb"] / ms["hmp"]) - 1.0) if "tb" in ms else float("nan")
+    for key, a, b in (("lean_update", "bare_ref", "bare"), ("lean_step", "hmp_ref", "hmp"),
+                      ("lean_td3_update", "td3_bare_ref", "td3_bare"), ("lean_td3_step", "td3_ref", "td3")):
+        out[key] = float(np.median(ms[a] / ms[b]))  # the reference's time per lean time, median of the rounds
     out["log_us_per_step"] = log_us
     out["log_share"] = log_us / (1e3 * out["hmp_step_ms"])
     return out

@@ -30,11 +30,14 @@ def _fill(buf: ReplayBuffer, rng: np.random.Generator, n_actions: int | None = N
     )
 
 
-def ddpg_update_step(obs_dim: int = 8, config: DDPGConfig = DDPGConfig(), seed: int = 0, learner=DDPG):
+def ddpg_update_step(obs_dim: int = 8, config: DDPGConfig = DDPGConfig(), seed: int = 0, learner=DDPG,
+                     lean: bool = True):
     """A callable doing one DDPG training step (sample a batch of ``config.batch_size`` from a filled 10k
-    buffer + :meth:`DDPG.update`); defaults = Table I nets (400-300). ``learner``: the class (DDPG or TD3)."""
+    buffer + :meth:`DDPG.update`); defaults = Table I nets (400-300). ``learner``: the class (DDPG or TD3);
+    ``lean=False``: the pinned autograd reference of the update (``DDPG.update_reference``)."""
     rng = np.random.default_rng(seed)
     agent = learner(obs_dim, 1, config, seed=seed)
+    agent.lean = agent.lean and lean
     buf = ReplayBuffer(10_000, obs_dim, 1, seed=seed)
     _fill(buf, rng)
 
@@ -44,10 +47,10 @@ def ddpg_update_step(obs_dim: int = 8, config: DDPGConfig = DDPGConfig(), seed: 
     return step
 
 
-def td3_update_step(obs_dim: int = 8, config: TD3Config = TD3Config(), seed: int = 0):
+def td3_update_step(obs_dim: int = 8, config: TD3Config = TD3Config(), seed: int = 0, lean: bool = True):
     """:func:`ddpg_update_step` for TD3 (both critics on every call, the actor and targets on every
     ``policy_delay``-th)."""
-    return ddpg_update_step(obs_dim, config, seed, learner=TD3)
+    return ddpg_update_step(obs_dim, config, seed, learner=TD3, lean=lean)
 
 
 def time_ddpg_update(n: int = 200, obs_dim: int = 8, config: DDPGConfig = DDPGConfig(), warmup: int = 10) -> float:

@@ -96,10 +96,13 @@ def test_learning_step_benchmark_interleaves_rounds_and_reports_medians():
     assert r["rounds"] == 3 and r["block"] == 20
     logged = {"tb": 3} if importlib.util.find_spec("tensorboard") else {}  # the [tensorboard] extra
     assert {k: len(v) for k, v in r["per_round"].items()} == {"bare": 3, "hmp": 3, "sb3": 3, "td3": 3, "td3_bare": 3,
-                                                              **logged}
+                                                              "bare_ref": 3, "hmp_ref": 3, "td3_ref": 3,
+                                                              "td3_bare_ref": 3, **logged}
     assert r["hmp_step_ms"] == float(np.median(r["per_round"]["hmp"]))
     ratios = np.asarray(r["per_round"]["bare"]) / np.asarray(r["per_round"]["hmp"])
     assert r["hmp_vs_bare"] == float(np.median(ratios))
+    lean = np.asarray(r["per_round"]["bare_ref"]) / np.asarray(r["per_round"]["bare"])
+    assert r["lean_update"] == float(np.median(lean))  # the reference's time over the lean path's
     assert r["hmp_vs_sb3"] == float(np.median(np.asarray(r["per_round"]["sb3"]) / np.asarray(r["per_round"]["hmp"])))
     td3 = np.asarray(r["per_round"]["td3"]) / np.asarray(r["per_round"]["hmp"])
     assert r["td3_vs_ddpg_step"] == float(np.median(td3))
