@@ -103,6 +103,10 @@ class DrivableArea:
         """True if the box's four corners and its centre all lie on asphalt."""
         c, s = math.cos(yaw), math.sin(yaw)
         fx, fy, lx, ly = c * half_length, s * half_length, -s * half_width, c * half_width
-        contains = self.contains
-        return (contains(cx, cy) and contains(cx + fx + lx, cy + fy + ly) and contains(cx + fx - lx, cy + fy - ly)
-                and contains(cx - fx - lx, cy - fy - ly) and contains(cx - fx + lx, cy - fy + ly))
+        x0, y0, res, nx, ny, cells = self.x0_m, self.y0_m, self.resolution_m, self._nx, self._ny, self._cells
+        for x, y in ((cx, cy), (cx + fx + lx, cy + fy + ly), (cx + fx - lx, cy + fy - ly), (cx - fx - lx, cy - fy - ly),
+                     (cx - fx + lx, cy - fy + ly)):  # contains(x, y), inline: 5 lookups a step
+            i, j = int((x - x0) / res), int((y - y0) / res)
+            if i < 0 or j < 0 or j >= ny or i >= nx or not cells[j * nx + i]:
+                return False
+        return True
