@@ -86,17 +86,27 @@ class DrivableArea:
             mask[j0:j1, i0:i1] |= inside.reshape(xx.shape)
         return cls(mask, float(x0), float(y0), resolution_m)
 
+    def __post_init__(self) -> None:
+        # the mask as bytes, row-major: a point lookup indexes a bytes object instead of a NumPy array (~4x
+        # cheaper; the host's footprint takes 5 a step). The mask is fixed once the area is built.
+        self._ny, self._nx = self.mask.shape
+        self._cells = np.ascontiguousarray(self.mask, dtype=bool).tobytes()
+
     def contains(self, x_m: float, y_m: float) -> bool:
         i = int((x_m - self.x0_m) / self.resolution_m)
         j = int((y_m - self.y0_m) / self.resolution_m)
-        if i < 0 or j < 0 or j >= self.mask.shape[0] or i >= self.mask.shape[1]:
+        if i < 0 or j < 0 or j >= self._ny or i >= self._nx:
             return False
-        return bool(self.mask[j, i])
+        return self._cells[j * self._nx + i] != 0
 
     def footprint_on_road(self, cx: float, cy: float, yaw: float, half_length: float, half_width: float) -> bool:
         """True if the box's four corners and its centre all lie on asphalt."""
         c, s = math.cos(yaw), math.sin(yaw)
         fx, fy, lx, ly = c * half_length, s * half_length, -s * half_width, c * half_width
-        contains = self.contains
-        return (contains(cx, cy) and contains(cx + fx + lx, cy + fy + ly) and contains(cx + fx - lx, cy + fy - ly)
-                and contains(cx - fx - lx, cy - fy - ly) and contains(cx - fx + lx, cy - fy + ly))
+        x0, y0, res, nx, ny, cells = self.x0_m, self.y0_m, self.resolution_m, self._nx, self._ny, self._cells
+        for x, y in ((cx, cy), (cx + fx + lx, cy + fy + ly), (cx + fx - lx, cy + fy - ly), (cx - fx - lx, cy - fy - ly),
+                     (cx - fx + lx, cy - fy + ly)):  # contains(x, y), inline: 5 lookups a step
+            i, j = int((x - x0) / res), int((y - y0) / res)
+            if i < 0 or j < 0 or j >= ny or i >= nx or not cells[j * nx + i]:
+                return False
+        return True
