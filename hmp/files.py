@@ -33,6 +33,8 @@ class UnsafeOrCorruptFile(ValueError):
 def one_line(exc: BaseException) -> str:
     """``Type: first line of the message``: library errors (torch's above all) run to paragraphs."""
     text = str(exc).strip().splitlines()
+    if not text and isinstance(exc, EOFError):  # torch's and pickle's truncated file says nothing more
+        text = ["the file ends before its data does (truncated)"]
     return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
 
 

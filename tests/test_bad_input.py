@@ -125,3 +125,52 @@ def test_an_unknown_method_or_profile(tmp_path):
     r = cli.invoke(app, ["train", "--bogus-option"])  # Typer's own usage error, also exit code 2
     assert r.exit_code == 2 and "No such option" in r.stderr
     assert not out.exists()
+
+
+def test_a_profile_that_lacks_keys_or_has_a_wrong_type(tmp_path):
+    """An empty profile named KeyError 'stages'; `seeds: two` a ValueError of int(): both now name the key."""
+    empty, typed = tmp_path / "empty.yaml", tmp_path / "typed.yaml"
+    empty.write_text("")
+    typed.write_text("extends: tiny\nseeds: two\n")
+    out = tmp_path / "out"
+    one_error_line(cli.invoke(app, ["train", "--profile", str(empty), "--out", str(out)]),
+                   "empty.yaml: missing key(s) ['stages', 'seeds', 'methods', 'checkpoint_every']")
+    one_error_line(cli.invoke(app, ["train", "--profile", str(typed), "--out", str(out)]),
+                   "typed.yaml: seeds: expected an integer, got 'two'")
+    bad_stage = tmp_path / "stage.yaml"
+    bad_stage.write_text("extends: tiny\nstages: [{name: s, epochs: many, learn: true, presence: {}}]\n")
+    one_error_line(cli.invoke(app, ["train", "--profile", str(bad_stage), "--out", str(out)]),
+                   "stage.yaml: stages[0].epochs: expected an integer, got 'many'")
+    assert not out.exists()
+
+
+def test_options_are_named(tmp_path, precious):
+    """`--seed -1` said "expected non-negative integer" without the option; `--out README.md` (a file) ended
+    in a 43-line NotADirectoryError."""
+    before = snapshot(precious)
+    one_error_line(cli.invoke(app, ["train", "--profile", "tiny", "--seed", "-1", "--out", str(tmp_path / "new")]),
+                   "--seed: expected a non-negative integer, got -1")
+    a_file = tmp_path / "README.md"
+    a_file.write_text("keep me")
+    for args in (["train", "--profile", "tiny", "--out", str(a_file)],
+                 ["train", "--profile", "tiny", "--out", str(a_file), "--force"],
+                 ["eval", "--method", "blind", "--profile", "tiny", "--out", str(a_file)],
+                 ["reproduce", "--profile", "tiny", "--out", str(a_file)],
+                 ["table", str(precious), "--out", str(a_file)]):
+        one_error_line(cli.invoke(app, args), f"--out {a_file}: exists and is not a directory")
+    assert a_file.read_text() == "keep me" and snapshot(precious) == before
+    assert not (tmp_path / "new").exists()
+
+
+def test_a_truncated_checkpoint_says_what_is_wrong(trained_run):
+    """A truncated .pt said `corrupt checkpoint: corrupt (EOFError)`."""
+    ckpt = trained_run / "checkpoints" / (trained_run / "checkpoints" / "LATEST").read_text()
+    target = ckpt / "agent" / "flat_ddpg.pt"
+    intact = target.read_bytes()
+    target.write_bytes(intact[:len(intact) // 2])
+    try:
+        line = one_error_line(cli.invoke(app, ["test", "--run", str(trained_run)]), str(target), "corrupt checkpoint")
+        assert "corrupt checkpoint: corrupt" not in line and line.count("corrupt") == 1, line
+        assert "(EOFError)" not in line
+    finally:
+        target.write_bytes(intact)

@@ -48,7 +48,10 @@ def load_checkpoint_arrays(path: Path) -> dict:
 
 def _named(exc: UnsafeOrCorruptFile, path: Path) -> str:
     """``<path>: corrupt checkpoint: <why>`` from hmp.files' ``<path>: <why>``."""
-    return str(exc).replace(f"{path}: ", f"{path}: corrupt checkpoint: ", 1)
+    text = str(exc)
+    if text.startswith(f"{path}: corrupt "):  # "corrupt checkpoint: corrupt (...)" said nothing twice
+        return text.replace(f"{path}: corrupt ", f"{path}: corrupt checkpoint ", 1)
+    return text.replace(f"{path}: ", f"{path}: corrupt checkpoint: ", 1)
 
 
 class ActorPolicyArtefact:

@@ -92,25 +92,22 @@ def policy_show(path: Path = typer.Argument(..., help="A policy directory, or a 
     typer.echo(f"  {'total':<18} {_mb(m['bytes']):>10}  (files verified)")
 
 
-def robustness_one(run: Path, density: str, episodes: int | None, record: int, force: bool) -> None:
-    """`hmp eval --run RUN --background DENSITY`: one run, one density, a summary line."""
-    import pandas as pd
+def robustness_one(run: Path, density: str, episodes: int | None, record: int, force: bool,
+                   out_dir: Path | None = None) -> Path:
+    """`hmp eval --run RUN --background DENSITY`: one run, one density, into ``out_dir`` (default
+    RUN/robustness/); returns the result file."""
 
     def show(k: int, n: int) -> None:
         if k % max(1, n // 10) == 0 or k == n:
             typer.echo(f"  {k}/{n} episodes", err=True)
 
     try:
-        out = evaluate_run(run, density, episodes, record, force, show)
+        out = evaluate_run(run, density, episodes, record, force, show, out_dir=out_dir)
     except typer.Exit:
         raise
     except _errors() as exc:
         fail(str(exc))
-    df = pd.read_csv(out, keep_default_na=False)
-    typer.echo(f"robustness {density}: {len(df)} episodes, goal {100 * df['goal'].mean():.0f}%, collision "
-               f"{100 * df['collision'].mean():.0f}% ({100 * df['background_collision'].mean():.0f}% with background "
-               f"traffic), time-out {100 * df['timeout'].mean():.0f}%, mean speed {df['mean_speed_mps'].mean():.2f} m/s, "
-               f"return {df['return'].mean():.1f} -> {out}")
+    return out
 
 
 def write_robustness(runs: list[Path], out: Path, provenance: str) -> bool:

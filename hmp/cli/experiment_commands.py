@@ -29,7 +29,7 @@ from hmp.replay.run_episodes import eval_episode_files
 from .artefact_commands import robustness_one, write_robustness
 from .errors import fail
 
-console = Console(stderr=True)
+console = Console(stderr=True, soft_wrap=True)  # a piped line is not wrapped at 80 columns
 RESULTS_DIR = Path(__file__).resolve().parents[2] / "experiments" / "results"
 
 
@@ -55,8 +55,10 @@ class _Bars:
 
     def __init__(self, progress: Progress) -> None:
         self.p, self.tasks, self._last_pct = progress, {}, {}
+        self.last_epoch = None  # the epochs done when the last report came (the Ctrl-C message names it)
 
     def __call__(self, pr) -> None:
+        self.last_epoch = pr.epoch
         key = (pr.method, pr.seed)
         if key not in self.tasks:
             self.tasks[key] = self.p.add_task(f"{pr.method:<9} seed {pr.seed}", total=pr.total, stage="", ema="", goal="")
@@ -70,93 +72,324 @@ class _Bars:
                           highlight=False)
 
 
-def _run_phase(run: Path, phase: str, method: str | None, seed: int, profile: str, resume: bool, force: bool,
-               scenario: str | None) -> None:
+_SET_HELP = ("KEY=VALUE: change one profile setting, a dotted path into the profile, e.g. seeds=3, epoch_scale=0.1, "
+             "agents.ddpg.ddpg.actor_lr=3e-4; checked against the settings' types and recorded in config.json; "
+             "repeatable.")
+_NEXT = {"train": "test", "test": "eval"}
+
+
+def _phase_ranges(prof: Profile) -> dict[str, tuple[int, int]]:
+    """The global epochs [start, end) of each phase: train the offline stages, test the test stage, eval the last."""
+    names = [s.name for s in prof.stages]
+    eval_start = prof.stage_start(names[-1]) if len(names) > 1 else 0
+    test_start = prof.stage_start("test") if "test" in names else eval_start
+    return {"train": (0, test_start), "test": (test_start, eval_start), "eval": (eval_start, prof.total_epochs)}
+
+
+def _phase_of(ranges: dict[str, tuple[int, int]], epoch: int) -> str:
+    return next((ph for ph, (a, b) in ranges.items() if a <= epoch < b), "eval")
+
+
+def _command(phase: str, run: Path) -> str:
+    return f"`hmp train --resume --out {run}`" if phase == "train" else f"`hmp {phase} --run {run}`"
+
+
+def _check_out(out: Path | None, option: str = "--out") -> None:
+    if out is not None and out.exists() and not out.is_dir():
+        fail(f"{option} {out}: exists and is not a directory; give a directory (a new one, or a run's)")
+
+
+def _check_seed(seed: int | None) -> None:
+    if seed is not None and seed < 0:
+        fail(f"--seed: expected a non-negative integer, got {seed}")
+
+
+def _pace_s(method: str, prof: Profile) -> tuple[float, str] | None:
+    """Seconds per epoch of ``method`` at the pace of the committed full runs (durations.csv), scaled by the
+    profile's episode cap; None where they did not time it."""
+    import csv
+
+    f = RESULTS_DIR / "durations.csv"
+    if not f.is_file():
+        return None
+    rows = [r for r in csv.DictReader(f.open()) if r["method"] == method and float(r["epochs"]) > 0]
+    if not rows:
+        return None
+    per_epoch = sum(60 * float(r["wall_min"]) / float(r["epochs"]) for r in rows) / len(rows)
+    machine = rows[0].get("machine", "")
+    return per_epoch * min(1.0, prof.max_steps / 1000), (f"the pace of the committed full runs"
+                                                          f"{' on ' + machine if machine and machine != 'not recorded' else ''}"
+                                                          " (experiments/results/durations.csv)")
+
+
+def _duration(seconds: float) -> str:
+    return f"{seconds:.0f} s" if seconds < 90 else (f"{seconds / 60:.0f} min" if seconds < 5400 else
+                                                     f"{seconds / 3600:.1f} h")
+
+
+def _plan_line(phase: str, method: str, seed: int, prof: Profile, start: int, end: int, learns: bool) -> str:
+    stages, e = [], 0
+    for st in prof.stages:
+        a, b = max(start, e), min(end, e + st.epochs)
+        if a < b:
+            stages.append(f"{st.name} {b - a}")
+        e += st.epochs
+    sets = "".join(f" --set {o}" for o in prof.overrides)
+    pace = _pace_s(method, prof)
+    est = "" if pace is None else f"; about {_duration(pace[0] * (end - start))} at {pace[1]}"
+    return (f"{phase}: {method} seed {seed}, profile {prof.name}{sets}: epochs {start}..{end - 1} of "
+            f"{prof.total_epochs} ({', '.join(stages)}), {'learning' if learns else 'greedy, no learning'}{est}")
+
+
+class _Interrupted(Exception):
+    pass
+
+
+def _run_phase(run: Path, phase: str, method: str | None, seed: int | None, profile: str | None, resume: bool,
+               force: bool, scenario: str | None, sets: list[str] | None = None) -> None:
+    """One phase of one run. ``train`` (and ``eval --method``) make a run or, with ``resume``, continue the
+    one in ``run`` after checking that it is the same run; ``test`` and ``eval --run`` continue a run and
+    never run an earlier phase: they refuse, naming the phase that is missing and the command that runs it."""
+    _check_out(run)
+    _check_seed(seed)
+    bars = None
     try:
-        if phase == "train" or method is not None:  # a new run: `hmp train`, or `hmp eval` of a reference driver
+        cfg_file = run / "config.json"
+        if phase == "train" or (phase == "eval" and method is not None):  # `hmp train`, or `hmp eval --method`
+            stored = json.loads(cfg_file.read_text()) if resume and cfg_file.is_file() else None
+            method = method or (stored["method"] if stored else "mps")
             if method not in METHODS:
                 fail(f"unknown method {method!r}; choose one of {list(METHODS)}")
             if phase == "train" and method in REFERENCES:
                 fail(f"{method} is a reference driver: it does not learn; run `hmp eval --method {method} --out DIR`")
             if phase == "eval" and method in LEARNERS:
                 fail(f"{method} learns: `hmp train --method {method}` first, then `hmp eval --run DIR`")
-            prof = load_profile(profile)
+            if stored is not None and profile is None and not sets:
+                prof = Profile.from_dict(stored["profile"])  # resume what the run is
+            else:
+                prof = load_profile(profile or (stored["profile"]["name"] if stored else "full"), sets)
+            seed = seed if seed is not None else (int(stored["seed"]) if stored else 0)
+            if stored is not None and scenario is None:
+                scenario = str(resolve_stored(stored["scenario"]))
             fresh = not resume
+            if resume and not run.is_dir():
+                fail(f"--out {run}: no run to resume here (drop --resume to start one)")
+            if stored is None and resume and run.is_dir() and any(run.iterdir()):
+                fail(f"--out {run}: not a run directory (no config.json); nothing to resume")
         else:
-            cfg_file = run / "config.json"
             if not cfg_file.is_file():
                 fail(f"{run}: not a run directory (no config.json); start one with `hmp train`")
+            if sets:
+                fail(f"--set changes a profile, and {run} has its own (config.json): `hmp train --set ...` makes a "
+                     "run with it")
             cfg = json.loads(cfg_file.read_text())
             prof, method, seed = Profile.from_dict(cfg["profile"]), cfg["method"], cfg["seed"]
             scenario = str(resolve_stored(cfg["scenario"]))  # stored relative to the repository root
             fresh = False
-        names = [s.name for s in prof.stages]
-        until = {"train": prof.stage_start("test") if "test" in names else None,
-                 "test": prof.stage_start(names[-1]) if len(names) > 1 else None, "eval": None}[phase]
+        ranges = _phase_ranges(prof)
+        start, end = ranges[phase]
+        if method in REFERENCES:
+            start = ranges["eval"][0]
+        if not fresh:
+            from hmp.experiments.runner import check_resume, resumable_epoch
+
+            if phase == "train" or method in REFERENCES:
+                check_resume(run, method, seed, prof, None if scenario is None else repo_relative(Path(scenario)))
+            done = resumable_epoch(run, prof)
+            if done < start and method not in REFERENCES:
+                before = _phase_of(ranges, done)
+                fail(f"{run}: `{before}` has not finished ({done - ranges[before][0]} of its "
+                     f"{ranges[before][1] - ranges[before][0]} epochs done); `hmp {phase}` runs only its own phase: "
+                     f"{_command(before, run)} runs `{before}` first")
+            if done >= end:
+                nxt = _NEXT.get(phase)
+                typer.echo(f"{phase}: {method} seed {seed} in {run}: already finished (epochs {start}..{end - 1}), "
+                           f"nothing to do" + (f"; next: {_command(nxt, run)}" if nxt and done < prof.total_epochs
+                                               else ""))
+                return
+            start = max(start, done)
+        if phase == "train" and start >= end and not fresh:
+            typer.echo(f"profile {prof.name} has no offline stages: nothing to train; `hmp test --run {run}` learns")
+            return
+        plan_line = _plan_line(phase, method, seed, prof, start, end, phase != "eval") if start < end else None
+
+        def announce() -> None:  # once the env and the run directory are ready: bad input has been refused
+            if plan_line is not None:
+                console.print(plan_line, markup=False, highlight=False)
         with _progress() as p:
-            run_one(method, seed, prof, run, resume=not fresh, force=force, scenario=scenario, until_epoch=until,
-                    on_epoch=_Bars(p))
+            bars = _Bars(p)
+            try:
+                run_one(method, seed, prof, run, resume=not fresh, force=force, scenario=scenario,
+                        until_epoch=None if end >= prof.total_epochs else end, on_epoch=bars, on_start=announce)
+            except KeyboardInterrupt:
+                raise _Interrupted() from None
     except typer.Exit:
         raise
+    except _Interrupted:
+        from hmp.experiments.runner import resumable_epoch
+
+        at = bars.last_epoch if bars is not None and bars.last_epoch is not None else start
+        kept = resumable_epoch(run, prof) if (run / "config.json").is_file() else 0
+        cont = "train" if kept < ranges["test"][0] else phase
+        console.print(f"interrupted at epoch {at} of {prof.total_epochs} ({prof.stage_at(min(at, prof.total_epochs - 1))[0].name}); "
+                      f"the last checkpoint keeps epochs 0..{kept - 1}; {_command(cont, run)} continues from epoch "
+                      f"{kept}", markup=False, highlight=False)
+        raise typer.Exit(130)
     except _errors() as exc:
         fail(str(exc))
     typer.echo(f"{phase}: {method} seed {seed} -> {run}")
-    if phase == "train" and until == 0:
+    if phase == "eval":
+        _print_eval(run / "metrics.csv", prof.stages[-1].name, f"{method} seed {seed}")
+    if phase == "train" and end == 0:
         typer.echo(f"profile {prof.name} has no offline stages: nothing to train; `hmp test --run {run}` learns")
 
 
-def train(out: Path = typer.Option(..., "--out", help="Run directory to create."),
-          method: str = typer.Option("mps", help=f"One of {', '.join(METHODS)}."),
-          seed: int = typer.Option(0, help="Run seed."),
-          profile: str = typer.Option("full", help="Profile name in experiments/profiles/ or a YAML file."),
+def _wilson(k: int, n: int) -> tuple[float, float]:
+    import math
+
+    if n == 0:
+        return (math.nan, math.nan)
+    z, p = 1.96, k / n
+    c = (p + z * z / (2 * n)) / (1 + z * z / n)
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, c - h), min(1.0, c + h)
+
+
+def _mean_ci(xs: list[float]) -> tuple[float, float, float]:
+    import math
+
+    n = len(xs)
+    m = sum(xs) / n
+    sd = math.sqrt(sum((x - m) ** 2 for x in xs) / (n - 1)) if n > 1 else math.nan
+    h = 1.96 * sd / math.sqrt(n) if n > 1 else math.nan
+    return m, m - h, m + h
+
+
+def eval_summary(rows: list[dict], what: str) -> str:
+    """goal, collision, time-out, return and speed of evaluation episodes with 95% intervals (Wilson for the
+    rates, normal for the means), one line."""
+    n = len(rows)
+    parts = []
+    for col in ("goal", "collision", "timeout"):
+        k = sum(int(r[col]) for r in rows)
+        lo, hi = _wilson(k, n)
+        parts.append(f"{col.replace('timeout', 'time-out')} {100 * k / n:.0f}% [{100 * lo:.0f}, {100 * hi:.0f}]")
+    for col, name, fmt in (("return", "return", ".1f"), ("mean_speed_mps", "speed", ".2f")):
+        m, lo, hi = _mean_ci([float(r[col]) for r in rows])
+        ci = f"[{lo:{fmt}}, {hi:{fmt}}]" if n > 1 else "[no interval from one episode]"
+        parts.append(f"{name} {m:{fmt}}{' m/s' if name == 'speed' else ''} {ci}")
+    return f"{what}: {n} evaluation episodes: " + ", ".join(parts) + " (95% intervals)"
+
+
+def _print_eval(metrics_file: Path, stage: str, what: str) -> None:
+    import csv
+
+    with open(metrics_file, newline="") as f:
+        rows = [r for r in csv.DictReader(f) if r["stage"] == stage]
+    if rows:
+        typer.echo(eval_summary(rows, what))
+
+
+def train(out: Path = typer.Option(..., "--out", help="Run directory to create (or, with --resume, to continue)."),
+          method: Optional[str] = typer.Option(None, help=f"One of {', '.join(METHODS)} (default: mps; with --resume: "
+                                                          "the run's)."),
+          seed: Optional[int] = typer.Option(None, help="Run seed (default: 0; with --resume: the run's)."),
+          profile: Optional[str] = typer.Option(None, help="Profile name in experiments/profiles/ or a YAML file "
+                                                           "(default: full, the paper's schedule, hours; tiny and "
+                                                           "quick are short; with --resume: the run's)."),
           scenario: Optional[str] = typer.Option(None, help="Scenario YAML (default: the paper's intersection)."),
-          resume: bool = typer.Option(False, help="Continue a killed run in OUT."),
-          force: bool = typer.Option(False, help="Overwrite a non-empty OUT.")):
-    """Offline learning: stage 0 (empty road), then each subtask alone (paper III.B)."""
-    _run_phase(out, "train", method, seed, profile, resume, force, scenario)
+          resume: bool = typer.Option(False, help="Continue a killed run in OUT (checked against its config.json)."),
+          force: bool = typer.Option(False, help="Overwrite a non-empty OUT."),
+          set_: Optional[list[str]] = typer.Option(None, "--set", help=_SET_HELP)):
+    """Offline learning: stage 0 (empty road), then each subtask alone (paper III.B). Prints what it will run
+    (profile, epochs, an estimate of the time) before it starts."""
+    _run_phase(out, "train", method, seed, profile, resume, force, scenario, set_)
 
 
-def test(run: Path = typer.Option(..., "--run", help="A run directory made by `hmp train`.")):
-    """Test stage: all subtasks, each present with probability 0.5; learning continues (Fig. 5)."""
-    _run_phase(run, "test", None, 0, "", True, False, None)
+def test(run: Path = typer.Option(..., "--run", help="A run directory that finished `hmp train`."),
+         set_: Optional[list[str]] = typer.Option(None, "--set", help="Refused: a run keeps its profile.",
+                                                  hidden=True)):
+    """Test stage: all subtasks, each present with probability 0.5; learning continues (Fig. 5). Runs the
+    test stage only: on a run whose `train` has not finished it refuses and names the command."""
+    _run_phase(run, "test", None, None, None, True, False, None, set_)
 
 
 def evaluate(run: Optional[Path] = typer.Option(None, "--run", help="A run directory that finished `hmp test`."),
              method: Optional[str] = typer.Option(None, help=f"A reference driver ({', '.join(REFERENCES)}) instead "
                                                              "of --run: it needs no training."),
-             out: Optional[Path] = typer.Option(None, "--out", help="With --method: the run directory to create."),
-             seed: int = typer.Option(0, help="With --method: run seed (the evaluation epochs' seeds follow from it)."),
-             profile: str = typer.Option("full", help="With --method: profile name or YAML file."),
+             out: Optional[Path] = typer.Option(None, "--out", help="With --method: the run directory to create. With "
+                                                                    "--run of a finished run: a folder for the "
+                                                                    "evaluation's files (default: none, stdout only)."),
+             seed: Optional[int] = typer.Option(None, help="With --method: run seed (default 0; the evaluation "
+                                                           "epochs' seeds follow from it)."),
+             profile: Optional[str] = typer.Option(None, help="With --method: profile name or YAML file (default: full)."),
              scenario: Optional[str] = typer.Option(None, help="With --method: scenario YAML (default: the profile's env)."),
              force: bool = typer.Option(False, help="With --method: overwrite a non-empty OUT; with --background: "
                                                     "evaluate again."),
              background: Optional[str] = typer.Option(None, help="With --run (a finished run): a robustness evaluation "
                                                                  "of its policy under this background density (none, "
-                                                                 "light, dense) into RUN/robustness/; metrics.csv is "
-                                                                 "not touched."),
-             episodes: Optional[int] = typer.Option(None, min=1, help="With --background: the first N evaluation "
-                                                                      "epochs (default: all of the profile's)."),
-             record: int = typer.Option(1, min=0, help="With --background: episodes saved for `hmp replay`.")):
+                                                                 "light, dense) into RUN/robustness/ (or --out); "
+                                                                 "metrics.csv is not touched."),
+             episodes: Optional[int] = typer.Option(None, min=1, help="With --run of a finished run (with or without "
+                                                                      "--background): the first N evaluation epochs "
+                                                                      "(default: all of the profile's)."),
+             record: int = typer.Option(1, min=0, help="With --run of a finished run: episodes saved for `hmp replay` "
+                                                       "(with --out or --background)."),
+             set_: Optional[list[str]] = typer.Option(None, "--set", help="With --method: " + _SET_HELP)):
     """Evaluation: greedy, no learning; the epochs Table II is computed from. A learner is evaluated from its
-    run (--run); a reference driver runs the same evaluation epochs from scratch (--method, --out). A
-    finished run's policy drives its evaluation epochs again into RUN/robustness/ (metrics.csv is not
-    touched): with --background in SUMO's own traffic (`hmp table` adds it to robustness.md), without it
-    under none, which reproduces the run's own evaluation."""
+    run (--run), which must have finished `hmp test` (eval never runs an earlier phase); a reference driver
+    runs the same evaluation epochs from scratch (--method, --out). A finished run's policy drives its
+    evaluation epochs again and the results go to stdout (and to --out if given), nothing inside the run;
+    with --background it runs in SUMO's own traffic into RUN/robustness/ (`hmp table` adds it to
+    robustness.md). Prints goal, collision, time-out, return and speed with 95% intervals."""
     if (run is None) == (method is None):
         fail("give either --run DIR (a learner's run) or --method NAME --out DIR (a reference driver)")
-    if run is not None and background is None and (run / "DONE").is_file():
-        background = "none"  # a finished run (e.g. a committed one): its policy drives the evaluation epochs again
+    _check_out(out)
+    _check_seed(seed)
+    if run is not None and (run / "DONE").is_file() and background is None:
+        _reevaluate(run, "none", episodes, record, out, force)  # a finished run: nothing is written inside it
+        return
     if background is not None:
         if run is None:
             fail("--background evaluates a finished run: give --run DIR")
-        robustness_one(run, background, episodes, record, force)
+        _reevaluate(run, background, episodes, record, out, force)
         return
     if method is not None:
         if out is None:
             fail("--method needs --out DIR, the run directory to create")
-        _run_phase(out, "eval", method, seed, profile, False, force, scenario)
+        _run_phase(out, "eval", method, seed, profile, False, force, scenario, set_)
     else:
-        _run_phase(run, "eval", None, 0, "", True, False, None)
+        if episodes is not None:
+            fail("--episodes applies to a finished run's evaluation again; this run has not finished, and `hmp eval "
+                 "--run` runs all of its evaluation epochs")
+        _run_phase(run, "eval", None, None, None, True, False, None, set_)
+
+
+def _reevaluate(run: Path, density: str, episodes: int | None, record: int, out: Path | None, force: bool) -> None:
+    """A finished run's policy through its evaluation epochs under ``density``: into ``out`` if given, into
+    RUN/robustness/ for a background density without ``out``, else into a temporary folder (stdout only)."""
+    import csv
+    import shutil
+    import tempfile
+
+    tmp = None
+    if out is None and density == "none":
+        tmp = Path(tempfile.mkdtemp(prefix="hmp-eval-"))
+        where = tmp
+    else:
+        where = out
+    try:
+        result = robustness_one(run, density, episodes, record if tmp is None else 0, force or tmp is not None,
+                                out_dir=where)
+        with open(result, newline="") as f:
+            rows = list(csv.DictReader(f))
+        cfg = json.loads((run / "config.json").read_text())
+        typer.echo(eval_summary(rows, f"eval: {cfg['method']} seed {cfg['seed']} (background {density})"))
+        if tmp is None:
+            typer.echo(f"wrote {result}")
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
 
 
 _VARIANT_HELP = ("NAME=DIR: a variant's finished runs under DIR (one method) as a labelled extra column of Table II "
@@ -174,13 +407,16 @@ def reproduce(profile: str = typer.Option("full", help="full (the paper's schedu
               methods: Optional[str] = typer.Option(None, help="Comma-separated subset of methods."),
               resume: bool = typer.Option(False, help="Continue unfinished runs; finished ones are kept."),
               force: bool = typer.Option(False, help="Overwrite existing runs."),
-              variant: Optional[list[str]] = typer.Option(None, help=_VARIANT_HELP)):
-    """All methods x seeds through the whole protocol in parallel, then Table II and Figs. 4-6."""
+              variant: Optional[list[str]] = typer.Option(None, help=_VARIANT_HELP),
+              set_: Optional[list[str]] = typer.Option(None, "--set", help=_SET_HELP)):
+    """All methods x seeds through the whole protocol in parallel, then Table II and Figs. 4-6. Shows the
+    sweep's "run k of n" with an ETA, prints a short summary and leaves the tables in their files."""
     from hmp.analysis.comparison_report import parse_variants
 
     try:
         variants = parse_variants(variant)
-        prof = load_profile(profile)
+        _check_out(out)
+        prof = load_profile(profile, set_)
         chosen = prof.methods if methods is None else tuple(m.strip() for m in methods.split(","))
         bad = set(chosen) - set(METHODS)
         if bad:
@@ -215,7 +451,7 @@ def reproduce(profile: str = typer.Option("full", help="full (the paper's schedu
         if len(failed) == len(results):
             fail("every run failed; see the messages above", 1)
         _write_results(runs_root, root, prof.name, elapsed, jobs, executor, ran=len(results) - kept, kept=kept,
-                       variants=variants)
+                       variants=variants, summary_only=True)
         if failed:
             fail(f"{len(failed)} run(s) failed; rerun with --resume to retry them", 1)
     except typer.Exit:
@@ -224,9 +460,20 @@ def reproduce(profile: str = typer.Option("full", help="full (the paper's schedu
         fail(str(exc))
 
 
+def newest_run_date(runs: list[Path]) -> str:
+    """The date the newest of ``runs`` finished (its DONE file holds the time), so that rebuilding the tables
+    from unchanged runs gives byte-identical files (today's date would change them every day)."""
+    dates = [(r / "DONE").read_text().strip()[:10] for r in runs if (r / "DONE").is_file()]
+    return max(dates) if dates else "an unknown date"
+
+
+def _written(out: Path, since: float) -> list[Path]:
+    return sorted(p for p in out.iterdir() if p.is_file() and p.stat().st_mtime >= since)
+
+
 def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | None = None, jobs: int | None = None,
                    executor: str | None = None, ran: int | None = None, kept: int = 0,
-                   variants: dict[str, Path] | None = None) -> None:
+                   variants: dict[str, Path] | None = None, summary_only: bool = False) -> None:
     """Table II, durations, drivers and figures from the finished runs under ``runs_root``. With
     ``elapsed_s`` (a sweep just ran) the provenance gives its wall time and, when ``kept`` of its runs
     had finished before and were not rerun, for how many (``ran``) it stands; ``ran == 0``: the call
@@ -239,6 +486,7 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
     from hmp.analysis.table import find_runs, load_metrics, per_seed_rates, table2, to_markdown
 
     out.mkdir(parents=True, exist_ok=True)
+    t_start = time.time() - 1
     runs = find_runs(runs_root, finished_only=True)  # Table II and figures from finished runs only
     metrics = load_metrics(runs)
     v_all, v_metrics, v_runs, labels = load_variants(variants or {})  # Table II's extra columns
@@ -254,7 +502,7 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
     def provenance(rs: list[Path], beside: str = "") -> str:
         versions = sorted({json.loads((r / "config.json").read_text())["code_version"] for r in rs})
         return (f"Produced by {made_by} from {len(runs)} finished runs under `{where}`{beside}, code version(s) "
-                f"{', '.join(versions)}, on {time.strftime('%Y-%m-%d')}; machine: {machine_line()}"
+                f"{', '.join(versions)}, on {newest_run_date(rs)}; machine: {machine_line()}"
                 + _sweep_note(elapsed_s, jobs, executor, ran, kept))
 
     prov = provenance(runs)  # the files without the variants' columns
@@ -274,10 +522,16 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
     _write_retention(runs, metrics, out, prov)
     write_robustness(runs, out, prov)
     _write_figures(metrics, runs, out)
-    console.print(f"wrote {out / 'table2.md'}, {out / 'table2.csv'}, comparisons, durations, drivers, zones, retention, "
-                  "reuse, robustness and figures")
-    typer.echo((out / "table2.md").read_text())
-    typer.echo(decisive)
+    files = _written(out, t_start)
+    typer.echo(f"wrote {len(files)} files into {out}: {', '.join(p.name for p in files)}")
+    if summary_only:  # `hmp reproduce`: the goal of each column and the verdicts; the tables stay in their files
+        goal = t[t["row"] == "goal"] if "row" in t.columns else t.iloc[0:0]
+        typer.echo("Table II goal (mean [95% CI] over seeds): " + "; ".join(
+            f"{r.method} {r.mean:.2f} [{r.ci_low:.2f}, {r.ci_high:.2f}]" for r in goal.itertuples()))
+        typer.echo(f"the whole table: {out / 'table2.md'}; comparisons: {out / 'comparisons.md'}")
+    else:
+        typer.echo((out / "table2.md").read_text())
+        typer.echo(decisive)
 
 
 
@@ -354,12 +608,15 @@ def _write_figures(metrics, runs, out: Path) -> None:
 
 
 def table(runs: Path = typer.Argument(..., help="Directory holding run directories (searched recursively)."),
-          out: Optional[Path] = typer.Option(None, help="Where to write table2.md/csv and figures (default: RUNS/..)"),
+          out: Optional[Path] = typer.Option(None, help="The folder to write table2.md/csv, the comparisons and the "
+                                                        "figures into (about 25 files; default: the folder above "
+                                                        "RUNS, e.g. experiments/results for experiments/results/runs)."),
           variant: Optional[list[str]] = typer.Option(None, help=_VARIANT_HELP)):
     """Table II (Markdown + CSV), the decisive comparisons (IQM, P(improvement) over DDPG, power) and
-    Figs. 4-6 from saved run directories."""
+    Figs. 4-6 from saved run directories, into --out (default: the folder above RUNS); says where it wrote."""
     from hmp.analysis.comparison_report import parse_variants
 
+    _check_out(out)
     try:
         _write_results(runs, out or runs.parent, "", variants=parse_variants(variant))
     except typer.Exit:
@@ -375,6 +632,7 @@ def figures(runs: Path = typer.Argument(..., help="Directory holding run directo
     from hmp.analysis.comparison_report import all_scores, load_variants, parse_variants, write_figures
     from hmp.analysis.table import find_runs, load_metrics
 
+    _check_out(out)
     try:
         variants = parse_variants(variant)
         rs = find_runs(runs, finished_only=True)

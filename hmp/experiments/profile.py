@@ -22,8 +22,9 @@ none. A profile that extends another changes only the keys it names there.
 
 from __future__ import annotations
 
+import copy
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -83,6 +84,7 @@ class Profile:
     probe_episodes_by_method: dict[str, int] = field(default_factory=dict)  # method -> its own probe_episodes
     greedy_evals: GreedyEvals | None = None  # greedy checkpoint evaluations in the test stage; None: none
     epoch_seed_offset: int = 0  # epoch e resets the env with the seed of epoch e + offset (module doc)
+    overrides: tuple[str, ...] = ()  # the command line's `--set key=value` items this profile was made with
     # method -> its settings dataclass: ``agents``' overrides on hmp's defaults, built in __post_init__ (an
     # override the settings reject raises ProfileError there); not recorded: to_dict keeps ``agents``
     agent_configs: dict[str, Any] = field(init=False, repr=False, compare=False)
@@ -146,7 +148,7 @@ class Profile:
                    keep_stage_checkpoints=bool(d.get("keep_stage_checkpoints", False)),
                    probe_episodes_by_method={str(m): int(n) for m, n in (d.get("probe_episodes_by_method") or {}).items()},
                    greedy_evals=None if d.get("greedy_evals") is None else GreedyEvals(**d["greedy_evals"]),
-                   epoch_seed_offset=int(d.get("epoch_seed_offset", 0)))
+                   epoch_seed_offset=int(d.get("epoch_seed_offset", 0)), overrides=tuple(d.get("overrides") or ()))
 
 
 _KEYS = {"extends", "seeds", "methods", "checkpoint_every", "record_eval_episodes", "stages", "epoch_scale",
@@ -159,7 +161,114 @@ def available_profiles() -> list[str]:
     return sorted(p.stem for p in PROFILE_DIR.glob("*.yaml"))
 
 
-def load_profile(name_or_path: str) -> Profile:
+# the type of each scalar key (what a YAML value or a `--set` value must be); "number": an int or a float
+_TYPES = {"extends": str, "seeds": int, "checkpoint_every": int, "record_eval_episodes": int, "epoch_scale": "number",
+          "max_steps": int, "env": str, "probe_episodes": int, "record_probe_episodes": int,
+          "keep_stage_checkpoints": bool, "epoch_seed_offset": int}
+_REQUIRED = ("stages", "seeds", "methods", "checkpoint_every")
+_STAGE_KEYS = {"name": str, "epochs": int, "learn": bool, "presence": dict}
+_TYPE_NAMES = {int: "an integer", bool: "true or false", str: "a string", dict: "a mapping", "number": "a number"}
+
+
+def _type_ok(value, kind) -> bool:
+    if kind == "number":
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+    if kind is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    return isinstance(value, kind)
+
+
+def _expect(where: str, value, kind) -> None:
+    if not _type_ok(value, kind):
+        raise ProfileError(f"{where}: expected {_TYPE_NAMES[kind]}, got {value!r}")
+
+
+def parse_overrides(items: list[str] | tuple[str, ...] | None) -> dict[str, Any]:
+    """``--set key=value`` items as ``{dotted key: value}``; the value is read as YAML (``3``, ``0.1``,
+    ``true``, ``[1, 2]``), a number in any notation Python reads (``3e-4``) as a float. Raises
+    :class:`ProfileError` naming the item for one without ``=`` or with a key no profile has."""
+    out: dict[str, Any] = {}
+    for item in items or ():
+        key, eq, text = item.partition("=")
+        key = key.strip()
+        if not eq or not key:
+            raise ProfileError(f"--set {item!r}: expected key=value, e.g. --set seeds=3 or "
+                               "--set agents.ddpg.ddpg.actor_lr=3e-4")
+        top = key.split(".")[0]
+        settable = sorted(_KEYS - {"extends"})
+        if top not in settable:
+            raise ProfileError(f"--set {item}: unknown key {top!r}; profile keys: {settable}")
+        try:
+            value = yaml.safe_load(text) if text.strip() else ""
+        except yaml.YAMLError as exc:
+            raise ProfileError(f"--set {item}: the value is not valid YAML ({yaml_problem(exc)})") from None
+        if isinstance(value, str):
+            try:
+                value = float(value)
+            except ValueError:
+                pass
+        if top in _TYPES and "." not in key:
+            try:
+                _expect(f"--set {item}: {key}", value, _TYPES[top])
+            except ProfileError:
+                raise
+        elif top in _TYPES:
+            raise ProfileError(f"--set {item}: {top} is {_TYPE_NAMES[_TYPES[top]]}, it has no keys inside")
+        if top == "agents":
+            parts = key.split(".")
+            if len(parts) < 3 or parts[1] not in METHODS:
+                raise ProfileError(f"--set {item}: expected agents.<method>.<setting>[.<setting>...] with a method "
+                                   f"from {list(METHODS)}")
+            nested: Any = value
+            for part in reversed(parts[2:]):
+                nested = {part: nested}
+            try:
+                agent_config(parts[1], nested)
+            except ValueError as exc:
+                raise ProfileError(f"--set {item}: {exc}") from None
+        out[key] = value
+    return out
+
+
+def _apply_overrides(merged: dict, overrides: dict[str, Any]) -> dict:
+    merged = copy.deepcopy(merged)
+    for key, value in overrides.items():
+        parts = key.split(".")
+        node = merged
+        for i, part in enumerate(parts[:-1]):
+            nxt = node.get(part) if isinstance(node, dict) else None
+            if isinstance(node, list) and part.isdigit() and int(part) < len(node):
+                nxt = node[int(part)]
+            elif isinstance(node, list):
+                raise ProfileError(f"--set {key}={value}: {'.'.join(parts[:i + 1])}: no such item (the list has "
+                                   f"{len(node)})")
+            if nxt is None:
+                nxt = {}
+                node[part] = nxt
+            node = nxt
+        last = parts[-1]
+        if isinstance(node, list):
+            if not (last.isdigit() and int(last) < len(node)):
+                raise ProfileError(f"--set {key}={value}: {key}: no such item (the list has {len(node)})")
+            node[int(last)] = value
+        else:
+            node[last] = value
+    return merged
+
+
+def load_profile(name_or_path: str, overrides: list[str] | tuple[str, ...] | None = None) -> Profile:
+    """The profile ``name_or_path`` (a name in experiments/profiles/ or a YAML file), with the ``--set
+    key=value`` items of ``overrides`` put in (dotted paths into the profile, checked as a YAML value
+    would be; recorded in the Profile's ``overrides``). Every problem is a :class:`ProfileError`, one line
+    that names the file and the key."""
+    sets = parse_overrides(overrides)
+    profile = _load_profile(name_or_path, sets)
+    if overrides:
+        profile = replace(profile, overrides=tuple(overrides))
+    return profile
+
+
+def _load_profile(name_or_path: str, sets: dict[str, Any] | None = None) -> Profile:
     path = Path(name_or_path)
     if not path.suffix:
         path = PROFILE_DIR / f"{name_or_path}.yaml"
@@ -169,10 +278,16 @@ def load_profile(name_or_path: str) -> Profile:
         raw = yaml.safe_load(path.read_text()) or {}
     except yaml.YAMLError as exc:
         raise ProfileError(f"{path}: not valid YAML ({yaml_problem(exc)})") from None
-    if not isinstance(raw, dict) or set(raw) - _KEYS:
-        raise ProfileError(f"{path}: unknown key(s) {sorted(set(raw) - _KEYS) if isinstance(raw, dict) else raw}")
+    if not isinstance(raw, dict):
+        raise ProfileError(f"{path}: expected a mapping of profile keys ({sorted(_KEYS)}), got {type(raw).__name__}")
+    if set(raw) - _KEYS:
+        raise ProfileError(f"{path}: unknown key(s) {sorted(set(raw) - _KEYS)}; known: {sorted(_KEYS)}")
+    for key, kind in _TYPES.items():  # the file's own values, before a base profile's are merged in
+        if key in raw:
+            _expect(f"{path}: {key}", raw[key], kind)
     if "extends" in raw:
-        base = load_profile(raw["extends"]).to_dict()
+        base = _load_profile(raw["extends"]).to_dict()
+        base.pop("overrides", None)
         base["stages"] = [dict(s) for s in base["stages"]]
         merged = {**base, **{k: v for k, v in raw.items() if k != "extends"}}
         if isinstance(raw.get("agents"), dict):  # merged per method; anything else fails validation below
@@ -181,8 +296,41 @@ def load_profile(name_or_path: str) -> Profile:
             merged["greedy_evals"] = {**base["greedy_evals"], **raw["greedy_evals"]}
     else:
         merged = dict(raw)
-    scale = float(merged.pop("epoch_scale", 1.0))
+    if sets:
+        merged = _apply_overrides(merged, sets)
+    missing = [k for k in _REQUIRED if k not in merged]
+    if missing:
+        raise ProfileError(f"{path}: missing key(s) {missing}; a profile names them or extends one that does "
+                           "(e.g. `extends: full`)")
+    scale = merged.pop("epoch_scale", 1.0)
+    _expect(f"{path}: epoch_scale", scale, "number")
+    if not scale > 0:
+        raise ProfileError(f"{path}: epoch_scale: expected a number > 0, got {scale!r}")
     merged.pop("name", None)
+    for key in ("seeds", "checkpoint_every", "max_steps"):
+        if key in merged:
+            _expect(f"{path}: {key}", merged[key], int)
+            if merged[key] < 1:
+                raise ProfileError(f"{path}: {key}: expected an integer >= 1, got {merged[key]!r}")
+    stages = merged["stages"]
+    if not isinstance(stages, list) or not stages:
+        raise ProfileError(f"{path}: stages: expected a non-empty list of stages (name, epochs, learn, presence), "
+                           f"got {stages!r}")
+    for i, st in enumerate(stages):
+        if not isinstance(st, dict):
+            raise ProfileError(f"{path}: stages[{i}]: expected a mapping with keys {list(_STAGE_KEYS)}, got {st!r}")
+        unknown, lacking = set(st) - set(_STAGE_KEYS), [k for k in _STAGE_KEYS if k not in st]
+        if unknown or lacking:
+            raise ProfileError(f"{path}: stages[{i}]: " + "; ".join(
+                ([f"unknown key(s) {sorted(unknown)}"] if unknown else []) + ([f"missing {lacking}"] if lacking else []))
+                + f"; keys: {list(_STAGE_KEYS)}")
+        for k, kind in _STAGE_KEYS.items():
+            _expect(f"{path}: stages[{i}].{k}", st[k], kind)
+        for sub, pr in st["presence"].items():
+            _expect(f"{path}: stages[{i}].presence.{sub}", pr, "number")
+    if not isinstance(merged["methods"], (list, tuple)) or not all(isinstance(m, str) for m in merged["methods"]):
+        raise ProfileError(f"{path}: methods: expected a list of method names from {list(METHODS)}, "
+                           f"got {merged['methods']!r}")
     try:
         stages = tuple(Stage(name=str(s["name"]), epochs=max(1, math.ceil(int(s["epochs"]) * scale)),
                              learn=bool(s["learn"]), presence={k: float(v) for k, v in s["presence"].items()})

@@ -57,8 +57,10 @@ def done_episodes(path: Path) -> int:
 
 
 def evaluate_run(run_dir: str | Path, density: str, episodes: int | None = None, record: int = 1,
-                 force: bool = False, on_episode: Callable[[int, int], None] | None = None) -> Path:
-    """Evaluate one finished run under ``density``; returns the result file (module docstring)."""
+                 force: bool = False, on_episode: Callable[[int, int], None] | None = None,
+                 out_dir: str | Path | None = None) -> Path:
+    """Evaluate one finished run under ``density``; returns the result file (module docstring), written
+    into ``out_dir`` instead of ``<run>/robustness/`` where given (nothing is then written inside the run)."""
     import torch
 
     torch.set_num_threads(1)
@@ -74,7 +76,7 @@ def evaluate_run(run_dir: str | Path, density: str, episodes: int | None = None,
     n = stage.epochs if episodes is None else min(int(episodes), stage.epochs)
     if n < 1:
         raise ValueError(f"--episodes must be >= 1, got {episodes}")
-    out = result_path(run_dir, density)
+    out = result_path(run_dir, density) if out_dir is None else Path(out_dir) / f"{density}.csv"
     if out.exists() and not force:
         raise RunDirError(f"{out}: exists; use --force to evaluate again")
     env = eval_env(cfg, background=density)

@@ -154,16 +154,23 @@ CORRUPT_ADVICE = ("the run cannot continue from it: start it again with --force 
                   "or put an intact copy of that checkpoint in its place")
 
 
+def checkpoint_next_epoch(latest: Path) -> int:
+    """The epoch a checkpoint directory continues from (its ``runner.json``); ``CheckpointError`` if damaged."""
+    from hmp.baselines import CheckpointError  # torch: not on `hmp`'s start-up path
+
+    try:
+        return int(json.loads((latest / "runner.json").read_text())["next_epoch"])
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise CheckpointError(f"{latest / 'runner.json'}: corrupt checkpoint ({type(exc).__name__}: {exc}); "
+                              f"{CORRUPT_ADVICE}") from None
+
+
 def load_checkpoint(cls, latest: Path):
     """``(agent, next_epoch)`` from a checkpoint directory. A damaged one raises ``CheckpointError``
     naming the file (or the agent's directory) and saying what to do (:data:`CORRUPT_ADVICE`)."""
     from hmp.baselines import CheckpointError  # torch: not on `hmp`'s start-up path
 
-    try:
-        next_epoch = int(json.loads((latest / "runner.json").read_text())["next_epoch"])
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise CheckpointError(f"{latest / 'runner.json'}: corrupt checkpoint ({type(exc).__name__}: {exc}); "
-                              f"{CORRUPT_ADVICE}") from None
+    next_epoch = checkpoint_next_epoch(latest)
     try:
         return cls.load(latest / "agent"), next_epoch
     except (CheckpointError, UnsafeOrCorruptFile) as exc:  # the file and why, in one line (hmp.files)

@@ -9,6 +9,7 @@ where a run was interrupted and resumed.
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import json
 import shutil
@@ -31,7 +32,7 @@ from .numerics import differences, numeric_environment
 from .policy_artefact import POLICY_DIR, run_source, save_policy
 from .probes import probe_columns, run_probes
 from .profile import Profile
-from .rundir import (Checkpoints, MetricsWriter, RunDirError, atomic_write_text, code_version, load_checkpoint,
+from .rundir import (Checkpoints, checkpoint_next_epoch, MetricsWriter, RunDirError, atomic_write_text, code_version, load_checkpoint,
                      truncate_metrics)
 from .tensorboard_log import RunLog
 
@@ -78,16 +79,72 @@ def prepare_run_dir(run_dir: Path, resume: bool, force: bool) -> None:
     run_dir.mkdir(parents=True, exist_ok=True)
 
 
+# profile keys that do not change what one run does (how many seeds a sweep has, which methods it runs, the
+# --set items that made it: their values are compared instead)
+_RUN_INDEPENDENT = ("seeds", "methods", "overrides", "name")
+
+
+def check_resume(run_dir: Path, method: str, seed: int, profile: Profile, scenario_file: str | None) -> None:
+    """Refuse to continue ``run_dir`` as another run than the one its ``config.json`` records: a
+    :class:`RunDirError` that says what differs (method, seed, profile, scenario) and what to give instead.
+    It never suggests --force: the run in the directory is intact, the command is what is wrong."""
+    cfg = json.loads((run_dir / "config.json").read_text())
+    diffs = []
+    if cfg.get("method") != method:
+        diffs.append(f"method {cfg.get('method')} (not {method}: --method {cfg.get('method')})")
+    if cfg.get("seed") != seed:
+        diffs.append(f"seed {cfg.get('seed')} (not {seed}: --seed {cfg.get('seed')})")
+    stored = Profile.from_dict(cfg["profile"])
+    a, b = stored.to_dict(), profile.to_dict()
+    keys = sorted(k for k in set(a) | set(b) if k not in _RUN_INDEPENDENT and a.get(k) != b.get(k))
+    if keys:
+        diffs.append(f"profile {stored.name} with other {', '.join(keys)} than {profile.name}'s "
+                     f"(--profile {stored.name}{''.join(f' --set {o}' for o in stored.overrides)})")
+    if scenario_file is not None and cfg.get("scenario") != scenario_file:
+        diffs.append(f"scenario {cfg.get('scenario')} (not {scenario_file}: --scenario {cfg.get('scenario')})")
+    if diffs:
+        raise RunDirError(f"{run_dir}: this run was started with " + "; ".join(diffs) + "; resume it with those "
+                          "options (or leave them out), or start a new run in another --out")
+
+
+def resumable_epoch(run_dir: Path, profile: Profile) -> int:
+    """How many epochs of ``run_dir`` are done and kept: the next epoch of its latest checkpoint (0 if none);
+    a finished run without its checkpoints (a clone of a committed one) counts as all of them."""
+    latest = Checkpoints(run_dir).latest()
+    if latest is not None:
+        return checkpoint_next_epoch(latest)
+    return profile.total_epochs if (run_dir / "DONE").is_file() else 0
+
+
+def _running_figures(metrics_file: Path, next_epoch: int) -> tuple[float | None, int, int]:
+    """The progress line's EMA of the return, goals and epochs from the kept rows of metrics.csv, so that a
+    resumed run's figures continue instead of restarting from nothing."""
+    ema, goals, n = None, 0, 0
+    if not metrics_file.is_file():
+        return ema, goals, n
+    with open(metrics_file, newline="") as f:
+        for row in csv.DictReader(f):
+            if int(row["epoch"]) >= next_epoch:
+                break
+            r = float(row["return"])
+            ema = r if ema is None else 0.95 * ema + 0.05 * r
+            goals += int(row["goal"])
+            n += 1
+    return ema, goals, n
+
+
 def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, resume: bool = False,
             force: bool = False, scenario: str | None = None, stop_after: int | None = None,
             until_epoch: int | None = None, on_epoch: Callable[[Progress], None] | None = None,
-            agent_factory: Callable | None = None) -> Path:
+            agent_factory: Callable | None = None, on_start: Callable[[], None] | None = None) -> Path:
     """Run (or resume) one method/seed; returns the run directory.
 
     ``until_epoch`` stops before that global epoch (``hmp train`` stops at the test stage, ``hmp test``
     at the evaluation); ``stop_after`` ends the call after that many epochs (tests use it to simulate a
     kill). ``agent_factory(env, seed)`` replaces the method's default agent (experiments with other
     settings, e.g. ``experiments/pilots/``); a resumed run reloads the agent from its checkpoint.
+    ``on_start()`` is called once the env, the run directory and the agent are ready, before the first epoch
+    (``hmp train`` prints what it will run there, after every check that can refuse).
 
     A reference driver (``hmp.reference``: it never learns) runs the evaluation stage only, with the
     same epochs and seeds as the learners' evaluation; resuming it needs no checkpoint.
@@ -113,6 +170,7 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
         reference = getattr(agent, "stateless", False)  # a fixed rule: evaluation epochs only
         start = eval_start if reference else 0
         if resume:
+            check_resume(run_dir, method, seed, profile, repo_relative(env.scenario.file))
             latest = ckpts.latest()
             if latest is None and (run_dir / "DONE").is_file() and not reference:
                 # a finished run without its checkpoints (a clone: they are not committed); resuming from
@@ -128,6 +186,7 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
             _warn_if_numerics_changed(run_dir)
         else:
             config = {"method": method, "seed": seed, "profile": profile.to_dict(), "env": profile.env,
+                      "overrides": list(profile.overrides),  # the command line's --set items (also in profile)
                       "scenario": repo_relative(env.scenario.file),
                       "code_version": code_version(), "started": time.strftime("%Y-%m-%dT%H:%M:%S"),
                       "agent_config": _agent_config(agent), "agent_factory": agent_factory is not None,
@@ -148,8 +207,11 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
         if n_greedy:
             greedy_rows = MetricsWriter(run_dir / "greedy_evals.csv", greedy_eval_columns(env.subtask_names))
             greedy_timing = MetricsWriter(run_dir / "greedy_eval_timing.csv", GREEDY_TIMING_COLUMNS)
+        if on_start is not None:
+            on_start()
         log = RunLog.open(run_dir, agent, resume)  # TensorBoard event files beside metrics.csv (or None)
-        ema, goals, done_epochs = None, 0, 0
+        ema, goals, done_epochs = _running_figures(run_dir / "metrics.csv", start) if resume else (None, 0, 0)
+        ran = 0  # epochs this call ran (done_epochs also counts the kept ones of a resumed run)
         current_stage = None
         end = profile.total_epochs if until_epoch is None else min(until_epoch, profile.total_epochs)
         for epoch in range(start, end):
@@ -172,6 +234,7 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
             ema = row["return"] if ema is None else 0.95 * ema + 0.05 * row["return"]
             goals += int(row["goal"])
             done_epochs += 1
+            ran += 1
             last_of_stage = stage_epoch == stage.epochs - 1
             test_done = greedy_eval_due(stage.name, stage_epoch, greedy.every_test_epochs) if n_greedy else None
             if test_done is not None:
@@ -196,7 +259,7 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
                            keep=last_of_stage and profile.keep_stage_checkpoints)
             if on_epoch:
                 on_epoch(Progress(method, seed, stage.name, epoch + 1, profile.total_epochs, ema, goals / done_epochs))
-            if stop_after is not None and done_epochs >= stop_after:
+            if stop_after is not None and ran >= stop_after:
                 break
         writer.close()
         timing.close()
@@ -206,7 +269,7 @@ def run_one(method: str, seed: int, profile: Profile, run_dir: str | Path, *, re
         if n_greedy:
             greedy_rows.close()
             greedy_timing.close()
-        if stop_after is not None and done_epochs >= stop_after:
+        if stop_after is not None and ran >= stop_after:
             return run_dir
         if end == profile.total_epochs:
             describe = getattr(agent, "describe_library", None)
