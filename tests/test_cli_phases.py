@@ -167,3 +167,15 @@ def test_set_overrides_are_typed_and_recorded(tmp_path):
                                         item]), expected)
     assert not (tmp_path / "new").exists()
     one_error_line(cli.invoke(app, ["test", "--run", str(out), "--set", "seeds=3"]), "--set changes a profile")
+
+
+def test_reproduce_shows_run_k_of_n_with_an_eta_and_a_short_summary(tmp_path):
+    r = cli.invoke(app, ["reproduce", "--profile", "tiny", "--methods", "blind,qlearning", "--seeds", "1", "--jobs", "1",
+                         "--out", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    overall = [ln for ln in r.stderr.splitlines() if ln.startswith("run ") and " of 2 started" in ln]
+    assert overall and "ETA" in overall[-1] and overall[-1].startswith("run 2 of 2"), r.stderr
+    out = r.stdout.splitlines()
+    assert len(out) <= 4, r.stdout  # no 200 lines of tables: they stay in their files
+    assert out[0].startswith(f"wrote ") and f"files into {tmp_path}: " in out[0] and "table2.md" in out[0]
+    assert "Table II goal (mean [95% CI] over seeds): blind 0.00" in r.stdout

@@ -15,7 +15,8 @@ from typing import Optional
 
 import typer
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
+                           TimeRemainingColumn)
 
 from hmp.experiments.executors import plan, run_pool, run_ray
 from hmp.experiments.methods import LEARNERS, METHODS, REFERENCES
@@ -46,22 +47,57 @@ def _errors():
 def _progress() -> Progress:
     return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                     TextColumn("{task.fields[stage]:<18} return(EMA) {task.fields[ema]:>8} goal {task.fields[goal]:>5}"),
-                    TimeElapsedColumn(), console=console, refresh_per_second=2, disable=not console.is_terminal
+                    TimeElapsedColumn(), TimeRemainingColumn(), console=console, refresh_per_second=2, disable=not console.is_terminal
                     and os.environ.get("HMP_PROGRESS") != "1")
 
 
 class _Bars:
-    """One rich task per run; also prints a plain line every 10% when stderr is not a terminal."""
+    """One rich task per run; also prints a plain line every 10% when stderr is not a terminal. For a sweep
+    (``n_runs``), one more task above them: "run k of n" with the time left, from the epochs this call ran."""
 
-    def __init__(self, progress: Progress) -> None:
+    def __init__(self, progress: Progress, n_runs: int | None = None, epochs_per_run: int = 0) -> None:
         self.p, self.tasks, self._last_pct = progress, {}, {}
         self.last_epoch = None  # the epochs done when the last report came (the Ctrl-C message names it)
+        self.n_runs, self.per_run = n_runs, epochs_per_run
+        self._epoch, self._first, self._finished, self._t0 = {}, {}, set(), time.time()
+        self._overall_pct = None
+        self.overall = None
+        if n_runs:
+            self.overall = progress.add_task(f"run 0 of {n_runs}", total=n_runs * epochs_per_run, stage="", ema="",
+                                             goal="")
+
+    def run_done(self, key) -> None:
+        """A run finished (or was kept as finished before): it counts whole in the overall figures."""
+        self._finished.add(key)
+        self._epoch[key] = self.per_run
+        self._overall()
+
+    def eta_s(self) -> float | None:
+        ran = sum(self._epoch[k] - self._first.get(k, self._epoch[k]) for k in self._epoch)
+        left = self.n_runs * self.per_run - sum(self._epoch.values())
+        return None if ran <= 0 else (time.time() - self._t0) / ran * left
+
+    def _overall(self) -> None:
+        if self.overall is None:
+            return
+        k = min(self.n_runs, len(set(self._epoch) | self._finished))
+        done = sum(self._epoch.values())
+        self.p.update(self.overall, completed=done, description=f"run {k} of {self.n_runs}")
+        pct = int(10 * done / max(1, self.n_runs * self.per_run))
+        if self.p.disable and pct != self._overall_pct:
+            self._overall_pct = pct
+            eta = self.eta_s()
+            console.print(f"run {k} of {self.n_runs} started, {len(self._finished)} finished, {10 * pct}% of the "
+                          f"sweep's epochs; ETA {'unknown' if eta is None else _duration(eta)}", markup=False,
+                          highlight=False)
 
     def __call__(self, pr) -> None:
         self.last_epoch = pr.epoch
         key = (pr.method, pr.seed)
         if key not in self.tasks:
             self.tasks[key] = self.p.add_task(f"{pr.method:<9} seed {pr.seed}", total=pr.total, stage="", ema="", goal="")
+            self._first[key] = pr.epoch - 1
+        self._epoch[key] = pr.epoch
         self.p.update(self.tasks[key], completed=pr.epoch, stage=pr.stage, ema=f"{pr.return_ema:.1f}",
                       goal=f"{100 * pr.success_so_far:.0f}%")
         pct = int(10 * pr.epoch / pr.total)
@@ -70,6 +106,7 @@ class _Bars:
             console.print(f"[{pr.method} seed {pr.seed}] epoch {pr.epoch}/{pr.total} {pr.stage} "
                           f"return(EMA) {pr.return_ema:.1f} goal so far {100 * pr.success_so_far:.0f}%", markup=False,
                           highlight=False)
+        self._overall()
 
 
 _SET_HELP = ("KEY=VALUE: change one profile setting, a dotted path into the profile, e.g. seeds=3, epoch_scale=0.1, "
@@ -433,15 +470,20 @@ def reproduce(profile: str = typer.Option("full", help="full (the paper's schedu
         console.print(f"reproduce: {len(specs)} runs ({', '.join(chosen)} x {seeds or prof.seeds} seeds), profile "
                       f"{prof.name} ({prof.total_epochs} epochs each), {executor} with {jobs} job(s) -> {root}")
 
+        bars = None
+
         def report(r):
+            if bars is not None:
+                bars.run_done((r.spec.method, r.spec.seed))
             if not r.ok:
                 console.print(f"[red]run failed[/red] {r.spec.method} seed {r.spec.seed}: {r.error.splitlines()[0]}")
 
-        if executor == "pool":
-            with _progress() as p:
-                results = run_pool(specs, prof, jobs, resume, force, None, _Bars(p), report)
-        else:
-            results = run_ray(specs, prof, address, jobs, resume, force, None, report)
+        with _progress() as p:
+            bars = _Bars(p, len(specs), prof.total_epochs)
+            if executor == "pool":
+                results = run_pool(specs, prof, jobs, resume, force, None, bars, report)
+            else:
+                results = run_ray(specs, prof, address, jobs, resume, force, None, report)
         failed = [r for r in results if not r.ok]
         kept = sum(r.skipped for r in results)
         elapsed = time.time() - t0

@@ -125,6 +125,17 @@ def mp_legend(record: EpisodeRecord) -> list[tuple[str, str, tuple[int, int, int
     return out
 
 
+def host_legend(record: EpisodeRecord) -> str:
+    """The terminal legend of a hierarchical episode's host colours: each MP it uses and, where some steps
+    had none (``mp = -1``: the fallback drives), the fallback's colour too."""
+    parts = [f"MP {m} {name}" for m, name, _ in mp_legend(record)]
+    fallback = [k for k, m in enumerate(record.mp.tolist()) if m in (-1, "")]
+    if fallback:
+        parts.append(f"fallback (mp = -1, no MP in use) {_mp_color(-1, record)[0]}, {len(fallback)} of "
+                     f"{record.n_steps} steps")
+    return "host colour = motion primitive in use: " + ", ".join(parts)
+
+
 def _mp_color(m, record: EpisodeRecord) -> tuple[str, tuple[int, int, int, int]]:
     if m in (-1, ""):
         return "red", HOST_COLOR
@@ -185,7 +196,7 @@ def replay(record: EpisodeRecord, *, episode_path: str | os.PathLike | None = No
         shot_dir.mkdir(parents=True, exist_ok=True)
 
     if record.hierarchical:
-        log("host colour = motion primitive in use: " + ", ".join(f"MP {m} {name}" for m, name, _ in mp_legend(record)))
+        log(host_legend(record))
     else:
         log(f"host red ({record.method or 'flat method'}: no motion primitives)")
     log_legend(record, log)
@@ -396,4 +407,4 @@ def _color_name(rgba) -> str:
 
 
 __all__ = ["BACKGROUND_COLOR", "HOST_COLOR", "MP_COLORS", "ReplayError", "ReplayResult", "SUBTASK_COLORS",
-           "display_prefix", "find_sumo_gui", "frame_range", "log_legend", "mp_legend", "replay", "replay_positions", "write_gif"]
+           "display_prefix", "find_sumo_gui", "frame_range", "host_legend", "log_legend", "mp_legend", "replay", "replay_positions", "write_gif"]

@@ -82,3 +82,17 @@ def test_frame_k_picture_shows_frame_k(recorded, tmp_path):
     # frame 0 is left of the centre by the same amount as frame n is right of it (view fits all frames)
     width = imageio.imread(res.screenshots[0]).shape[1]
     assert abs((xs[0] + xs[-1]) / 2 - width / 2) < 0.05 * width
+
+
+def test_the_legend_names_the_fallback(recorded):
+    """Steps with no MP in use (mp = -1: the fallback drives, red) were missing from the legend (issue 44)."""
+    import copy
+
+    from hmp.replay.player import host_legend
+
+    rec = copy.deepcopy(recorded)
+    assert "fallback" not in host_legend(rec)
+    rec.mp[:10] = -1
+    line = host_legend(rec)
+    assert line.startswith("host colour = motion primitive in use: MP 0 red")
+    assert line.endswith(f"fallback (mp = -1, no MP in use) red, 10 of {rec.n_steps} steps"), line
