@@ -44,20 +44,30 @@ def figure_profiles(scores: pd.DataFrame, path: Path, labels: dict | None = None
     col = _colors(methods)
     taus = np.linspace(0, 1, 101)
     fig, axes = plt.subplots(1, len(stats_), figsize=(3.6 * len(stats_), 3.2), squeeze=False, sharey=True)
+    handles = {}
     for ax, s in zip(axes[0], stats_):
+        missing = []
         for m in methods:
             v = scores.loc[scores["method"] == m, s].dropna().to_numpy()
             if not len(v):
+                missing.append(_short(m, labels))
                 continue
             prof, lo, hi = performance_profile(v, taus)
-            ax.plot(100 * taus, prof, color=col[m], label=f"{_short(m, labels)} ({len(v)})")
+            (line,) = ax.plot(100 * taus, prof, color=col[m])
+            handles.setdefault(m, (line, f"{_short(m, labels)} ({len(v)} runs)"))
             ax.fill_between(100 * taus, lo, hi, color=col[m], alpha=0.15)
         ax.set(xlabel="goal rate tau (%)", title=SHORT[s], xlim=(30, 100))
         ax.grid(alpha=0.3)
+        if missing:  # a statistic some runs lack (e.g. greedy checkpoint evaluations, made only since issue 28)
+            why = ("their runs made no greedy checkpoint\nevaluations" if s == "late_greedy_goal" else "not in their runs")
+            ax.text(0.03, 0.03, f"not shown ({why}):\n" + "; ".join(missing), transform=ax.transAxes, fontsize=6,
+                    va="bottom", ha="left", color="0.3", bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})
     axes[0][0].set_ylabel("share of runs with goal > tau")
-    axes[0][0].legend(fontsize=7, loc="lower left")
+    ordered = [handles[m] for m in methods if m in handles]
+    fig.legend([h for h, _ in ordered], [t for _, t in ordered], fontsize=7, loc="lower center",
+               ncol=min(len(ordered), 6), frameon=False)  # outside the panels: it covers no curve
     fig.suptitle("Performance profiles over runs (95% bootstrap bands; rliable's score distributions)", fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path

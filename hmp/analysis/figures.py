@@ -58,10 +58,39 @@ def figure4(metrics: pd.DataFrame, path: Path) -> Path:
     return path
 
 
+# what each figure's band is: a caption line in figures.md beside the PNGs (figure_captions)
+CAPTIONS = {
+    "fig4_offline.png": "Fig. 4: return per offline stage (EMA 0.95), the line the mean over seeds, the shaded band "
+                        "the range over seeds (min to max of the seeds' EMA curves at each epoch).",
+    "fig5_test.png": "Fig. 5: return in the test stage (EMA 0.95; learning continues), the line the mean over seeds, "
+                     "the shaded band the range over seeds (min to max of the seeds' EMA curves at each epoch); no band "
+                     "for a method with one seed.",
+    "fig6_kinematics.png": "Fig. 6: speed, heading and trajectory of the host in each method's first recorded "
+                           "evaluation episode (one episode per run, no band).",
+    "fig_retention.png": "Retention: goal rate (%) of each greedy probe (columns) after each learning stage (rows), "
+                         "mean over seeds; no band.",
+    "fig_route_mps.png": "Which MP drove each part of the route in the recorded evaluation episodes.",
+    "fig_profiles.png": "Performance profiles: the share of runs whose goal rate exceeds tau, the shaded band its 95% "
+                        "bootstrap interval over runs; a panel lists the methods whose runs lack that statistic.",
+    "fig_seeds.png": "Goal per seed: each dot a seed (its number beside it), the bar the mean, the diamond the IQM; "
+                     "no band.",
+}
+
+
+def figure_captions(out: Path) -> Path:
+    """``figures.md``: one caption line per figure present in ``out``, saying what its line and band are."""
+    lines = ["# Figures", ""]
+    lines += [f"- `{name}`: {text}" for name, text in CAPTIONS.items() if (out / name).is_file()]
+    path = out / "figures.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
 def figure5(metrics: pd.DataFrame, path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(6, 3.5))
     _curves(ax, metrics, "test")
-    ax.set_title("Fig. 5: test stage, all subtasks at p = 0.5 (learning continues)", fontsize=10)
+    ax.set_title("Fig. 5: test stage, all subtasks at p = 0.5 (learning continues)\n"
+                 "mean over seeds, band = min-max over seeds", fontsize=9)
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -120,8 +149,10 @@ def figure_retention(ret: pd.DataFrame, path: Path) -> Path:
                 if not np.isnan(grid[i, j]):
                     ax.text(j, i, f"{100 * grid[i, j]:.0f}", ha="center", va="center", fontsize=8)
         ax.set_xticks(range(len(probes)), probes, rotation=30, fontsize=7)
+        ax.set_xlabel("probe (greedy, one task alone)", fontsize=8)
         if k == 0:  # sharey: the other panels show the same rows, unlabelled
             ax.set_yticks(range(len(stages)), stages, fontsize=7)
+            ax.set_ylabel("after learning stage", fontsize=8)
         ax.set_title(f"{METHOD_LABELS.get(method, method)} ({seeds_label(int(r['seeds'].max()))})", fontsize=9)
     fig.colorbar(im, ax=axes[0].tolist(), shrink=0.8, label="goal %")
     fig.suptitle("Retention: probe goal rate after each learning stage (greedy, no learning)", fontsize=10)

@@ -564,6 +564,9 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
     _write_retention(runs, metrics, out, prov)
     write_robustness(runs, out, prov)
     _write_figures(metrics, runs, out)
+    from hmp.analysis.figures import figure_captions
+
+    figure_captions(out)  # figures.md: what each figure's line and band are
     files = _written(out, t_start)
     typer.echo(f"wrote {len(files)} files into {out}: {', '.join(p.name for p in files)}")
     if summary_only:  # `hmp reproduce`: the goal of each column and the verdicts; the tables stay in their files
@@ -683,6 +686,9 @@ def figures(runs: Path = typer.Argument(..., help="Directory holding run directo
         _write_figures(metrics, rs, out)
         _, _, v_runs, labels = load_variants(variants)
         write_figures(all_scores(rs, metrics, v_runs), out, labels)
+        from hmp.analysis.figures import figure_captions
+
+        figure_captions(out)
     except typer.Exit:
         raise
     except _errors() as exc:
