@@ -92,6 +92,9 @@ def test_test_then_eval_print_the_evaluation_and_a_second_test_does_nothing(run_
     assert r.exit_code == 0 and _metrics_rows(run_copy) == 13, r.output
     r = cli.invoke(app, ["test", "--run", str(run_copy)])
     assert r.exit_code == 0 and "already finished" in r.stdout and _metrics_rows(run_copy) == 13
+    assert f"next: `hmp eval --run {run_copy}`" in r.stdout
+    r = cli.invoke(app, ["train", "--resume", "--out", str(run_copy)])  # train is two phases behind: eval is next
+    assert r.exit_code == 0 and f"next: `hmp eval --run {run_copy}`" in r.stdout, r.stdout
     r = cli.invoke(app, ["eval", "--run", str(run_copy)])
     assert r.exit_code == 0, r.output
     assert "1 evaluation episodes: goal 0% [0, 79], collision" in r.stdout and "return" in r.stdout, r.stdout
@@ -179,3 +182,15 @@ def test_reproduce_shows_run_k_of_n_with_an_eta_and_a_short_summary(tmp_path):
     assert len(out) <= 4, r.stdout  # no 200 lines of tables: they stay in their files
     assert out[0].startswith(f"wrote ") and f"files into {tmp_path}: " in out[0] and "table2.md" in out[0]
     assert "Table II goal (mean [95% CI] over seeds): blind 0.00" in r.stdout
+
+
+def test_ctrl_c_in_reproduce_says_how_to_continue(tmp_path, monkeypatch):
+    def interrupted(*args, **kw):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(commands, "run_pool", interrupted)
+    r = cli.invoke(app, ["reproduce", "--profile", "tiny", "--methods", "blind", "--seeds", "1", "--out", str(tmp_path),
+                         "--set", "max_steps=50"])
+    assert r.exit_code == 130, r.output
+    assert (f"interrupted: 0 of 1 runs finished (under {tmp_path / 'runs'}); `hmp reproduce --profile tiny --set "
+            f"max_steps=50 --out {tmp_path} --methods blind --seeds 1 --resume` keeps them") in r.stderr, r.stderr

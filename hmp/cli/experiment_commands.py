@@ -112,7 +112,6 @@ class _Bars:
 _SET_HELP = ("KEY=VALUE: change one profile setting, a dotted path into the profile, e.g. seeds=3, epoch_scale=0.1, "
              "agents.ddpg.ddpg.actor_lr=3e-4; checked against the settings' types and recorded in config.json; "
              "repeatable.")
-_NEXT = {"train": "test", "test": "eval"}
 
 
 def _phase_ranges(prof: Profile) -> dict[str, tuple[int, int]]:
@@ -239,10 +238,10 @@ def _run_phase(run: Path, phase: str, method: str | None, seed: int | None, prof
                      f"{ranges[before][1] - ranges[before][0]} epochs done); `hmp {phase}` runs only its own phase: "
                      f"{_command(before, run)} runs `{before}` first")
             if done >= end:
-                nxt = _NEXT.get(phase)
+                nxt = _phase_of(ranges, done)
                 typer.echo(f"{phase}: {method} seed {seed} in {run}: already finished (epochs {start}..{end - 1}), "
-                           f"nothing to do" + (f"; next: {_command(nxt, run)}" if nxt and done < prof.total_epochs
-                                               else ""))
+                           f"nothing to do" + (f"; next: {_command(nxt, run)}" if done < prof.total_epochs
+                                               else "; the run is finished"))
                 return
             start = max(start, done)
         if phase == "train" and start >= end and not fresh:
@@ -478,12 +477,21 @@ def reproduce(profile: str = typer.Option("full", help="full (the paper's schedu
             if not r.ok:
                 console.print(f"[red]run failed[/red] {r.spec.method} seed {r.spec.seed}: {r.error.splitlines()[0]}")
 
-        with _progress() as p:
-            bars = _Bars(p, len(specs), prof.total_epochs)
-            if executor == "pool":
-                results = run_pool(specs, prof, jobs, resume, force, None, bars, report)
-            else:
-                results = run_ray(specs, prof, address, jobs, resume, force, None, report)
+        try:
+            with _progress() as p:
+                bars = _Bars(p, len(specs), prof.total_epochs)
+                if executor == "pool":
+                    results = run_pool(specs, prof, jobs, resume, force, None, bars, report)
+                else:
+                    results = run_ray(specs, prof, address, jobs, resume, force, None, report)
+        except KeyboardInterrupt:
+            done = sum(1 for s_ in specs if (Path(s_.run_dir) / "DONE").is_file())
+            again = " ".join(["hmp reproduce", f"--profile {profile}", *(f"--set {o}" for o in set_ or ()),
+                              *([f"--out {out}"] if out else []), *([f"--methods {methods}"] if methods else []),
+                              *([f"--seeds {seeds}"] if seeds else []), "--resume"])
+            console.print(f"interrupted: {done} of {len(specs)} runs finished (under {runs_root}); `{again}` keeps them "
+                          "and continues the others from their last checkpoints", markup=False, highlight=False)
+            raise typer.Exit(130)
         failed = [r for r in results if not r.ok]
         kept = sum(r.skipped for r in results)
         elapsed = time.time() - t0
