@@ -176,6 +176,7 @@ def test_reproduce_shows_run_k_of_n_with_an_eta_and_a_short_summary(tmp_path):
     r = cli.invoke(app, ["reproduce", "--profile", "tiny", "--methods", "blind,qlearning", "--seeds", "1", "--jobs", "1",
                          "--out", str(tmp_path)])
     assert r.exit_code == 0, r.output
+    assert "profile tiny (14 epochs each)" in r.stderr and "2 to run; about " in r.stderr, r.stderr
     overall = [ln for ln in r.stderr.splitlines() if ln.startswith("run ") and " of 2 started" in ln]
     assert overall and "ETA" in overall[-1] and overall[-1].startswith("run 2 of 2"), r.stderr
     out = r.stdout.splitlines()

@@ -466,8 +466,16 @@ def reproduce(profile: str = typer.Option("full", help="full (the paper's schedu
         if existing and not (resume or force):
             fail(f"{runs_root}: {len(existing)} run(s) already exist; use --resume to continue or --force to overwrite")
         t0 = time.time()
+        todo = [s_ for s_ in specs if not (resume and (Path(s_.run_dir) / "DONE").is_file())]
+        sets = "".join(f" --set {o}" for o in prof.overrides)
+        paces = [_pace_s(s_.method, prof) for s_ in todo]
+        eval_epochs = prof.stages[-1].epochs
+        est = ("" if not todo or any(p_ is None for p_ in paces) else
+               f"; about {_duration(sum(p_[0] * (eval_epochs if s_.method in REFERENCES else prof.total_epochs) for p_, s_ in zip(paces, todo)) / min(jobs, len(todo)))} "
+               f"at the pace of the committed full runs (experiments/results/durations.csv)")
         console.print(f"reproduce: {len(specs)} runs ({', '.join(chosen)} x {seeds or prof.seeds} seeds), profile "
-                      f"{prof.name} ({prof.total_epochs} epochs each), {executor} with {jobs} job(s) -> {root}")
+                      f"{prof.name}{sets} ({prof.total_epochs} epochs each), {executor} with {jobs} job(s) -> {root}; "
+                      f"{len(todo)} to run{est}", markup=False, highlight=False)
 
         bars = None
 
