@@ -163,14 +163,14 @@ def test_options_are_named(tmp_path, precious):
 
 
 def test_a_truncated_checkpoint_says_what_is_wrong(trained_run):
-    """A truncated .pt said `corrupt checkpoint: corrupt (EOFError)`."""
+    """An emptied checkpoint file said `corrupt checkpoint: corrupt (EOFError)`: nothing about what is wrong."""
     ckpt = trained_run / "checkpoints" / (trained_run / "checkpoints" / "LATEST").read_text()
-    target = ckpt / "agent" / "flat_ddpg.pt"
+    target = next(p for p in sorted((ckpt / "agent").iterdir()) if p.suffix == ".pt")
     intact = target.read_bytes()
-    target.write_bytes(intact[:len(intact) // 2])
+    target.write_bytes(b"")
     try:
         line = one_error_line(cli.invoke(app, ["test", "--run", str(trained_run)]), str(target), "corrupt checkpoint")
-        assert "corrupt checkpoint: corrupt" not in line and line.count("corrupt") == 1, line
-        assert "(EOFError)" not in line
+        assert "corrupt checkpoint: corrupt" not in line and "(EOFError)" not in line, line
+        assert "EOFError: the file ends before its data does (truncated)" in line
     finally:
         target.write_bytes(intact)

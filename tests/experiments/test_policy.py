@@ -170,8 +170,9 @@ def test_mps_list_reads_a_policy_on_a_clone_without_checkpoints(runs, tmp_path):
 
 
 def test_a_finished_run_on_a_clone_evaluates_from_its_policy_and_never_restarts(runs, tmp_path):
-    """A committed run has no checkpoints: `hmp eval --run` drives its policy, `hmp test --run` refuses
-    (resuming from epoch 0 would have dropped every row of metrics.csv)."""
+    """A committed run has no checkpoints: `hmp eval --run` drives its policy and writes nothing inside the
+    run (only into --out, if given; issue 44), `hmp test --run` says it has nothing to do (resuming from
+    epoch 0 would have dropped every row of metrics.csv)."""
     import shutil
 
     from cli_helpers import snapshot
@@ -179,16 +180,17 @@ def test_a_finished_run_on_a_clone_evaluates_from_its_policy_and_never_restarts(
     run = tmp_path / "clone"
     shutil.copytree(runs["ddpg"], run, ignore=shutil.ignore_patterns("checkpoints"))
     kept = snapshot(run)
-    one_error_line(cli.invoke(app, ["test", "--run", str(run)]), "checkpoints are not here")
+    r = cli.invoke(app, ["test", "--run", str(run)])
+    assert r.exit_code == 0 and "already finished" in r.stdout and "nothing to do" in r.stdout, r.output
     assert snapshot(run) == kept
-    r = cli.invoke(app, ["eval", "--run", str(run)])
+    r = cli.invoke(app, ["eval", "--run", str(run), "--out", str(tmp_path / "ev")])
     assert r.exit_code == 0, r.output
-    assert "robustness none: 3 episodes" in r.stdout
+    assert "(background none): 3 evaluation episodes: goal" in r.stdout
     ev = pd.read_csv(run / "metrics.csv", keep_default_na=False)
     ev = ev[ev["stage"] == "eval"].reset_index(drop=True)
-    none = pd.read_csv(run / "robustness" / "none.csv", keep_default_na=False)
+    none = pd.read_csv(tmp_path / "ev" / "none.csv", keep_default_na=False)
     pd.testing.assert_frame_equal(none[list(ev.columns)], ev)
-    assert {k: v for k, v in snapshot(run).items() if not k.startswith("robustness")} == kept
+    assert snapshot(run) == kept
 
 
 def test_hmp_robustness_refuses_an_unknown_density_or_folder_in_one_line(runs, tmp_path):
