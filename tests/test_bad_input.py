@@ -84,8 +84,17 @@ def test_a_wrong_action_shape_or_type(make_env, action):
     env.reset(seed=0)
     with pytest.raises(ValueError) as exc:
         env.step(action)
-    assert len(str(exc.value).splitlines()) == 1 and "one finite number in [-1, 1]" in str(exc.value)
+    assert len(str(exc.value).splitlines()) == 1 and "one finite number (" in str(exc.value)
+    assert "outside [-1, 1] it is clipped" in str(exc.value)  # what the env does with 5.0, said as such
     assert env.step([0.5])[4]["step"] == 1
+
+
+def test_an_out_of_range_action_is_clipped_as_the_message_says(make_env):
+    env = make_env(presence=0.0)
+    env.reset(seed=0)
+    far = env.step([5.0])[4]["speed_mps"]
+    env.reset(seed=0)
+    assert env.step([1.0])[4]["speed_mps"] == far
 
 
 @pytest.fixture(scope="module")

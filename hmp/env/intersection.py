@@ -135,7 +135,8 @@ def _action_value(action) -> float:
             a = np.empty(0)
         value = float(a[0]) if a.size == 1 else math.nan
     if not math.isfinite(value):
-        raise ValueError(f"action must be one finite number in [-1, 1] (throttle > 0, brake < 0); got {action!r}")
+        raise ValueError(f"action must be one finite number (throttle > 0, brake < 0; outside [-1, 1] it is clipped); "
+                         f"got {action!r}")
     return value
 
 
