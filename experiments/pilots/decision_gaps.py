@@ -2,7 +2,7 @@
 ``decision="critic"`` drives the probe tasks greedily (the probes' own seeds, never an evaluation epoch's),
 and at every decision where an MP is available this records the gap ``max over the available MPs of
 Q(s, pi_MP(s)) - Q(s, pi_fallback(s))`` in the fallback's critic: the margin
-(``HierarchicalConfig.decision_margin``) an MP would have to clear to drive there.
+(``decision: {kind: critic, margin: M}``) an MP would have to clear to drive there.
 
 Usage (repository root, with the venv)::
 
@@ -23,16 +23,17 @@ import numpy as np
 import pandas as pd
 
 from hmp.experiments.probes import probe_episodes
-from hmp.hrl import FALLBACK, strategies
+from hmp.hrl import FALLBACK
+from hmp.hrl.deciders import DecisionView
 
 
 def _recording(records: list[tuple[float, float]]):
-    """``strategies.candidate_values`` that also appends (gap, fallback value) where the fallback and at
+    """:meth:`DecisionView.values` that also appends (gap, fallback value) where the fallback and at
     least one MP are the candidates (a decision, not a running MP's yield test)."""
-    inner = strategies.candidate_values
+    inner = DecisionView.values
 
-    def values(agent, obs, candidates):
-        v = inner(agent, obs, candidates)
+    def values(view, obs, candidates):
+        v = inner(view, obs, candidates)
         if candidates[0] == FALLBACK and len(candidates) > 1:
             records.append((float(v[1:].max() - v[0]), float(v[0])))
         return v
@@ -52,12 +53,12 @@ def gaps(run: Path, episodes: int) -> pd.DataFrame:
     env = eval_env(cfg)
     records: list[tuple[float, float]] = []
     rows = []
-    original = strategies.candidate_values
-    strategies.candidate_values = _recording(records)
+    original = DecisionView.values
+    DecisionView.values = _recording(records)
     try:
         policy = load_policy(run / "policy", env)
-        if policy.agent.config.decision != "critic":
-            raise SystemExit(f"{run}: its decision is {policy.agent.config.decision!r}; this needs 'critic'")
+        if policy.agent.config.decision.kind != "critic":
+            raise SystemExit(f"{run}: its decision is {policy.agent.config.decision.kind!r}; this needs 'critic'")
         policy.set_stage("probe")
         records.clear()
         for task, ep, _, _ in probe_episodes(env, policy, _run_epoch, episodes, "mps"):
@@ -65,7 +66,7 @@ def gaps(run: Path, episodes: int) -> pd.DataFrame:
                      for g, q in records]
             records.clear()
     finally:
-        strategies.candidate_values = original
+        DecisionView.values = original
         env.close()
     return pd.DataFrame(rows, columns=["seed", "task", "episode", "gap", "fallback_q"])
 

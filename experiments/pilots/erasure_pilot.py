@@ -60,7 +60,7 @@ def apply(agent, variant: str) -> bool:
         agent.manager.config = dataclasses.replace(agent.manager.config, max_mps=max(1, agent.manager.n_mps))
         agent.manager.chain.gathering = None
     elif variant == "no_eps_boost":
-        agent._upper_eps_new = EpsilonConfig("linear", 0.0, 0.0, 1).make()
+        agent.config = dataclasses.replace(c, upper_epsilon_after_new_mp=EpsilonConfig("linear", 0.0, 0.0, 1))
     elif variant not in ("as_run", "greedy"):
         raise SystemExit(f"unknown variant {variant!r}; known: {', '.join(VARIANTS)}")
     return variant != "greedy"

@@ -4,7 +4,7 @@ never an evaluation epoch's) twice: as trained, and with every MP masked out, so
 drives every step. Where the MPs drive better than their own fallback, the first row is higher.
 
 With ``--margins M [M ...]`` (an agent with ``decision="critic"`` only) the policy also drives with each
-decision margin M in between (``HierarchicalConfig.decision_margin``: an MP drives only where the
+decision margin M in between (``decision: {kind: critic, margin: M}``: an MP drives only where the
 fallback's critic values its action above the fallback's own by M): margin 0 is "as trained" there,
 an infinite one "fallback only". With ``--yield-margins M [M ...]`` it drives with each interruption
 margin M (``HierarchicalConfig.interrupt_margin``, issue 30's design 3: a running MP yields where
@@ -47,19 +47,17 @@ def modes(margins: list[float], yield_margins: list[float] = ()) -> list[str]:
 def _set_margin(agent, margin: float) -> None:
     import dataclasses
 
-    if agent.config.decision != "critic":
-        raise SystemExit(f"--margins needs an agent with decision='critic'; this one's is {agent.config.decision!r}")
-    agent.config = dataclasses.replace(agent.config, decision_margin=margin)
+    if agent.config.decision.kind != "critic":
+        raise SystemExit(f"--margins needs an agent with decision='critic'; this one's is {agent.config.decision.kind!r}")
+    agent.config = dataclasses.replace(agent.config, decision={**agent.config.decision, "margin": margin})
 
 
 def _set_yield_margin(agent, margin: float) -> None:
     import dataclasses
 
-    from hmp.hrl import strategies
-
-    if not strategies.acts_on_the_critic(agent.config):
+    if not agent.decider.acts_on_the_critic:
         raise SystemExit("--yield-margins needs an agent whose policy carries its trained critic (decision='critic' "
-                         f"or an interrupt_margin); this one's decision is {agent.config.decision!r}")
+                         f"or an interrupt_margin); this one's decision is {agent.config.decision.kind!r}")
     agent.config = dataclasses.replace(agent.config, interrupt_margin=margin)
 
 
@@ -84,11 +82,11 @@ def _count_mp_steps(agent) -> list[int]:
 
     def counting_act(obs, explore=False):
         action = act(obs, explore)
-        mp = agent._cur  # the driving MP's library index, FALLBACK (-1) or None
+        mp = agent.running  # the driving MP's library index, FALLBACK (-1) or None
         if mp is not None and mp != FALLBACK:
             counter[0] += 1
-            # the agent's own cached membership of this state (act just evaluated it to decide or go on)
-            inside = agent._evaluate(np.asarray(obs, dtype=np.float32).reshape(agent.obs_dim))[0]
+            # the library's membership of this state (the agent's own test when it decided or went on)
+            inside = agent.library.inside(np.asarray(obs, dtype=np.float32).reshape(agent.obs_dim))
             counter[1] += int(not inside[mp])
         return action
 

@@ -2,10 +2,11 @@
 
 The paper's loop, one env step at a time (:meth:`HierarchicalAgent.act`, then :meth:`~HierarchicalAgent.observe`):
 
-1. **Decide** (:meth:`_decide`), when nothing runs: the DDQN picks, epsilon-greedily, one of the MPs
-   *available* in the state (``s in I`` and ``s not in beta``; the others are masked out of its argmax).
-   Where no MP is available the manager's *fallback* (the global DDPG) drives until one is. (With
-   ``decision="critic"``, issue 30, the fallback is a candidate too, and the fallback's critic chooses.)
+1. **Decide** (:meth:`_decide`), when nothing runs: the config's *decider* (:mod:`hmp.hrl.deciders`) picks.
+   The paper's, the DDQN, picks epsilon-greedily one of the MPs *available* in the state (``s in I`` and
+   ``s not in beta``; the others are masked out of its argmax); where no MP is available the manager's
+   *fallback* (the global DDPG) drives until one is. (With ``decision: {kind: critic}``, issue 30, the
+   fallback is a candidate too, and the fallback's critic chooses.)
 2. **Execute**: the running MP's DDPG (or the fallback) chooses throttle/brake.
 3. **Store, learn, advance** (:meth:`observe`, split as SB3 splits collection from training):
    * :meth:`_store`: the transition goes to the fallback's replay memory, to the running MP's, and to that
@@ -18,25 +19,23 @@ The paper's loop, one env step at a time (:meth:`HierarchicalAgent.act`, then :m
      fallback's (``"fallback"``: actor steps only). With ``cloning_margin`` (issue 30) the fallback's actor
      loss gains a cloning term towards an MP's actions where they are the better ones. With
      ``mp_fit="awr"`` an MP of an earlier stage than the current one takes no steps (it was fitted and
-     frozen, 5.). The DDQN learns from SMDP transitions ``(s0, o, R, s', terminated, k, mask(s'))``,
-     ``R = sum_{i<k} gamma^i r_i``, one per finished MP run (eqs. 6-8; the target discounts by
-     ``gamma**k``). The fallback's runs are not DDQN transitions. With ``decision="critic"`` the DDQN
-     decides nothing, and it takes no steps (its memory still fills);
+     frozen, 5.). The decider learns last (the DDQN from SMDP transitions ``(s0, o, R, s', terminated, k,
+     mask(s'))``, ``R = sum_{i<k} gamma^i r_i``, one per finished MP run, eqs. 6-8; the fallback's runs are
+     not DDQN transitions);
    * :meth:`_advance`: the SMDP return accumulates; the MP **terminates** in its termination set, at its
      timeout, the goal or the episode's end, and is interrupted where the state is uncovered (a new
      situation: the fallback takes over and the MP manager sees the novelty), and with ``interrupt_margin``
-     where another candidate's value beats its own by the margin. A finished execution is
-     labelled for the MP's initiation classifier (success or failure).
+     where another candidate's value beats its own by the margin (the decider's ``should_yield``). A
+     finished execution is labelled for the MP's initiation classifier (success or failure).
 4. At the episode's end the MP manager labels the episode for the gathering MP, adds finished MPs to the
-   library and the DDQN, and applies the novelty test (:mod:`hmp.hrl.manager`). The intra-option reward is
+   library (and the decider), and applies the novelty test (:mod:`hmp.hrl.manager`). The intra-option reward is
    the env reward (eqs. 9-13); ``terminated`` is the env's (collision, goal).
 5. At a stage's end (:meth:`set_stage` with a new label after a set one), with ``mp_fit="awr"`` (issue 30,
    design 2), each MP created in the ended stage whose memory holds a batch is fitted to what worked there:
    advantage-weighted regression onto its memory's actions in the fallback's critic (an ``mp_fitted`` event of
    the manager each); from then on it only acts (:mod:`hmp.hrl.strategies`). By default (``"none"``) nothing.
 
-Exploration is epsilon-greedy in both layers: the DDQN's per decision (raised again after each new MP, so
-the new node gets tried), each MP's per env step it drives (an MP starts as a copy of the trained
+Exploration is epsilon-greedy in both layers: the decider's per decision, each MP's per env step it drives (an MP starts as a copy of the trained
 fallback), the fallback's per step it drives: the "random walk" of paper II.D (a uniform random
 throttle/brake walk barely moves the car). The paper names no schedule; hmp's are in
 :class:`~hmp.hrl.agent_config.HierarchicalConfig`.
@@ -52,25 +51,24 @@ from typing import Any
 import numpy as np
 
 from hmp.agent_interface import Agent
-from hmp.hrl.checkpoint import load_agent, save_agent
 from hmp.hrl.agent_config import HierarchicalConfig
+from hmp.hrl.checkpoint import load_agent, save_agent
+from hmp.hrl.deciders import FALLBACK, Decider, DecisionView, make_decider  # FALLBACK: the fallback's "index"
 from hmp.hrl.library import MPLibrary
 from hmp.hrl.manager import MPManager
-from hmp.hrl.strategies import FALLBACK  # the fallback's "option index"
-from hmp.hrl.strategies import DDQN_DECIDES, DECISIONS, FALLBACK_UPDATE_RULES, MP_LEARNERS, MP_UPDATES, STAGE_END_FITS
-from hmp.hrl.strategies import cloning_source, yields
+from hmp.hrl.strategies import FALLBACK_UPDATE_RULES, MP_LEARNERS, MP_UPDATES, STAGE_END_FITS, cloning_source
 from hmp.options.chain import TrajectoryRecorder
-from hmp.rl import DDQN
 
 __all__ = ["HierarchicalConfig", "HierarchicalAgent", "FALLBACK"]
 
 LIBRARY_DESCRIPTION_FORMAT = "hmp.mplibrary-description/1"
+_EPISODE_COUNTS = ("decisions", "fallback_steps", "mp_steps", "interrupts", "timeouts", "terminations")
 
 
 class HierarchicalAgent(Agent):
-    """MPs + MP manager + DDQN behind the :class:`~hmp.agent_interface.Agent` interface. ``obs_low``/``obs_high``:
-    finite observation bounds that scale network inputs (both or neither); ``seed`` seeds every network,
-    buffer and exploration draw."""
+    """MPs + MP manager + a decider behind the :class:`~hmp.agent_interface.Agent` interface.
+    ``obs_low``/``obs_high``: finite observation bounds that scale network inputs (both or neither); ``seed``
+    seeds every network, buffer and exploration draw."""
 
     name = "mps"
 
@@ -79,19 +77,18 @@ class HierarchicalAgent(Agent):
         self.obs_dim = int(obs_dim)
         self.obs_low = None if obs_low is None else np.asarray(obs_low, dtype=np.float32)
         self.obs_high = None if obs_high is None else np.asarray(obs_high, dtype=np.float32)
-        self.config = config  # chooses the strategies (the setter below)
         self.seed = int(seed)
         self.manager = MPManager(config.manager, config.chain, obs_dim, self.obs_low, self.obs_high, seed)
+        self.manager.on_mp_added = lambda n_mps: self.decider.on_mp_added(n_mps)
         self.rng = np.random.default_rng(seed + 7)
-        self._upper_eps = config.upper_epsilon.make()
-        self._upper_eps_new = config.upper_epsilon_after_new_mp.make()
+        self.view = DecisionView(self.manager, self.rng)
+        self.decider: Decider | None = None
+        self.config = config  # chooses the strategies and the decider (the setter below)
         self._mp_eps = config.mp_epsilon.make()
         self._fb_eps = config.fallback_epsilon.make()
         self.gamma = config.manager.ddqn.gamma
         self.epoch = 0  # learning episodes finished
         self.step = 0  # learning env steps observed
-        self.n_decisions = 0  # exploring decisions of the DDQN (its epsilon counter)
-        self.decisions_at_new_mp: int | None = None
         self.fallback_steps = 0  # exploring steps of the fallback (its epsilon counter)
         self._reset_episode()
 
@@ -107,32 +104,41 @@ class HierarchicalAgent(Agent):
 
     @config.setter
     def config(self, config: HierarchicalConfig) -> None:
-        """A new config chooses the kept variants' strategies (:mod:`hmp.hrl.strategies`) once, here."""
+        """A new config chooses the kept variants' strategies (:mod:`hmp.hrl.strategies`) and the decider
+        (:mod:`hmp.hrl.deciders`, which takes over what the earlier one learnt where it can) once, here."""
         self._config = config
         self._fallback_learns = FALLBACK_UPDATE_RULES[config.fallback_update_mode]
         self._mp_update = MP_UPDATES[config.mp_critic]
-        self._choose = DECISIONS[config.decision]
         self._cloning_targets = cloning_source(config)
-        self._ddqn_learns = DDQN_DECIDES[config.decision]
         self._fit_at_stage_end = STAGE_END_FITS[config.mp_fit]
         self._learning_mps = MP_LEARNERS[config.mp_fit]
+        previous, self.decider = self.decider, make_decider(config, self.obs_dim, self.obs_low, self.obs_high, self.seed)
+        if previous is not None:
+            self.decider.adopt(previous)
 
     @property
     def library(self) -> MPLibrary:
         return self.manager.library
 
     @property
-    def ddqn(self) -> DDQN | None:
-        return self.manager.ddqn
+    def ddqn(self):
+        """The decider's DDQN, where it has one (the paper's decision layer), else None."""
+        return getattr(self.decider, "ddqn", None)
+
+    @property
+    def running(self) -> int | None:
+        """Who drives now: a library index, ``FALLBACK``, or None (nothing runs: the next act decides)."""
+        return self._cur
 
     def set_stage(self, stage: str) -> None:
         """Label recorded in the creation metadata of MPs made from now on. A new label after a set one ends
         that stage: first the config's ``mp_fit`` acts on its MPs (with ``"awr"`` they are fitted, then
         frozen). The label is saved, so a run resumed from a stage's last checkpoint fits where it would have."""
-        stage, ended = str(stage), self.manager.stage
+        stage, ended, mgr = str(stage), self.manager.stage, self.manager
         if ended and stage != ended:
-            self._fit_at_stage_end(self, ended)
-        self.manager.stage = stage
+            for option, fit in self._fit_at_stage_end(self.library, mgr.fallback, self.config, ended):
+                mgr.record_event("mp_fitted", option, self.epoch, self.step, **fit)
+        mgr.stage = stage
 
     def _reset_episode(self) -> None:
         self._cur = None  # None: nothing running; FALLBACK; or a library index
@@ -143,16 +149,8 @@ class HierarchicalAgent(Agent):
         self._pending = False  # act() was called and no observe() followed yet
         self._cache = None  # (obs, inside, avail, covered) of the latest state evaluated
         self._rec = TrajectoryRecorder(self.obs_dim, 1)
-        self._ep = {"mps_used": [], "decisions": 0, "fallback_steps": 0, "mp_steps": 0, "return": 0.0,
-                    "interrupts": 0, "timeouts": 0, "terminations": 0}
+        self._ep = {"mps_used": [], "return": 0.0, **dict.fromkeys(_EPISODE_COUNTS, 0)}
         self._episode_open = False
-
-    def upper_epsilon(self) -> float:
-        """The decision layer's epsilon (raised after a new MP)."""
-        eps = self._upper_eps(self.n_decisions)
-        if self.decisions_at_new_mp is not None:
-            eps = max(eps, self._upper_eps_new(self.n_decisions - self.decisions_at_new_mp))
-        return eps
 
     def _evaluate(self, obs: np.ndarray):
         """``(inside, available, covered)`` of ``obs`` (:meth:`MPLibrary.evaluate`), cached for the latest state."""
@@ -185,14 +183,12 @@ class HierarchicalAgent(Agent):
         return np.asarray(action, dtype=np.float32).reshape(1)
 
     def _decide(self, obs: np.ndarray, explore: bool) -> None:
-        """The decision layer (the config's ``decision`` strategy) picks who drives from ``obs`` on."""
+        """The decider picks who drives from ``obs`` on."""
         _, avail, _ = self._evaluate(obs)
-        idx = self._choose(self, obs, avail, explore)
+        idx = self.decider.choose(self.view, obs, avail, explore)
         if idx is None:  # nothing to choose: the fallback drives
             idx = FALLBACK
         else:
-            if explore:
-                self.n_decisions += 1
             self._ep["decisions"] += 1
             if idx != FALLBACK and self.library[idx].id not in self._ep["mps_used"]:
                 self._ep["mps_used"].append(self.library[idx].id)
@@ -216,8 +212,7 @@ class HierarchicalAgent(Agent):
             return "timeout"
         if not covered:
             return "novel"
-        margin = self.config.interrupt_margin
-        if margin is not None and yields(self, next_obs, self._cur, avail, margin):
+        if self.decider.should_yield(self.view, next_obs, self._cur, avail):
             return "yield"
         return None
 
@@ -264,29 +259,24 @@ class HierarchicalAgent(Agent):
         return receivers
 
     def _learn(self, obs: np.ndarray, receivers: list[int]) -> dict[str, float]:
-        """Each learner's gradient steps where its schedule is due; returns their losses and Q values."""
-        cfg, mgr, fb = self.config, self.manager, self.manager.fallback
+        """Each learner's gradient steps where its schedule is due (the decider's last); their metrics."""
+        cfg, mgr, fb, lib = self.config, self.manager, self.manager.fallback, self.library
         metrics: dict[str, float] = {}
-        fb_learns = self._fallback_learns(self, obs)
+        fb_learns = self._fallback_learns(self._cur == FALLBACK, self._evaluate(obs)[2])
         fb_ready = len(mgr.fallback_buffer) >= max(fb.config.learning_starts, fb.config.batch_size)
         if cfg.fallback_schedule.due(self.step) and fb_learns and fb_ready:
             for _ in range(cfg.fallback_schedule.gradient_steps):
                 batch = mgr.fallback_buffer.sample(fb.config.batch_size)
-                m = fb.update(batch, cloning=self._cloning_targets(self, receivers), cloning_weight=cfg.cloning_weight)
+                m = fb.update(batch, cloning=self._cloning_targets(lib, fb, receivers), cloning_weight=cfg.cloning_weight)
                 metrics.update({f"fallback_{k}": v for k, v in m.items()})  # critic_loss, actor_loss, q_mean
         if cfg.mp_schedule.due(self.step):
-            for j in self._learning_mps(self, receivers)[: cfg.max_mp_updates_per_step]:
-                option = self.library[j]
+            for j in self._learning_mps(lib, mgr.stage, receivers)[: cfg.max_mp_updates_per_step]:
+                option = lib[j]
                 bs = option.policy.config.batch_size
                 if len(option.buffer) >= bs:
                     for _ in range(cfg.mp_schedule.gradient_steps):
                         self._mp_update(option, option.buffer.sample(bs), fb)
-        ddqn = self.ddqn
-        if self._ddqn_learns and cfg.ddqn_schedule.due(self.step) and ddqn is not None \
-                and len(mgr.upper_buffer) >= max(ddqn.config.learning_starts, 1):
-            for _ in range(cfg.ddqn_schedule.gradient_steps):
-                m = ddqn.update(mgr.upper_buffer.sample(ddqn.config.batch_size))
-                metrics.update(ddqn_loss=m["loss"], ddqn_q_mean=m["q_mean"])
+        metrics.update(self.decider.learn(self.step))
         return metrics
 
     def _advance(self, obs, r: float, next_obs, terminated: bool, truncated: bool, goal: bool) -> None:
@@ -307,7 +297,7 @@ class HierarchicalAgent(Agent):
             self._finish_episode()
 
     def _close_option(self, next_obs, terminated: bool, truncated: bool, goal: bool, reason: str) -> None:
-        """The DDQN's SMDP transition of a finished MP run, and its label for the MP's classifier."""
+        """A finished MP run to the decider (its SMDP transition), and its label for the MP's classifier."""
         idx = self._cur
         self._cur = None
         if idx == FALLBACK or idx is None:
@@ -315,8 +305,7 @@ class HierarchicalAgent(Agent):
         option = self.library[idx]
         option.stats.steps_executed += self._k
         _, avail, _ = self._evaluate(next_obs)
-        self.manager.upper_buffer.add(self._s0, idx, self._R, next_obs, terminated, self._k,
-                                      np.zeros_like(avail) if terminated else avail)
+        self.decider.on_option_end(self._s0, idx, self._R, next_obs, terminated, self._k, avail)
         if reason in ("goal", "termination"):
             success = True
             self._ep["terminations"] += 1
@@ -335,14 +324,14 @@ class HierarchicalAgent(Agent):
         n_before = self.manager.n_mps
         summary = self.manager.end_episode(traj, self.epoch, self.step)
         if self.manager.n_mps > n_before and n_before > 0:
-            self.decisions_at_new_mp = self.n_decisions
+            self.decider.on_library_grown()
         ep, s = self._ep, summary
         out = {"epoch": self.epoch, "n_mps": self.manager.n_mps, "mps_used": list(ep["mps_used"]),
                "decisions": ep["decisions"], "fallback_steps": ep["fallback_steps"], "mp_steps": ep["mp_steps"],
                "mp_terminations": ep["terminations"], "mp_timeouts": ep["timeouts"], "mp_interrupts": ep["interrupts"],
                "uncovered_steps": s["uncovered_steps"], "novel": s["novel"], "mps_added": s["added"],
                "mps_started": s["started"], "mps_discarded": s["discarded"], "chain_complete": s["chain_complete"],
-               "gathering": s["gathering"], "upper_epsilon": self.upper_epsilon(),
+               "gathering": s["gathering"], "upper_epsilon": self.decider.epsilon(),
                "fallback_epsilon": self._fb_eps(self.fallback_steps)}
         self.epoch += 1
         self._reset_episode()
@@ -373,7 +362,7 @@ class HierarchicalAgent(Agent):
         return {"n_mps": self.manager.n_mps, "current_mp": cur_id, "current_mp_name": name,
                 "mps_used": list(self._ep["mps_used"]), "epoch": self.epoch, "step": self.step,
                 "chain_complete": self.manager.chain.complete, "gathering": None if g is None else g.id,
-                "ddqn_actions": 0 if self.ddqn is None else self.ddqn.n_actions, "upper_epsilon": self.upper_epsilon()}
+                **self.decider.metrics()}
 
     def describe_library(self) -> dict:
         """The library without weights, and the manager's events (a run's ``mp_library.json``)."""

@@ -16,9 +16,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numpy as np
-
 from hmp.config import RETIRED_VARIANTS_COMMIT, check_choice, drop_retired
+from hmp.hrl.deciders import Decision
 from hmp.hrl.manager import RETIRED as MANAGER_RETIRED
 from hmp.hrl.manager import ManagerConfig
 from hmp.options.chain import ChainConfig, upgrade_saved_chain_config
@@ -73,16 +72,13 @@ class HierarchicalConfig:
     mp_schedule: LearnSchedule = LearnSchedule()  # each learning MP (running MP first)
     ddqn_schedule: LearnSchedule = LearnSchedule()
     max_mp_updates_per_step: int = 2  # MPs that learn on one step: the running MP, then others containing s
-    # Who drives when nothing runs (hmp.hrl.strategies): "ddqn" (the paper's decision layer) or "critic"
-    # (critic-guided reuse, issue 30: the fallback or an available MP, whichever the fallback's critic values
-    # highest); and the margin by which another candidate must beat a running MP for it to yield (None: never)
-    decision: str = "ddqn"
+    # Who drives when nothing runs (hmp.hrl.deciders): a tagged mapping, {kind: ddqn} (the paper's decision
+    # layer) or {kind: critic, margin: M} (critic-guided reuse, issue 30: the fallback or an available MP,
+    # whichever the fallback's critic values highest, an MP only by more than M); a bare kind is the kind
+    # with its defaults. And the margin by which another candidate must beat a running MP for it to yield
+    # (None: never)
+    decision: Decision = field(default_factory=Decision)
     interrupt_margin: float | None = None
-    # Under decision="critic", how much an MP's greedy action must beat the fallback's own in the fallback's
-    # critic before the MP drives (0: the plain argmax): the argmax over candidates the critic never saw act
-    # favours those it overvalues, and the fallback keeps the states where an MP is not clearly better (screened
-    # on trained critic-reuse agents up to 1.0: no probe moved, experiments/results/pilots/README.md)
-    decision_margin: float = 0.0
     # Where an MP drives better, the fallback learns from it (issue 30, design 1): each fallback update adds
     # a behaviour-cloning term towards the driving (else a covering) MP's actions, on that MP's states where
     # the fallback's critic values them above its own by more than the margin (None: never), with this
@@ -101,13 +97,8 @@ class HierarchicalConfig:
     def __post_init__(self) -> None:
         check_choice(self, "fallback_update_mode", ("always", "uncovered"))
         check_choice(self, "mp_critic", ("own", "fallback"))
-        check_choice(self, "decision", ("ddqn", "critic"))
-        if not (np.isfinite(self.decision_margin) and self.decision_margin >= 0):
-            raise ValueError("HierarchicalConfig.decision_margin must be a finite number >= 0, "
-                             f"got {self.decision_margin!r}")
-        if self.decision_margin > 0 and self.decision != "critic":
-            raise ValueError("HierarchicalConfig.decision_margin applies only to decision='critic' "
-                             f"(decision is {self.decision!r})")
+        if not isinstance(self.decision, Decision):  # a kind's name or a mapping (a saved config, a profile)
+            object.__setattr__(self, "decision", Decision(self.decision))
         if self.interrupt_margin is not None and not self.interrupt_margin >= 0:
             raise ValueError("HierarchicalConfig.interrupt_margin must be >= 0 (or None: never)")
         if self.cloning_margin is not None and not self.cloning_margin >= 0:
@@ -143,6 +134,10 @@ _TIMING = {"update_every_steps": (("fallback_schedule", "mp_schedule", "ddqn_sch
 def upgrade_saved_config(d: dict, where: str = "config") -> dict:
     """A saved :class:`HierarchicalConfig` dict of any hmp version in this version's form (module docstring)."""
     out = drop_retired(d, _RETIRED, where)
+    if "decision_margin" in out:  # issue 43: the margin is the critic decision's own setting
+        margin = out.pop("decision_margin")
+        if margin:  # a margin under the DDQN decision is refused there, as it was
+            out["decision"] = {**Decision(out.get("decision", "ddqn")), "margin": margin}
     for old, (schedules, key) in _TIMING.items():
         if old in out:
             value = out.pop(old)

@@ -7,8 +7,10 @@ Files in a directory::
                            counters and events, the gathering MP's entry
     library/               the MPs (:meth:`hmp.hrl.library.MPLibrary.save`)
     gathering/             the MP gathering data, if any
-    fallback.pt, ddqn.pt   the fallback's and the DDQN's networks and optimisers
-    fallback_buffer.npz, upper_buffer.npz   the replay memories (checkpoints only)
+    fallback.pt            the fallback's networks and optimisers
+    fallback_buffer.npz    its replay memory (checkpoints only)
+    ...                    the decider's files (:meth:`~hmp.hrl.deciders.base.Decider.save`; the DDQN's:
+                           ddqn.pt, and upper_buffer.npz in checkpoints), its counters in agent.json's
 
 A config saved by an earlier hmp version loads through :func:`hmp.hrl.agent_config.upgrade_saved_config`.
 """
@@ -27,13 +29,23 @@ from hmp.files import load_arrays, load_json, load_tensors
 from hmp.hrl.agent_config import HierarchicalConfig, upgrade_saved_config
 from hmp.hrl.library import MPLibrary, load_option, save_option
 from hmp.options.option import Phase
-from hmp.rl import DDQN
 
 HierarchicalAgent = Any  # hmp.hrl.agent.HierarchicalAgent (not imported: the agent imports this module)
 
-__all__ = ["FORMAT", "save_agent", "load_agent"]
+__all__ = ["FORMAT", "save_agent", "load_agent", "counters", "load_counters"]
 
 FORMAT = "hmp.hierarchical/1"
+
+
+def counters(agent: HierarchicalAgent) -> dict:
+    """The agent's counters and its decider's (a checkpoint's and a policy artefact's ``counters``)."""
+    return {"epoch": agent.epoch, "step": agent.step, "fallback_steps": agent.fallback_steps,
+            **agent.decider.counters()}
+
+
+def load_counters(agent: HierarchicalAgent, c: dict) -> None:
+    agent.epoch, agent.step, agent.fallback_steps = int(c["epoch"]), int(c["step"]), int(c["fallback_steps"])
+    agent.decider.load_counters(c)
 
 
 def save_agent(agent: HierarchicalAgent, directory: str | Path, include_buffers: bool = False) -> None:
@@ -43,14 +55,11 @@ def save_agent(agent: HierarchicalAgent, directory: str | Path, include_buffers:
     mgr = agent.manager
     agent.library.save(d / "library", include_buffers)
     torch.save(mgr.fallback.state_dict(), d / "fallback.pt")
-    if agent.ddqn is not None:
-        torch.save(agent.ddqn.state_dict(), d / "ddqn.pt")
+    agent.decider.save(d, include_buffers)
     g = mgr.chain.gathering
     gathering = save_option(g, d / "gathering", include_buffers) if g is not None else None
     if include_buffers:
         np.savez(d / "fallback_buffer.npz", **mgr.fallback_buffer.state_dict())
-        if mgr.upper_buffer is not None:
-            np.savez(d / "upper_buffer.npz", **mgr.upper_buffer.state_dict())
     meta = {
         "format": FORMAT,
         "config": config_to_dict(agent.config),
@@ -58,8 +67,7 @@ def save_agent(agent: HierarchicalAgent, directory: str | Path, include_buffers:
         "obs_low": None if agent.obs_low is None else agent.obs_low.tolist(),
         "obs_high": None if agent.obs_high is None else agent.obs_high.tolist(),
         "seed": agent.seed,
-        "counters": {"epoch": agent.epoch, "step": agent.step, "n_decisions": agent.n_decisions,
-                     "decisions_at_new_mp": agent.decisions_at_new_mp, "fallback_steps": agent.fallback_steps},
+        "counters": counters(agent),
         "rng_state": agent.rng.bit_generator.state,
         "manager": mgr.state(),
         "gathering": gathering,
@@ -84,13 +92,7 @@ def load_agent(cls: type, directory: str | Path) -> HierarchicalAgent:
         o.classifier.feature_map = mgr.chain.feature_map
     mgr.library = lib
     mgr.fallback.load_state_dict(load_tensors(d / "fallback.pt"))
-    if (d / "ddqn.pt").exists():
-        sd = load_tensors(d / "ddqn.pt")
-        mgr.ddqn = DDQN(agent.obs_dim, int(sd["n_actions"]), config.manager.ddqn, low, high, seed=agent.seed + 3)
-        mgr.ddqn.load_state_dict(sd)
-        mgr.upper_buffer = mgr.ddqn.make_buffer(seed=agent.seed + 4)
-        if (d / "upper_buffer.npz").exists():
-            mgr.upper_buffer.load_state_dict(load_arrays(d / "upper_buffer.npz"))
+    agent.decider.load(d)
     if (d / "fallback_buffer.npz").exists():
         mgr.fallback_buffer.load_state_dict(load_arrays(d / "fallback_buffer.npz"))
     mgr.load_state(meta["manager"])
@@ -99,9 +101,6 @@ def load_agent(cls: type, directory: str | Path) -> HierarchicalAgent:
         g = load_option(meta["gathering"], d / "gathering", mgr.chain.feature_map, config.chain.classifier, by_id)
         g.phase = Phase.GATHERING
         mgr.chain.gathering = g
-    c = meta["counters"]
-    agent.epoch, agent.step = int(c["epoch"]), int(c["step"])
-    agent.n_decisions, agent.fallback_steps = int(c["n_decisions"]), int(c["fallback_steps"])
-    agent.decisions_at_new_mp = c["decisions_at_new_mp"]
+    load_counters(agent, meta["counters"])
     agent.rng.bit_generator.state = meta["rng_state"]
     return agent

@@ -8,8 +8,8 @@ some MP of the library (phase TRAINING or TRAINED: its initiation classifier is 
 * the *fallback* (the DSC "global option"): a DDPG that drives wherever no MP is available, learns from
   every step, is the exploration policy that collects the chain's data, and is the donor copied into
   every new MP;
-* the decision layer: the :class:`~hmp.rl.DDQN` over the library (created with the first MP, then
-  grown by one output node per new MP, old weights kept) and its SMDP replay memory (masks widened).
+* the creation of MPs and their reuse (the novelty test, growth); the decision layer is the agent's decider
+  (:mod:`hmp.hrl.deciders`), which hears of each MP added through :attr:`MPManager.on_mp_added`.
 
 When a new MP is started (:meth:`MPManager.end_episode`, at episode ends; one MP gathers at a time):
 
@@ -31,7 +31,7 @@ the virtual one 100 m ahead (relative features clipped to 50 m straight ahead, z
 stage-0 sample, so those states are uncovered, episode after episode, while the subtask is on (so is
 one up to ~40 m away).
 
-A new MP enters the library (and the DDQN) only when its classifier is fit, i.e. after ``N`` positives
+A new MP enters the library (and the decider) only when its classifier is fit, i.e. after ``N`` positives
 from ``min_hits`` episodes (or ``min_fit_samples`` by ``max_gathering_episodes``); a gathering MP that
 gets neither is discarded. ``max_mps`` caps the library. The novelty window is cleared when an MP is
 added or started, so each decision sees fresh evidence. ``novelty_cooldown_episodes`` (default 0; the
@@ -43,6 +43,7 @@ added a novelty MP every 5-20 episodes of stage 1 until the cap.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -50,7 +51,7 @@ import numpy as np
 from hmp.hrl.library import MPLibrary
 from hmp.options.chain import ChainConfig, SkillChain, Trajectory, label_trajectory
 from hmp.options.option import CreationInfo, Option, TerminationKind, initiation_matrix
-from hmp.rl import DDPG, DDPGConfig, DDQN, DDQNConfig, ReplayBuffer
+from hmp.rl import DDPG, DDPGConfig, DDQNConfig, ReplayBuffer
 
 __all__ = ["ManagerConfig", "MPManager", "RETIRED"]
 
@@ -73,7 +74,7 @@ class ManagerConfig:
     # refits once grow_min_new have come in. Only the uncovered states left over count for the novelty test.
     grow_radius: float | None = None
     grow_min_new: int = 20
-    ddqn: DDQNConfig = field(default_factory=DDQNConfig)  # decision layer (Table I)
+    ddqn: DDQNConfig = field(default_factory=DDQNConfig)  # the DDQN decider's network (Table I)
     fallback: DDPGConfig = field(default_factory=DDPGConfig)  # global option / explorer (Table I nets)
 
     def __post_init__(self) -> None:
@@ -92,7 +93,7 @@ class ManagerConfig:
 
 
 class MPManager:
-    """Library + chain + fallback + DDQN, and the covered/new decision (module docstring).
+    """Library + chain + fallback, and the covered/new decision (module docstring).
 
     Args:
         config: manager settings.
@@ -119,8 +120,7 @@ class MPManager:
         self.library = MPLibrary(self.chain.feature_map, chain_config.classifier)
         self.fallback = DDPG(obs_dim, 1, config.fallback, self.obs_low, self.obs_high, seed=seed + 1)
         self.fallback_buffer: ReplayBuffer = self.fallback.make_buffer(seed=seed + 2)
-        self.ddqn: DDQN | None = None
-        self.upper_buffer: ReplayBuffer | None = None
+        self.on_mp_added: Callable[[int], None] | None = None  # told the library's size after each MP added
         self.window: deque[bool] = deque(maxlen=config.novelty_window)
         self.stage = ""
         self.n_started = 0  # MPs begun (gathering)
@@ -161,31 +161,26 @@ class MPManager:
         option = self.chain.new_option(term, parent, created, donor=None)
         self.n_started += 1
         self.window.clear()
-        self._event("started", option, epoch, step, reason=reason)
+        self.record_event("started", option, epoch, step, reason=reason)
         return option
 
     def add_mp(self, option: Option, epoch: int = -1, step: int = -1) -> int:
-        """Add an executable MP to the library and a node to the DDQN; returns its index."""
+        """Add an executable MP to the library (and tell :attr:`on_mp_added`); returns its index."""
         if self.n_mps >= self.config.max_mps:
             raise RuntimeError(f"the library is full (max_mps={self.config.max_mps})")
         index = self.library.add(option)
-        if self.ddqn is None:
-            self.ddqn = DDQN(self.obs_dim, 1, self.config.ddqn, self.obs_low, self.obs_high, seed=self.seed + 3)
-            self.upper_buffer = self.ddqn.make_buffer(seed=self.seed + 4)
-        else:
-            self.ddqn.grow(1)
-            self.upper_buffer.grow_mask(self.ddqn.n_actions)
-        assert self.ddqn.n_actions == self.n_mps
+        if self.on_mp_added is not None:
+            self.on_mp_added(self.n_mps)
         self.n_added += 1
         self.window.clear()
         self.cooldown_left = self.config.novelty_cooldown_episodes
-        self._event("added", option, epoch, step, index=index)
+        self.record_event("added", option, epoch, step, index=index)
         return index
 
     def record_execution(self, option: Option, states: np.ndarray, success: bool, epoch: int, step: int) -> dict:
         out = self.chain.record_execution(option, states, success, epoch)
         if out["trained"]:
-            self._event("trained", option, epoch, step)
+            self.record_event("trained", option, epoch, step)
         return out
 
     def end_episode(self, traj: Trajectory, epoch: int, step: int) -> dict:
@@ -271,7 +266,7 @@ class MPManager:
             if o.stats.grow_pending >= self.config.grow_min_new and o.classifier.fit(o.positives.data):
                 o.stats.grow_pending = 0
                 o.stats.grow_refits += 1
-                self._event("grown", o, epoch, step, positives=len(o.positives))
+                self.record_event("grown", o, epoch, step, positives=len(o.positives))
         return grown
 
     def _chain_reason(self) -> str:
@@ -295,10 +290,11 @@ class MPManager:
         if overdue:
             dropped = self.chain.abandon()
             self.n_discarded += 1
-            self._event("discarded", dropped, epoch, step, reason="not enough positives in time")
+            self.record_event("discarded", dropped, epoch, step, reason="not enough positives in time")
             out["discarded"].append(dropped.id)
 
-    def _event(self, what: str, option: Option, epoch: int, step: int, **extra) -> None:
+    def record_event(self, what: str, option: Option, epoch: int, step: int, **extra) -> None:
+        """One entry of :attr:`events` about ``option`` (the agent records its fits here too)."""
         ev = {"event": what, "mp": option.id, "name": option.name, "kind": option.created.kind,
               "termination": option.describe_termination(), "epoch": int(epoch), "step": int(step),
               "stage": self.stage}

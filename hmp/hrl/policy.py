@@ -3,7 +3,7 @@
 A :class:`~hmp.hrl.HierarchicalAgent` acts greedily from its MP library (each MP's initiation classifier,
 termination, timeout and intra-option actor), the DDQN's online Q-network and the fallback's actor, and,
 where its decision is the critic's or a running MP yields by a margin
-(:func:`~hmp.hrl.strategies.acts_on_the_critic`), the fallback's online critic. This module writes
+(:attr:`~hmp.hrl.deciders.base.Decider.acts_on_the_critic`), the fallback's online critic. This module writes
 exactly those (:func:`save_mp_policy`) and rebuilds an agent that acts as the saved one did
 (:func:`load_mp_policy`; every other critic is untrained, the replay memories empty, so it must not
 learn). A policy of such an agent saved without its critic (hmp before 2026-12-18's fix: it then chose
@@ -35,10 +35,10 @@ from hmp.files import UnsafeOrCorruptFile, load_arrays, one_line
 from hmp.hrl.agent import HierarchicalAgent
 from hmp.hrl.agent_config import HierarchicalConfig, upgrade_saved_config
 from hmp.hrl.library import MPLibrary, check_entry
-from hmp.hrl.strategies import acts_on_the_critic
+from hmp.hrl.checkpoint import counters, load_counters
 from hmp.options.classifier import InitiationClassifier
 from hmp.options.option import CreationInfo, Option, OptionStats, Phase, TerminationKind
-from hmp.rl import DDPG, DDPGConfig, DDQN, ReplayBuffer
+from hmp.rl import DDPG, DDPGConfig, ReplayBuffer
 from hmp.rl.weights import WeightsError, acting_state, load_acting_state, load_weights, save_weights
 
 FORMAT = "hmp.mp-policy/1"
@@ -60,7 +60,7 @@ def save_mp_policy(agent: HierarchicalAgent, directory: str | Path) -> dict:
     d.mkdir(parents=True, exist_ok=True)
     mgr, lib = agent.manager, agent.library
     weights = {"fallback": acting_state(mgr.fallback)}
-    if acts_on_the_critic(agent.config):
+    if agent.decider.acts_on_the_critic:
         weights["fallback_critic"] = mgr.fallback.critic.state_dict()
     arrays: dict[str, np.ndarray] = {}
     entries = []
@@ -75,8 +75,7 @@ def save_mp_policy(agent: HierarchicalAgent, directory: str | Path) -> dict:
                         "max_samples": o.positives.cap, "ddpg_updates": pol.n_updates,
                         "policy_init": {"obs_dim": pol.obs_dim, "act_dim": pol.act_dim, "config": config_to_dict(pol.config),
                                         "seed": pol.seed}})
-    if agent.ddqn is not None:
-        weights["ddqn"] = acting_state(agent.ddqn)
+    weights.update(agent.decider.acting_state())
     save_weights(weights, d / "actors.pt")
     fd, tmp = tempfile.mkstemp(dir=d, suffix=".tmp")
     with os.fdopen(fd, "wb") as f:
@@ -86,12 +85,10 @@ def save_mp_policy(agent: HierarchicalAgent, directory: str | Path) -> dict:
     meta = {"format": FORMAT, "config": config_to_dict(agent.config), "obs_dim": agent.obs_dim,
             "obs_low": None if agent.obs_low is None else agent.obs_low.tolist(),
             "obs_high": None if agent.obs_high is None else agent.obs_high.tolist(), "seed": agent.seed,
-            "counters": {"epoch": agent.epoch, "step": agent.step, "n_decisions": agent.n_decisions,
-                         "decisions_at_new_mp": agent.decisions_at_new_mp, "fallback_steps": agent.fallback_steps},
-            "ddqn_actions": None if agent.ddqn is None else agent.ddqn.n_actions, "options": entries,
+            "counters": counters(agent), **agent.decider.policy_meta(), "options": entries,
             "library_table": lib.table(), "library_rows": rows}
     (d / "mp_policy.json").write_text(json.dumps(meta, indent=1))
-    return {"n_mps": len(lib), "ddqn_actions": meta["ddqn_actions"]}
+    return {"n_mps": len(lib), **agent.decider.policy_meta()}
 
 
 def read_mp_policy_meta(directory: str | Path) -> dict:
@@ -118,7 +115,7 @@ def load_mp_policy(directory: str | Path) -> HierarchicalAgent:
         weights = load_weights(d / "actors.pt")
         mgr = agent.manager
         load_acting_state(mgr.fallback, weights["fallback"], f"{d / 'actors.pt'}: fallback")
-        if acts_on_the_critic(config):
+        if agent.decider.acts_on_the_critic:
             _load_critic(mgr.fallback, weights, d)
         arrays = load_arrays(d / "classifiers.npz")
         lib = MPLibrary(mgr.chain.feature_map, config.chain.classifier)
@@ -127,14 +124,8 @@ def load_mp_policy(directory: str | Path) -> HierarchicalAgent:
             lib.add(_option(e, weights, arrays, lib, low, high, by_id, d))
             by_id[int(e["id"])] = lib[len(lib) - 1]
         mgr.library = lib
-        if meta["ddqn_actions"] is not None:
-            mgr.ddqn = DDQN(agent.obs_dim, int(meta["ddqn_actions"]), config.manager.ddqn, low, high, seed=agent.seed + 3)
-            load_acting_state(mgr.ddqn, weights["ddqn"], f"{d / 'actors.pt'}: ddqn")
-            mgr.upper_buffer = mgr.ddqn.make_buffer(seed=agent.seed + 4)
-        c = meta["counters"]
-        agent.epoch, agent.step = int(c["epoch"]), int(c["step"])
-        agent.n_decisions, agent.fallback_steps = int(c["n_decisions"]), int(c["fallback_steps"])
-        agent.decisions_at_new_mp = c["decisions_at_new_mp"]
+        agent.decider.load_acting_state(weights, meta, str(d / "actors.pt"))
+        load_counters(agent, meta["counters"])
     except WeightsError:
         raise
     except UnsafeOrCorruptFile as exc:

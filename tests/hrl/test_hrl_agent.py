@@ -28,7 +28,7 @@ def test_interface_and_shapes():
 
 def test_smdp_transitions_discount_by_gamma_k(plain_agent_dir):
     agent = HierarchicalAgent.load(plain_agent_dir)
-    buf = agent.manager.upper_buffer
+    buf = agent.decider.buffer
     n_before = len(buf)
     env = PointMassRoadEnv()
     obs, _ = env.reset(seed=5)
@@ -36,7 +36,7 @@ def test_smdp_transitions_discount_by_gamma_k(plain_agent_dir):
     while True:
         a = agent.act(obs)
         if agent._k == 0:  # a new run started at this step
-            cur = [agent._cur, []]
+            cur = [agent.running, []]
             runs.append(cur)
         nxt, r, term, trunc, info = env.step(a)
         cur[1].append(r)

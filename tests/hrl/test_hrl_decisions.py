@@ -1,77 +1,104 @@
-"""The decision strategies (hmp.hrl.strategies, issue 30) against known answers: the paper's DDQN
-decision, critic-guided reuse (the fallback or an available MP, whichever the fallback's critic values
-highest) and interruption with a margin."""
+"""The deciders (hmp.hrl.deciders, issues 30 and 43) and the learning strategies (hmp.hrl.strategies)
+against known answers: the paper's DDQN decision, critic-guided reuse (the fallback or an available MP,
+whichever the fallback's critic values highest) and interruption with a margin."""
 
 import dataclasses
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from hmp.agent_interface import run_episode
 from hmp.hrl import FALLBACK, HierarchicalAgent, HierarchicalConfig
-from hmp.hrl import strategies
+from hmp.hrl.agent_config import upgrade_saved_config
+from hmp.hrl.deciders import Decision, DecisionView, make_decider
 from hmp.options import PointMassRoadEnv
 
 
-def _stub(values: dict[int, float], eps: float = 0.0, seed: int = 0, margin: float = 0.0):
-    """What the strategies read of an agent, with each candidate's critic value given."""
-    return SimpleNamespace(upper_epsilon=lambda: eps, rng=np.random.default_rng(seed), values=values,
-                           config=SimpleNamespace(decision_margin=margin))
+class KnownValues:
+    """A decision view whose critic values each candidate as given."""
+
+    def __init__(self, values: dict[int, float], seed: int = 0) -> None:
+        self.known, self.rng = values, np.random.default_rng(seed)
+
+    def values(self, obs, candidates):
+        return np.array([self.known[c] for c in candidates])
 
 
-@pytest.fixture
-def known_values(monkeypatch):
-    monkeypatch.setattr(strategies, "candidate_values",
-                        lambda agent, obs, candidates: np.array([agent.values[c] for c in candidates]))
+def _critic(eps: float = 0.0, margin: float = 0.0, interrupt_margin=None):
+    """A critic decider whose epsilon is ``eps`` on every decision."""
+    config = HierarchicalConfig(decision={"kind": "critic", "margin": margin}, interrupt_margin=interrupt_margin)
+    decider = make_decider(config, 8, None, None, 0)
+    decider._eps = lambda n: eps
+    return decider
 
 
-def test_critic_decision_picks_the_candidate_the_critic_values_highest(known_values):
+def test_critic_decision_picks_the_candidate_the_critic_values_highest():
     obs = np.zeros(8, np.float32)
     avail = np.array([True, False, True])
-    pick = strategies.DECISIONS["critic"]
-    assert pick(_stub({FALLBACK: 1.0, 0: 3.0, 2: 2.0}), obs, avail, True) == 0  # eps 0: greedy
-    assert pick(_stub({FALLBACK: 9.0, 0: 3.0, 2: 2.0}), obs, avail, False) == FALLBACK  # the fallback beats both MPs
-    assert pick(_stub({FALLBACK: 1.0, 0: 3.0, 2: 5.0}), obs, avail, False) == 2
-    assert pick(_stub({FALLBACK: 1.0}), obs, np.zeros(3, bool), True) is None  # no MP available: nothing to decide
+    assert _critic().choose(KnownValues({FALLBACK: 1.0, 0: 3.0, 2: 2.0}), obs, avail, True) == 0  # eps 0: greedy
+    assert _critic().choose(KnownValues({FALLBACK: 9.0, 0: 3.0, 2: 2.0}), obs, avail, False) == FALLBACK
+    assert _critic().choose(KnownValues({FALLBACK: 1.0, 0: 3.0, 2: 5.0}), obs, avail, False) == 2
+    assert _critic().choose(KnownValues({FALLBACK: 1.0}), obs, np.zeros(3, bool), True) is None  # nothing to decide
     # exploring (eps 1): a uniform draw over the fallback and the available MPs, never an unavailable one
-    draws = [pick(_stub({FALLBACK: 1.0, 0: 3.0, 2: 2.0}, eps=1.0, seed=s), obs, avail, True) for s in range(300)]
+    decider = _critic(eps=1.0)
+    draws = [decider.choose(KnownValues({FALLBACK: 1.0, 0: 3.0, 2: 2.0}, seed=s), obs, avail, True) for s in range(300)]
     assert set(draws) == {FALLBACK, 0, 2}
     assert all(60 <= draws.count(c) <= 140 for c in (FALLBACK, 0, 2))
+    assert decider.n_decisions == 300  # each exploring decision counts for the epsilon schedule
 
 
-def test_with_a_decision_margin_an_mp_drives_only_where_it_beats_the_fallback_by_it(known_values):
+def test_with_a_decision_margin_an_mp_drives_only_where_it_beats_the_fallback_by_it():
     obs = np.zeros(8, np.float32)
     avail = np.array([True, True])
-    pick = strategies.DECISIONS["critic"]
-    assert pick(_stub({FALLBACK: 5.0, 0: 5.8, 1: 4.0}, margin=1.0), obs, avail, False) == FALLBACK  # 0.8 < 1
-    assert pick(_stub({FALLBACK: 5.0, 0: 5.8, 1: 4.0}, margin=0.5), obs, avail, False) == 0
-    assert pick(_stub({FALLBACK: 5.0, 0: 6.0, 1: 4.0}, margin=1.0), obs, avail, False) == FALLBACK  # a tie: the fallback
+
+    def pick(values, margin, eps=0.0, seed=0):
+        return _critic(eps, margin).choose(KnownValues(values, seed), obs, avail, eps > 0)
+
+    assert pick({FALLBACK: 5.0, 0: 5.8, 1: 4.0}, 1.0) == FALLBACK  # 0.8 < 1
+    assert pick({FALLBACK: 5.0, 0: 5.8, 1: 4.0}, 0.5) == 0
+    assert pick({FALLBACK: 5.0, 0: 6.0, 1: 4.0}, 1.0) == FALLBACK  # a tie: the fallback
     # between MPs the margin changes nothing: the better of two that both clear it drives
-    assert pick(_stub({FALLBACK: 5.0, 0: 6.5, 1: 7.0}, margin=1.0), obs, avail, False) == 1
+    assert pick({FALLBACK: 5.0, 0: 6.5, 1: 7.0}, 1.0) == 1
     # exploring still draws the MPs uniformly: the margin is on the greedy choice only
-    draws = [pick(_stub({FALLBACK: 9.0, 0: 3.0, 1: 2.0}, eps=1.0, seed=s, margin=5.0), obs, avail, True)
-             for s in range(300)]
+    draws = [pick({FALLBACK: 9.0, 0: 3.0, 1: 2.0}, 5.0, eps=1.0, seed=s) for s in range(300)]
     assert set(draws) == {FALLBACK, 0, 1}
 
 
 @pytest.mark.parametrize("bad, match", [
-    ({"decision": "critic", "decision_margin": -0.1}, "decision_margin must be"),
-    ({"decision": "critic", "decision_margin": float("nan")}, "decision_margin must be"),
-    ({"decision": "critic", "decision_margin": float("inf")}, "decision_margin must be"),
-    ({"decision": "ddqn", "decision_margin": 1.0}, "applies only to decision='critic'")])
-def test_decision_margin_is_validated(bad, match):
+    ({"decision": {"kind": "critic", "margin": -0.1}}, "decision.margin must be"),
+    ({"decision": {"kind": "critic", "margin": float("nan")}}, "decision.margin must be"),
+    ({"decision": {"kind": "critic", "margin": float("inf")}}, "decision.margin must be"),
+    ({"decision": {"kind": "ddqn", "margin": 1.0}}, r"unknown key\(s\) \['margin'\]"),
+    ({"decision": "vote"}, "decision.kind must be one of"), ({"decision": {"margin": 1.0}}, "decision.kind")])
+def test_decision_settings_are_validated(bad, match):
     with pytest.raises(ValueError, match=match):
         HierarchicalConfig(**bad)
 
 
-def test_a_running_mp_yields_only_to_a_candidate_better_by_the_margin(known_values):
+def test_the_decision_is_a_tagged_mapping_and_the_earlier_spellings_still_load():
+    """``decision: {kind: critic, margin: M}``; issue 30's ``decision: critic`` with ``decision_margin`` (a
+    profile, a committed run's config) is the same setting, and a margin under the DDQN is refused as before."""
+    tagged = HierarchicalConfig(decision={"kind": "critic", "margin": 0.5})
+    assert tagged.decision == {"kind": "critic", "margin": 0.5} and tagged.decision.settings.margin == 0.5
+    assert HierarchicalConfig(**upgrade_saved_config({"decision": "critic", "decision_margin": 0.5})) == tagged
+    assert HierarchicalConfig(**upgrade_saved_config({"decision": "critic", "decision_margin": 0.0})).decision == {
+        "kind": "critic", "margin": 0.0}
+    assert HierarchicalConfig(**upgrade_saved_config({"decision": "ddqn", "decision_margin": 0.0})).decision == {
+        "kind": "ddqn"}
+    with pytest.raises(ValueError, match="margin"):
+        HierarchicalConfig(**upgrade_saved_config({"decision": "ddqn", "decision_margin": 1.0}))
+    with pytest.raises(TypeError, match="read-only"):
+        tagged.decision["margin"] = 2.0
+
+
+def test_a_running_mp_yields_only_to_a_candidate_better_by_the_margin():
     obs = np.zeros(8, np.float32)
     avail = np.array([True, True])
-    agent = _stub({0: 5.0, FALLBACK: 5.4, 1: 4.0})
-    assert not strategies.yields(agent, obs, 0, avail, margin=0.5)  # 5.4 is within 0.5 of 5.0
-    assert strategies.yields(agent, obs, 0, avail, margin=0.3)
-    assert not strategies.yields(_stub({0: 5.0, FALLBACK: 1.0, 1: 5.0}), obs, 0, avail, margin=0.0)  # a tie: stays
+    values = KnownValues({0: 5.0, FALLBACK: 5.4, 1: 4.0})
+    assert not _critic(interrupt_margin=0.5).should_yield(values, obs, 0, avail)  # 5.4 is within 0.5 of 5.0
+    assert _critic(interrupt_margin=0.3).should_yield(values, obs, 0, avail)
+    assert not _critic(interrupt_margin=0.0).should_yield(KnownValues({0: 5.0, FALLBACK: 1.0, 1: 5.0}), obs, 0, avail)
+    assert not _critic().should_yield(values, obs, 0, avail)  # no margin: never
 
 
 def test_candidate_values_are_the_fallback_critics_values_of_each_greedy_action(plain_agent_dir):
@@ -87,7 +114,7 @@ def test_candidate_values_are_the_fallback_critics_values_of_each_greedy_action(
         with torch.no_grad():
             x = fb._scale(torch.from_numpy(np.asarray(obs, np.float32)[None]))
             by_hand.append(float(fb.critic(x, torch.from_numpy(a[None]))))
-    np.testing.assert_allclose(strategies.candidate_values(agent, obs, candidates), by_hand, rtol=1e-6)
+    np.testing.assert_allclose(DecisionView(agent.manager, agent.rng).values(obs, candidates), by_hand, rtol=1e-6)
 
 
 def test_critic_decision_drives_episodes_with_the_fallback_where_mps_are_available(plain_agent_dir):
@@ -95,23 +122,22 @@ def test_critic_decision_drives_episodes_with_the_fallback_where_mps_are_availab
     lets it), every decision is the critic's argmax when greedy, and yielding ends MP runs unlabelled."""
     agent = HierarchicalAgent.load(plain_agent_dir)
     agent.config = dataclasses.replace(agent.config, decision="critic", interrupt_margin=0.0)
+    assert agent.decider.kind == "critic" and agent.decider.ddqn is not None  # it took over the DDQN
     chosen = []
-    inner = agent._choose
+    inner = agent.decider.choose
 
-    def recording(a, obs, avail, explore):
-        idx = inner(a, obs, avail, explore)
+    def recording(view, obs, avail, explore):
+        idx = inner(view, obs, avail, explore)
         if idx is not None:
             cands = [FALLBACK, *(int(j) for j in np.flatnonzero(avail))]
-            best = cands[int(np.argmax(strategies.candidate_values(a, obs, cands)))]
+            best = cands[int(np.argmax(view.values(obs, cands)))]
             chosen.append((idx, best, bool(avail.any())))
         return idx
 
-    agent._choose = recording
+    agent.decider.choose = recording
     run_episode(PointMassRoadEnv(), agent, seed=5, explore=False)
     assert chosen and all(idx == best for idx, best, _ in chosen)  # greedy: always the argmax
     assert any(idx == FALLBACK for idx, _, avail in chosen if avail)  # the fallback chosen over available MPs
-    with pytest.raises(ValueError, match="decision"):
-        HierarchicalConfig(decision="vote")
     with pytest.raises(ValueError, match="interrupt_margin"):
         HierarchicalConfig(interrupt_margin=-1.0)
 
@@ -156,13 +182,16 @@ def test_cloning_pulls_the_fallback_towards_the_mps_only_when_set(plain_agent_di
 
 def test_under_the_critic_decision_the_ddqn_takes_no_steps_and_the_agent_acts_as_if_it_did(plain_agent_dir):
     """decision="critic" never reads the DDQN, so it does not learn: the same seeds give the same actions
-    with its updates forced back on, and only then does its update counter move."""
+    with its updates forced back on (the DDQN decider's learn), and only then does its update counter move."""
+    from hmp.hrl.deciders.ddqn import DDQNDecider
+
     runs = []
     for forced in (False, True):
         agent = HierarchicalAgent.load(plain_agent_dir)
         agent.config = dataclasses.replace(agent.config, decision="critic")
-        assert agent._ddqn_learns is False
-        agent._ddqn_learns = forced
+        assert agent.decider.learn(agent.step + 1) == {}
+        if forced:
+            agent.decider.learn = lambda step, d=agent.decider: DDQNDecider.learn(d, step)
         agent.ddqn.config = dataclasses.replace(agent.ddqn.config, learning_starts=1)  # from its first transition
         before = agent.ddqn.n_updates
         steps = _learning_steps(agent)

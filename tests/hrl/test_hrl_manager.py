@@ -6,6 +6,8 @@ import pytest
 import torch
 
 from hmp.agent_interface import run_episode
+from hmp.hrl.deciders import Decision
+from hmp.hrl.deciders.ddqn import DDQNDecider
 from hmp.hrl import HierarchicalAgent, MPManager
 from hmp.hrl.quick import toy_config
 from hmp.options import CreationInfo, PointMassRoadEnv, TerminationKind, Trajectory
@@ -34,17 +36,22 @@ def road_traj(x0=0.0, x1=30.0, n=60, vehicle=False):
     return Trajectory(obs, np.zeros((n, 1), np.float32), np.zeros(n, np.float32), goal.copy(), goal)
 
 
-def test_ddqn_gains_a_node_per_mp_and_keeps_old_values():
-    mgr = MPManager(toy_config().manager, toy_config().chain, seed=0)
-    assert mgr.ddqn is None
+def test_the_ddqn_decider_gains_a_node_per_mp_and_keeps_old_values():
+    """The manager tells its listener of each MP added; the DDQN decider grows its net and its memory's
+    masks by one node, old values kept."""
+    config = toy_config()
+    mgr = MPManager(config.manager, config.chain, seed=0)
+    decider = DDQNDecider(Decision("ddqn").settings, config, 8, None, None, seed=0)
+    mgr.on_mp_added = decider.on_mp_added
+    assert decider.ddqn is None
     o0 = fitted_option(mgr, 0, 15)
-    assert mgr.add_mp(o0) == 0 and mgr.ddqn.n_actions == 1 and mgr.upper_buffer.mask_dim == 1
+    assert mgr.add_mp(o0) == 0 and decider.ddqn.n_actions == 1 and decider.buffer.mask_dim == 1
     s = road_traj().obs[:5]
-    q_before = mgr.ddqn.q_values_batch(s).copy()
+    q_before = decider.ddqn.q_values_batch(s).copy()
     o1 = fitted_option(mgr, 15, 30, seed=1)
     assert mgr.add_mp(o1) == 1
-    assert mgr.ddqn.n_actions == 2 == mgr.n_mps and mgr.upper_buffer.mask_dim == 2
-    np.testing.assert_array_equal(mgr.ddqn.q_values_batch(s)[:, :1], q_before)
+    assert decider.ddqn.n_actions == 2 == mgr.n_mps and decider.buffer.mask_dim == 2
+    np.testing.assert_array_equal(decider.ddqn.q_values_batch(s)[:, :1], q_before)
     assert [e["event"] for e in mgr.events] == ["added", "added"]
 
 

@@ -70,7 +70,7 @@ def test_an_agent_that_acts_on_its_critic_keeps_it_in_the_policy(plain_agent_dir
     import dataclasses
 
     from hmp.hrl import FALLBACK
-    from hmp.hrl import strategies
+    from hmp.hrl.deciders import DecisionView
     from hmp.rl.weights import WeightsError, save_weights
 
     trained = HierarchicalAgent.load(plain_agent_dir)
@@ -84,8 +84,8 @@ def test_an_agent_that_acts_on_its_critic_keeps_it_in_the_policy(plain_agent_dir
     obs, _ = env.reset(seed=4)
     steps = 0
     while True:
-        np.testing.assert_array_equal(strategies.candidate_values(rebuilt, obs, candidates),
-                                      strategies.candidate_values(trained, obs, candidates))
+        np.testing.assert_array_equal(DecisionView(rebuilt.manager, rebuilt.rng).values(obs, candidates),
+                                      DecisionView(trained.manager, trained.rng).values(obs, candidates))
         a = trained.act(obs, explore=False)
         assert np.array_equal(a, rebuilt.act(obs, explore=False))
         obs, _, term, trunc, _ = env.step(a)

@@ -72,7 +72,7 @@ def test_chain_builds_from_goal_back_to_start_on_scripted_data():
     # MPs are ordered along the road: the first (goal) MP covers the end, the last the start
     xs = [float(np.median(o.positives.data[:, 0])) for o in chain]
     assert xs == sorted(xs, reverse=True)
-    assert mgr.ddqn.n_actions == len(chain) == mgr.n_mps
+    assert len(mgr.library) == len(chain) == mgr.n_mps
 
 
 def test_initialisation_is_bounded_whatever_the_buffer_size():
