@@ -27,7 +27,8 @@ import torch
 from hmp.config import config_from_dict, config_to_dict, json_default
 from hmp.files import load_arrays, load_json, load_tensors
 from hmp.hrl.agent_config import HierarchicalConfig, upgrade_saved_config
-from hmp.hrl.library import MPLibrary, load_option, save_option
+from hmp.hrl.library import MPLibrary
+from hmp.hrl.mp_format import load_option, save_option
 from hmp.options.option import Phase
 
 HierarchicalAgent = Any  # hmp.hrl.agent.HierarchicalAgent (not imported: the agent imports this module)

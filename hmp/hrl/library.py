@@ -2,7 +2,8 @@
 
 Index ``i`` of an option in the library is its DDQN action (node) ``i``; options are only appended.
 
-Directory layout written by :meth:`MPLibrary.save` (no pickle anywhere)::
+Directory layout written by :meth:`MPLibrary.save` (no pickle anywhere; each MP's part is
+:mod:`hmp.hrl.mp_format`'s)::
 
     library.json              format, feature map, classifier config, one entry per MP: id, name,
                               phase, termination, parent_id, timeout, creation metadata (epoch, step,
@@ -20,17 +21,16 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
-import torch
 
-from hmp.config import RETIRED_VARIANTS_COMMIT, config_from_dict, config_to_dict, drop_retired
-from hmp.files import load_arrays, load_json, load_tensors
+from hmp.config import config_from_dict, config_to_dict, drop_retired
+from hmp.files import load_json
+from hmp.hrl.mp_format import load_option, save_option
 from hmp.options.classifier import RETIRED as CLASSIFIER_RETIRED
-from hmp.options.classifier import ClassifierConfig, DecisionStack, InitiationClassifier
+from hmp.options.classifier import ClassifierConfig, DecisionStack
 from hmp.options.features import FeatureMap
-from hmp.options.option import CreationInfo, Option, OptionStats, Phase, TerminationKind
-from hmp.rl import DDPG, DDPGConfig, ReplayBuffer
+from hmp.options.option import Option, TerminationKind
 
-__all__ = ["MPLibrary", "describe_table", "save_option", "load_option"]
+__all__ = ["MPLibrary", "describe_table"]
 
 FORMAT = "hmp.mplibrary/1"
 
@@ -206,75 +206,3 @@ def describe_table(rows: list[dict]) -> str:
         vals = [f"{r.get(c):.2f}" if isinstance(r.get(c), float) else str(r.get(c, "")) for c in cols]
         lines.append("| " + " | ".join(vals) + " |")
     return "\n".join(lines)
-
-
-def save_option(o: Option, directory: Path, include_buffers: bool = False) -> dict:
-    """Write one option's arrays and networks to ``directory``; returns its JSON entry."""
-    directory.mkdir(parents=True, exist_ok=True)
-    np.savez(directory / "classifier.npz", **o.classifier.state_dict())
-    np.savez(directory / "samples.npz", positives=o.positives.data, negatives=o.negatives.data,
-             positives_seen=o.positives.seen, negatives_seen=o.negatives.seen)
-    torch.save(o.policy.state_dict(), directory / "policy.pt")
-    if include_buffers:
-        np.savez(directory / "buffer.npz", **o.buffer.state_dict())
-    entry = o.metadata()
-    pol = o.policy
-    entry["policy_init"] = {
-        "obs_dim": pol.obs_dim,
-        "act_dim": pol.act_dim,
-        "config": config_to_dict(pol.config),
-        "seed": pol.seed,
-        "obs_low": None if pol.scaler is None else pol.scaler.low.tolist(),
-        "obs_high": None if pol.scaler is None else pol.scaler.high.tolist(),
-    }
-    entry["buffer_capacity"] = o.buffer.capacity
-    entry["max_samples"] = o.positives.cap
-    return entry
-
-
-def load_option(entry: dict, directory: Path, fmap: FeatureMap, ccfg: ClassifierConfig,
-                by_id: dict[int, Option], include_buffers: bool = True) -> Option:
-    """Rebuild an option from its JSON entry and ``directory`` (``by_id``: already loaded parents)."""
-    check_entry(entry, directory)
-    pi = entry["policy_init"]
-    low = None if pi["obs_low"] is None else np.asarray(pi["obs_low"], dtype=np.float32)
-    high = None if pi["obs_high"] is None else np.asarray(pi["obs_high"], dtype=np.float32)
-    policy = DDPG(int(pi["obs_dim"]), int(pi["act_dim"]), config_from_dict(DDPGConfig, pi["config"], "ddpg"),
-                  low, high, seed=int(pi["seed"]))
-    policy.load_state_dict(load_tensors(directory / "policy.pt"))
-    clf = _read_classifier(directory / "classifier.npz", fmap, ccfg)
-    buffer = ReplayBuffer(int(entry["buffer_capacity"]), policy.obs_dim, policy.act_dim)
-    if include_buffers and (directory / "buffer.npz").exists():
-        buffer.load_state_dict(load_arrays(directory / "buffer.npz"))
-    parent_id = entry.get("parent_id")
-    parent = by_id.get(int(parent_id)) if parent_id is not None else None
-    if entry["termination"] == TerminationKind.PARENT.value and parent is None:
-        raise ValueError(f"{directory}: parent mp {parent_id} not found (parents must be saved first)")
-    created = CreationInfo(**entry["created"])
-    o = Option(
-        id=int(entry["id"]), classifier=clf, policy=policy, buffer=buffer,
-        termination=TerminationKind(entry["termination"]), parent=parent,
-        timeout_steps=int(entry["timeout_steps"]), created=created, phase=Phase(entry["phase"]),
-        name=entry["name"], max_samples=int(entry.get("max_samples", 2000)),
-    )
-    o.stats = OptionStats(**entry["stats"])
-    o.n_policy_steps = int(entry.get("n_policy_steps", 0))
-    z = load_arrays(directory / "samples.npz")
-    o.positives.set(z["positives"], int(z["positives_seen"]))
-    o.negatives.set(z["negatives"], int(z["negatives_seen"]))
-    return o
-
-
-def check_entry(entry: dict, where: Path) -> None:
-    """Refuse a saved MP of a pilot variant that left the core (issue 29): a "situation" termination, an
-    own K (the manager's novelty_k_steps) or an optimistic set (ChainConfig's two-class initiation)."""
-    if entry.get("termination") == "situation" or entry.get("k_steps") is not None \
-            or entry.get("optimistic") is not None:
-        raise ValueError(f"{where}: an MP of a pilot variant that left hmp's core (issue 29); the code of commit "
-                         f"{RETIRED_VARIANTS_COMMIT} runs it (experiments/results/pilots/README.md)")
-
-
-def _read_classifier(path: Path, fmap: FeatureMap, ccfg: ClassifierConfig) -> InitiationClassifier:
-    clf = InitiationClassifier(fmap, ccfg)
-    clf.load_state_dict(load_arrays(path))
-    return clf

@@ -25,7 +25,6 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -34,11 +33,11 @@ from hmp.config import config_from_dict, config_to_dict
 from hmp.files import UnsafeOrCorruptFile, load_arrays, one_line
 from hmp.hrl.agent import HierarchicalAgent
 from hmp.hrl.agent_config import HierarchicalConfig, upgrade_saved_config
-from hmp.hrl.library import MPLibrary, check_entry
+from hmp.hrl.library import MPLibrary
+from hmp.hrl.mp_format import acting_arrays, acting_entry, check_entry, load_acting_option
 from hmp.hrl.checkpoint import counters, load_counters
-from hmp.options.classifier import InitiationClassifier
-from hmp.options.option import CreationInfo, Option, OptionStats, Phase, TerminationKind
-from hmp.rl import DDPG, DDPGConfig, ReplayBuffer
+from hmp.options.option import Option
+from hmp.rl import DDPG
 from hmp.rl.weights import WeightsError, acting_state, load_acting_state, load_weights, save_weights
 
 FORMAT = "hmp.mp-policy/1"
@@ -65,16 +64,9 @@ def save_mp_policy(agent: HierarchicalAgent, directory: str | Path) -> dict:
     arrays: dict[str, np.ndarray] = {}
     entries = []
     for o in lib:
-        weights[f"mp_{o.id}"] = acting_state(o.policy)
-        for k, v in o.classifier.state_dict().items():
-            arrays[f"mp_{o.id}__{k}"] = np.asarray(v)
-        pol = o.policy
-        entries.append({"id": o.id, "name": o.name, "phase": o.phase.value, "termination": o.termination.value,
-                        "parent_id": None if o.parent is None else o.parent.id, "timeout_steps": o.timeout_steps,
-                        "created": asdict(o.created), "stats": asdict(o.stats), "n_policy_steps": o.n_policy_steps,
-                        "max_samples": o.positives.cap, "ddpg_updates": pol.n_updates,
-                        "policy_init": {"obs_dim": pol.obs_dim, "act_dim": pol.act_dim, "config": config_to_dict(pol.config),
-                                        "seed": pol.seed}})
+        weights[f"mp_{o.id}"], clf = acting_arrays(o)
+        arrays.update({f"mp_{o.id}__{k}": v for k, v in clf.items()})
+        entries.append(acting_entry(o))
     weights.update(agent.decider.acting_state())
     save_weights(weights, d / "actors.pt")
     fd, tmp = tempfile.mkstemp(dir=d, suffix=".tmp")
@@ -121,8 +113,14 @@ def load_mp_policy(directory: str | Path) -> HierarchicalAgent:
         lib = MPLibrary(mgr.chain.feature_map, config.chain.classifier)
         by_id: dict[int, Option] = {}
         for e in meta["options"]:
-            lib.add(_option(e, weights, arrays, lib, low, high, by_id, d))
-            by_id[int(e["id"])] = lib[len(lib) - 1]
+            oid = int(e["id"])
+            clf = {k[len(f"mp_{oid}__"):]: v for k, v in arrays.items() if k.startswith(f"mp_{oid}__")}
+            if any(k.startswith(f"optimistic_{oid}__") for k in arrays):
+                check_entry({"optimistic": True}, d / "classifiers.npz")  # refused: a variant that left the core
+            option = load_acting_option(e, weights[f"mp_{oid}"], clf, lib.feature_map, lib.classifier_config, low,
+                                        high, by_id, d)
+            lib.add(option)
+            by_id[oid] = option
         mgr.library = lib
         agent.decider.load_acting_state(weights, meta, str(d / "actors.pt"))
         load_counters(agent, meta["counters"])
@@ -146,33 +144,6 @@ def _load_critic(fallback: DDPG, weights: dict, d: Path) -> None:
     except (RuntimeError, KeyError, TypeError) as exc:
         raise WeightsError(f"{where}: fallback_critic: the weights do not fit the network "
                            f"({str(exc).splitlines()[0]})") from None
-
-
-def _option(e: dict, weights: dict, arrays: dict, lib: MPLibrary, low, high, by_id: dict, d: Path) -> Option:
-    check_entry(e, d / "mp_policy.json")
-    oid = int(e["id"])
-    pi = e["policy_init"]
-    policy = DDPG(int(pi["obs_dim"]), int(pi["act_dim"]), config_from_dict(DDPGConfig, pi["config"], "ddpg"), low, high,
-                  seed=int(pi["seed"]))
-    load_acting_state(policy, weights[f"mp_{oid}"], f"{d / 'actors.pt'}: mp_{oid}")
-    policy.n_updates = int(e["ddpg_updates"])
-    clf = _classifier(lib, arrays, f"mp_{oid}__")
-    parent = by_id.get(int(e["parent_id"])) if e["parent_id"] is not None else None
-    o = Option(id=oid, classifier=clf, policy=policy, buffer=ReplayBuffer(1, policy.obs_dim, policy.act_dim),
-               termination=TerminationKind(e["termination"]), parent=parent, timeout_steps=int(e["timeout_steps"]),
-               created=CreationInfo(**e["created"]), phase=Phase(e["phase"]), name=e["name"],
-               max_samples=int(e["max_samples"]))
-    o.stats = OptionStats(**e["stats"])
-    o.n_policy_steps = int(e["n_policy_steps"])
-    if any(k.startswith(f"optimistic_{oid}__") for k in arrays):
-        check_entry({"optimistic": True}, d / "classifiers.npz")  # refused: a variant that left the core
-    return o
-
-
-def _classifier(lib: MPLibrary, arrays: dict, prefix: str) -> InitiationClassifier:
-    clf = InitiationClassifier(lib.feature_map, lib.classifier_config)
-    clf.load_state_dict({k[len(prefix):]: v for k, v in arrays.items() if k.startswith(prefix)})
-    return clf
 
 
 __all__ = ["FILES", "FORMAT", "load_mp_policy", "read_mp_policy_meta", "save_mp_policy"]
