@@ -97,7 +97,7 @@ class MPManager:
 
     Args:
         config: manager settings.
-        chain_config: skill-chaining settings (K, N, classifier, features, intra-option DDPG).
+        chain_config: skill-chaining settings (K, N, classifier, features).
         obs_dim, obs_low, obs_high: observation size and bounds (network input scaling).
         seed: base seed.
     """
@@ -116,7 +116,7 @@ class MPManager:
         self.obs_low = None if obs_low is None else np.asarray(obs_low, dtype=np.float32)
         self.obs_high = None if obs_high is None else np.asarray(obs_high, dtype=np.float32)
         self.seed = int(seed)
-        self.chain = SkillChain(chain_config, obs_dim, obs_low, obs_high, seed=seed)
+        self.chain = SkillChain(chain_config, obs_dim, seed=seed)
         self.library = MPLibrary(self.chain.feature_map, chain_config.classifier)
         self.fallback = DDPG(obs_dim, 1, config.fallback, self.obs_low, self.obs_high, seed=seed + 1)
         self.fallback_buffer: ReplayBuffer = self.fallback.make_buffer(seed=seed + 2)
@@ -158,7 +158,7 @@ class MPManager:
         else:
             raise ValueError(f"kind must be 'chain' or 'novelty', got {kind!r}")
         created = CreationInfo(epoch=int(epoch), step=int(step), reason=reason, kind=kind, stage=self.stage)
-        option = self.chain.new_option(term, parent, created, donor=None)
+        option = self.chain.new_option(term, parent, created, donor=self.fallback)
         self.n_started += 1
         self.window.clear()
         self.record_event("started", option, epoch, step, reason=reason)

@@ -24,7 +24,7 @@ def toy_config(**chain_overrides) -> HierarchicalConfig:
                        buffer_size=20_000)
     chain = dict(k_steps=50, n_samples=60, min_hits=2, timeout_steps=75, training_executions=10, refit_every=5,
                  init_gradient_steps=40, start_window=5, start_cover_fraction=1.0, option_buffer_size=5_000,
-                 ddpg=small, features=FeatureConfig(pos_scale_m=5.0))
+                 features=FeatureConfig(pos_scale_m=5.0))
     chain.update(chain_overrides)
     return HierarchicalConfig(
         chain=ChainConfig(**chain),

@@ -17,7 +17,8 @@ Procedure (one option gathers data at a time, :attr:`SkillChain.gathering`):
 3. When ``N = n_samples`` positives from at least ``min_hits`` distinct episodes are stored, the
    one-class SVM is fit on the positives (:class:`~hmp.options.classifier.InitiationClassifier`) and
    the option is *initialised* (:meth:`SkillChain.initialise`): its DDPG is a copy of the donor (the
-   global DDPG, which has been driving there), then trained for at most ``init_gradient_steps``
+   global DDPG, which has been driving there; a gathering option holds a copy of it from its start, as in
+   deep skill chaining, so there are no intra-option DDPG settings of their own), then trained for at most ``init_gradient_steps``
    gradient steps on the transitions of its positive samples. **This bound is fixed**: never one step
    per replayed transition of a large buffer (a known pitfall of the reference code). Phase
    GATHERING -> TRAINING.
@@ -51,19 +52,21 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hmp.config import drop_retired
+from hmp.config import ANY, drop_retired
 from hmp.options.classifier import RETIRED as CLASSIFIER_RETIRED
 from hmp.options.classifier import ClassifierConfig, InitiationClassifier
 from hmp.options.features import RETIRED as FEATURES_RETIRED
 from hmp.options.features import FeatureConfig, FeatureMap
 from hmp.options.option import CreationInfo, Option, Phase, TerminationKind, initiation_matrix
-from hmp.rl import DDPG, DDPGConfig, ReplayBuffer
+from hmp.rl import DDPG, ReplayBuffer
 
 __all__ = ["ChainConfig", "Trajectory", "TrajectoryRecorder", "label_trajectory", "SkillChain",
            "upgrade_saved_chain_config"]
 
-# ChainConfig fields of earlier versions whose pilot variant left the core (issue 29) -> their "not used" value
-RETIRED = {"initiation": "one_class"}
+# ChainConfig fields of earlier versions whose pilot variant left the core (issue 29) -> their "not used" value;
+# "ddpg" (issue 43) built each new MP's policy before initialise replaced it by a copy of the fallback: no value
+# of it ever took effect
+RETIRED = {"initiation": "one_class", "ddpg": ANY}
 
 
 @dataclass(frozen=True)
@@ -85,7 +88,6 @@ class ChainConfig:
     option_buffer_size: int = 50_000  # replay memory of each intra-option DDPG (transitions)
     classifier: ClassifierConfig = field(default_factory=ClassifierConfig)
     features: FeatureConfig = field(default_factory=FeatureConfig)
-    ddpg: DDPGConfig = field(default_factory=DDPGConfig)  # intra-option DDPGs (Table I)
 
     def __post_init__(self) -> None:
         if self.k_steps < 1:
@@ -205,7 +207,6 @@ class SkillChain:
     Args:
         config: chaining settings.
         obs_dim: state size (8).
-        obs_low, obs_high: observation bounds for the intra-option DDPGs' scalers.
         seed: base seed (options get ``seed + 1000 * id``).
     """
 
@@ -213,14 +214,10 @@ class SkillChain:
         self,
         config: ChainConfig = ChainConfig(),
         obs_dim: int = 8,
-        obs_low: np.ndarray | None = None,
-        obs_high: np.ndarray | None = None,
         seed: int = 0,
     ) -> None:
         self.config = config
         self.obs_dim = int(obs_dim)
-        self.obs_low = None if obs_low is None else np.asarray(obs_low, dtype=np.float32)
-        self.obs_high = None if obs_high is None else np.asarray(obs_high, dtype=np.float32)
         self.seed = int(seed)
         self.feature_map = FeatureMap(config.features)
         self.gathering: Option | None = None
@@ -235,9 +232,10 @@ class SkillChain:
         termination: TerminationKind,
         parent: Option | None,
         created: CreationInfo,
-        donor: DDPG | None = None,
+        donor: DDPG,
     ) -> Option:
-        """A new GATHERING option (becomes :attr:`gathering`). ``donor``: policy to copy (else fresh)."""
+        """A new GATHERING option (becomes :attr:`gathering`) whose policy is a copy of ``donor`` (the
+        fallback; :meth:`initialise` copies it again as it is then)."""
         if self.gathering is not None:
             raise RuntimeError(f"{self.gathering.name} is still gathering; one option gathers at a time")
         oid = self.next_id
@@ -246,7 +244,7 @@ class SkillChain:
         option = Option(
             id=oid,
             classifier=InitiationClassifier(self.feature_map, self.config.classifier, seed=seed),
-            policy=self._make_policy(donor, seed),
+            policy=donor.clone(seed=seed),
             buffer=ReplayBuffer(self.config.option_buffer_size, self.obs_dim, 1, seed=seed),
             termination=termination,
             parent=parent,
@@ -256,11 +254,6 @@ class SkillChain:
         )
         self.gathering = option
         return option
-
-    def _make_policy(self, donor: DDPG | None, seed: int) -> DDPG:
-        if donor is not None:
-            return donor.clone(seed=seed)
-        return DDPG(self.obs_dim, 1, self.config.ddpg, self.obs_low, self.obs_high, seed=seed)
 
     # ------------------------------------------------------------------ labelling
     def termination_mask(self, option: Option, states: np.ndarray, options: Sequence[Option],

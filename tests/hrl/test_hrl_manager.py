@@ -15,7 +15,7 @@ from hmp.options import CreationInfo, PointMassRoadEnv, TerminationKind, Traject
 
 def fitted_option(mgr, x0, x1, seed=0):
     chain = mgr.chain
-    o = chain.new_option(TerminationKind.GOAL, None, CreationInfo(0, 0, "test", "chain"))
+    o = chain.new_option(TerminationKind.GOAL, None, CreationInfo(0, 0, "test", "chain"), donor=mgr.fallback)
     S = np.zeros((100, 8), np.float32)
     S[:, 0] = np.random.default_rng(seed).uniform(x0, x1, 100)
     S[:, 4] = S[:, 0] + 100
@@ -138,7 +138,7 @@ def test_grow_before_create_gives_nearby_uncovered_states_to_the_novelty_mp():
         cfg = toy_config()
         mgr = MPManager(dataclasses.replace(cfg.manager, grow_radius=radius, grow_min_new=1), cfg.chain, seed=0)
         mgr.add_mp(fitted_option(mgr, -5, 35))  # the empty road, everywhere
-        nov = mgr.chain.new_option(TerminationKind.COVERED, None, CreationInfo(0, 0, "test", "novelty"))
+        nov = mgr.chain.new_option(TerminationKind.COVERED, None, CreationInfo(0, 0, "test", "novelty"), mgr.fallback)
         nov.positives.add(road_traj(0.0, 10.0, n=100, vehicle=True).obs)
         mgr.chain.initialise(nov, None, 0)
         mgr.add_mp(nov)

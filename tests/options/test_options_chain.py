@@ -16,7 +16,7 @@ from hmp.options import (
     initiation_matrix,
     label_trajectory,
 )
-from hmp.rl import DDPGConfig
+from hmp.rl import DDPG, DDPGConfig
 
 
 def test_label_trajectory_hand_cases():
@@ -76,10 +76,10 @@ def test_chain_builds_from_goal_back_to_start_on_scripted_data():
 
 
 def test_initialisation_is_bounded_whatever_the_buffer_size():
-    cfg = ChainConfig(init_gradient_steps=25, option_buffer_size=50_000,
-                      ddpg=DDPGConfig(actor_hidden=(32, 32), critic_hidden=(32, 32)))
+    cfg = ChainConfig(init_gradient_steps=25, option_buffer_size=50_000)
     chain = SkillChain(cfg, seed=0)
-    o = chain.new_option(TerminationKind.GOAL, None, CreationInfo(0, 0, "test", "chain"))
+    donor = DDPG(8, 1, DDPGConfig(actor_hidden=(32, 32), critic_hidden=(32, 32)), seed=0)
+    o = chain.new_option(TerminationKind.GOAL, None, CreationInfo(0, 0, "test", "chain"), donor)
     rng = np.random.default_rng(0)
     n = 20_000
     S = rng.normal(size=(n, 8)).astype(np.float32)
@@ -92,11 +92,10 @@ def test_initialisation_is_bounded_whatever_the_buffer_size():
 
 
 def test_timeouts_produce_negatives_and_training_ends():
-    cfg = ChainConfig(training_executions=4, refit_every=2, k_steps=5,
-                      ddpg=DDPGConfig(actor_hidden=(8, 8), critic_hidden=(8, 8)),
-                      features=FeatureConfig(names=("host_x",)))
+    cfg = ChainConfig(training_executions=4, refit_every=2, k_steps=5, features=FeatureConfig(names=("host_x",)))
     chain = SkillChain(cfg, seed=0)
-    o = chain.new_option(TerminationKind.GOAL, None, CreationInfo(0, 0, "test", "chain"))
+    donor = DDPG(8, 1, DDPGConfig(actor_hidden=(8, 8), critic_hidden=(8, 8)), seed=0)
+    o = chain.new_option(TerminationKind.GOAL, None, CreationInfo(0, 0, "test", "chain"), donor)
     S = np.zeros((40, 8), np.float32)
     S[:, 0] = np.linspace(0, 20, 40)
     o.positives.add(S)
@@ -123,3 +122,19 @@ def test_learning_check_agent_chains_on_the_point_mass():
     assert all(m["goal"] for m in last)  # greedy MPs drive from start to goal
     assert all(m["mps_used"] for m in last)
     assert results[-1]["fallback_steps"] <= 5  # the chain covers (almost) every state
+
+
+def test_a_new_option_starts_as_a_copy_of_its_donor_and_the_dead_ddpg_setting_is_dropped():
+    """An MP's policy is the fallback's from its start (issue 43: ChainConfig.ddpg, which initialise always
+    replaced, left); a saved chain config that has one still loads, whatever its value."""
+    import torch
+
+    from hmp.options.chain import upgrade_saved_chain_config
+
+    donor = DDPG(8, 1, DDPGConfig(actor_hidden=(8, 8), critic_hidden=(8, 8)), seed=3)
+    o = SkillChain(ChainConfig(), seed=0).new_option(TerminationKind.GOAL, None, CreationInfo(0, 0, "t", "chain"), donor)
+    assert o.policy is not donor and o.policy.seed == 1000
+    assert all(torch.equal(a, b) for a, b in zip(o.policy.actor.state_dict().values(), donor.actor.state_dict().values()))
+    saved = {"k_steps": 50, "ddpg": {"actor_hidden": [32, 32], "actor_lr": 0.5}}
+    assert upgrade_saved_chain_config(saved) == {"k_steps": 50}
+    assert ChainConfig(**upgrade_saved_chain_config(saved)).k_steps == 50
