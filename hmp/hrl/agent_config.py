@@ -9,7 +9,8 @@ The pilots' other variants left the core (issue 29). A saved config of an earlie
 run's ``agent.json`` or ``mp_policy.json``) still loads through :func:`upgrade_saved_config`: its timing
 fields become the schedules, and a removed variant's field is dropped where it holds its default (the
 run did not use the variant) and refused where it does not, naming the commit whose code runs it
-(``experiments/results/pilots/README.md``, "Variants that left the core").
+(``experiments/results/pilots/README.md``, "Variants that left the core"). Issue 30's ``decision_margin``
+is the critic decision's ``margin`` since issue 43 (``decision: {kind: critic, margin: M}``).
 """
 
 from __future__ import annotations

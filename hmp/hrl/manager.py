@@ -53,7 +53,9 @@ from hmp.options.chain import ChainConfig, SkillChain, Trajectory, label_traject
 from hmp.options.option import CreationInfo, Option, TerminationKind, initiation_matrix
 from hmp.rl import DDPG, DDPGConfig, DDQNConfig, ReplayBuffer
 
-__all__ = ["ManagerConfig", "MPManager", "RETIRED"]
+__all__ = ["ManagerConfig", "MPManager", "RETIRED", "LIBRARY_DESCRIPTION_FORMAT"]
+
+LIBRARY_DESCRIPTION_FORMAT = "hmp.mplibrary-description/1"
 
 # ManagerConfig fields of earlier versions whose pilot variant (novelty MPs that run while their situation
 # lasts, with their own K) left the core in issue 29 -> their "not used" value
@@ -300,6 +302,11 @@ class MPManager:
               "stage": self.stage}
         ev.update(extra)
         self.events.append(ev)
+
+    def describe(self) -> dict:
+        """The library without weights, and the events (a run's ``mp_library.json``)."""
+        return {"format": LIBRARY_DESCRIPTION_FORMAT, "n_mps": self.n_mps, "mps": self.library.describe(),
+                "events": self.events}
 
     # ------------------------------------------------------------------ persistence (counters only)
     def state(self) -> dict:

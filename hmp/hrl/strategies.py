@@ -20,7 +20,8 @@
   the fallback goes on learning the new stage. Derived from ``option.created.stage``: no saved state.
 
 Who drives where nothing runs, and when a running MP yields, are the deciders' (:mod:`hmp.hrl.deciders`).
-Each strategy sees what it needs (the library, the fallback, a setting), never the agent.
+Each strategy sees what it needs (the library, the fallback, a setting), never the agent;
+:class:`ExecutionLearning` binds a config's choices and runs the execution layer's gradient steps.
 """
 
 from __future__ import annotations
@@ -35,7 +36,8 @@ from hmp.options.option import Option
 from hmp.rl import DDPG, Batch
 from hmp.rl.ddpg import CloningTargets
 
-__all__ = ["FALLBACK_UPDATE_RULES", "MP_UPDATES", "STAGE_END_FITS", "MP_LEARNERS", "cloning_source", "fit_mp"]
+__all__ = ["FALLBACK_UPDATE_RULES", "MP_UPDATES", "STAGE_END_FITS", "MP_LEARNERS", "ExecutionLearning", "cloning_source",
+           "fit_mp"]
 
 
 def _fallback_learns_always(fallback_drives: bool, covered: bool) -> bool:
@@ -125,3 +127,42 @@ STAGE_END_FITS: dict[str, Callable[[MPLibrary, DDPG, object, str], list[tuple[Op
     "none": _mps_learn_all_their_life, "awr": _fit_the_ended_stages_mps}
 MP_LEARNERS: dict[str, Callable[[MPLibrary, str, list[int]], list[int]]] = {
     "none": _every_receiver_learns, "awr": _receivers_of_this_stage}
+
+
+class ExecutionLearning:
+    """The execution layer's learning under ``config`` (a :class:`~hmp.hrl.agent_config.HierarchicalConfig`),
+    its strategies chosen once: the fallback's and the MPs' gradient steps on a step, and the MPs' fits at a
+    stage's end. It reads the manager's library, fallback and memory, never the agent."""
+
+    def __init__(self, config) -> None:
+        self.config = config
+        self._fallback_learns = FALLBACK_UPDATE_RULES[config.fallback_update_mode]
+        self._mp_update = MP_UPDATES[config.mp_critic]
+        self._cloning_targets = cloning_source(config)
+        self._fit_at_stage_end = STAGE_END_FITS[config.mp_fit]
+        self._learning_mps = MP_LEARNERS[config.mp_fit]
+
+    def learn(self, step: int, manager, receivers: list[int], fallback_drives: bool, covered: bool) -> dict[str, float]:
+        """Each learner's gradient steps where its schedule is due at env step ``step`` (``receivers``: the
+        library indices that received the transition, the running MP first); the fallback's metrics."""
+        cfg, fb, lib = self.config, manager.fallback, manager.library
+        metrics: dict[str, float] = {}
+        fb_ready = len(manager.fallback_buffer) >= max(fb.config.learning_starts, fb.config.batch_size)
+        if cfg.fallback_schedule.due(step) and self._fallback_learns(fallback_drives, covered) and fb_ready:
+            for _ in range(cfg.fallback_schedule.gradient_steps):
+                batch = manager.fallback_buffer.sample(fb.config.batch_size)
+                m = fb.update(batch, cloning=self._cloning_targets(lib, fb, receivers), cloning_weight=cfg.cloning_weight)
+                metrics.update({f"fallback_{k}": v for k, v in m.items()})  # critic_loss, actor_loss, q_mean
+        if cfg.mp_schedule.due(step):
+            for j in self._learning_mps(lib, manager.stage, receivers)[: cfg.max_mp_updates_per_step]:
+                option = lib[j]
+                bs = option.policy.config.batch_size
+                if len(option.buffer) >= bs:
+                    for _ in range(cfg.mp_schedule.gradient_steps):
+                        self._mp_update(option, option.buffer.sample(bs), fb)
+        return metrics
+
+    def end_stage(self, manager, ended_stage: str, epoch: int, step: int) -> None:
+        """What ``mp_fit`` does to the ended stage's MPs, each fit an ``mp_fitted`` event of the manager."""
+        for option, fit in self._fit_at_stage_end(manager.library, manager.fallback, self.config, ended_stage):
+            manager.record_event("mp_fitted", option, epoch, step, **fit)

@@ -18,10 +18,10 @@ Procedure (one option gathers data at a time, :attr:`SkillChain.gathering`):
    one-class SVM is fit on the positives (:class:`~hmp.options.classifier.InitiationClassifier`) and
    the option is *initialised* (:meth:`SkillChain.initialise`): its DDPG is a copy of the donor (the
    global DDPG, which has been driving there; a gathering option holds a copy of it from its start, as in
-   deep skill chaining, so there are no intra-option DDPG settings of their own), then trained for at most ``init_gradient_steps``
-   gradient steps on the transitions of its positive samples. **This bound is fixed**: never one step
-   per replayed transition of a large buffer (a known pitfall of the reference code). Phase
-   GATHERING -> TRAINING.
+   deep skill chaining, so there are no intra-option DDPG settings of their own), then trained for at most
+   ``init_gradient_steps`` gradient steps on the transitions of its positive samples. **This bound is
+   fixed**: never one step per replayed transition of a large buffer (a known pitfall of the reference
+   code). Phase GATHERING -> TRAINING.
 4. TRAINING: each execution of the option ends in its termination set (success: its last ``K`` states
    are positives), or at its timeout ``timeout_steps`` / a collision (failure: its start state is a
    negative). Timeouts are what produce negatives (an option that never times out collects none, the
