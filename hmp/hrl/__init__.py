@@ -5,7 +5,7 @@ the reference drivers implement it without importing this package.
 
 * :mod:`hmp.hrl.library`   - :class:`MPLibrary`: the MPs in DDQN order; save / load / describe
 * :mod:`hmp.hrl.manager`   - :class:`MPManager`: covered or new (novelty test), MP creation and reuse
-* :mod:`hmp.hrl.deciders`  - the decision layer, one :class:`~hmp.hrl.deciders.base.Decider` per file: the
+* :mod:`hmp.hrl.deciders`  - the decision layer, one :class:`~hmp.hrl.deciders.decider.Decider` per file: the
   paper's DDQN, the critic-guided choice; chosen by ``decision: {kind: ...}``
 * :mod:`hmp.hrl.agent`     - :class:`HierarchicalAgent`: the paper's loop (decide, execute, store/learn/advance)
 * :mod:`hmp.hrl.agent_config`    - :class:`HierarchicalConfig`, :class:`LearnSchedule`; saved configs of earlier versions

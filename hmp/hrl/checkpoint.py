@@ -9,7 +9,7 @@ Files in a directory::
     gathering/             the MP gathering data, if any
     fallback.pt            the fallback's networks and optimisers
     fallback_buffer.npz    its replay memory (checkpoints only)
-    ...                    the decider's files (:meth:`~hmp.hrl.deciders.base.Decider.save`; the DDQN's:
+    ...                    the decider's files (:meth:`~hmp.hrl.deciders.decider.Decider.save`; the DDQN's:
                            ddqn.pt, and upper_buffer.npz in checkpoints), its counters in agent.json's
 
 A config saved by an earlier hmp version loads through :func:`hmp.hrl.agent_config.upgrade_saved_config`.

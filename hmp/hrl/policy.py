@@ -3,7 +3,7 @@
 A :class:`~hmp.hrl.HierarchicalAgent` acts greedily from its MP library (each MP's initiation classifier,
 termination, timeout and intra-option actor), the DDQN's online Q-network and the fallback's actor, and,
 where its decision is the critic's or a running MP yields by a margin
-(:attr:`~hmp.hrl.deciders.base.Decider.acts_on_the_critic`), the fallback's online critic. This module writes
+(:attr:`~hmp.hrl.deciders.decider.Decider.acts_on_the_critic`), the fallback's online critic. This module writes
 exactly those (:func:`save_mp_policy`) and rebuilds an agent that acts as the saved one did
 (:func:`load_mp_policy`; every other critic is untrained, the replay memories empty, so it must not
 learn). A policy of such an agent saved without its critic (hmp before 2026-12-18's fix: it then chose

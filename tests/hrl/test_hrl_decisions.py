@@ -183,7 +183,7 @@ def test_cloning_pulls_the_fallback_towards_the_mps_only_when_set(plain_agent_di
 def test_under_the_critic_decision_the_ddqn_takes_no_steps_and_the_agent_acts_as_if_it_did(plain_agent_dir):
     """decision="critic" never reads the DDQN, so it does not learn: the same seeds give the same actions
     with its updates forced back on (the DDQN decider's learn), and only then does its update counter move."""
-    from hmp.hrl.deciders.ddqn import DDQNDecider
+    from hmp.hrl.deciders.ddqn_decider import DDQNDecider
 
     runs = []
     for forced in (False, True):

@@ -7,7 +7,7 @@ import torch
 
 from hmp.agent_interface import run_episode
 from hmp.hrl.deciders import Decision
-from hmp.hrl.deciders.ddqn import DDQNDecider
+from hmp.hrl.deciders.ddqn_decider import DDQNDecider
 from hmp.hrl import HierarchicalAgent, MPManager
 from hmp.hrl.quick import toy_config
 from hmp.options import CreationInfo, PointMassRoadEnv, TerminationKind, Trajectory

@@ -1,8 +1,8 @@
-"""The decision layer's strategies (issue 43), one file each behind :class:`~hmp.hrl.deciders.base.Decider`:
+"""The decision layer's strategies (issue 43), one file each behind :class:`~hmp.hrl.deciders.decider.Decider`:
 
-* :mod:`hmp.hrl.deciders.base`   - the interface, :class:`DecisionView` (what a decider sees), ``FALLBACK``
-* :mod:`hmp.hrl.deciders.ddqn`   - :class:`DDQNDecider`, the paper's (II.E): a DDQN over the available MPs
-* :mod:`hmp.hrl.deciders.critic` - :class:`CriticDecider`, critic-guided reuse (issue 30)
+* :mod:`hmp.hrl.deciders.decider`   - the interface, :class:`DecisionView` (what a decider sees), ``FALLBACK``
+* :mod:`hmp.hrl.deciders.ddqn_decider`   - :class:`DDQNDecider`, the paper's (II.E): a DDQN over the available MPs
+* :mod:`hmp.hrl.deciders.critic_decider` - :class:`CriticDecider`, critic-guided reuse (issue 30)
 
 A config chooses one by a tagged mapping, ``decision: {kind: critic, margin: 0.5}`` (the kind's ``Settings``
 fields beside ``kind``); :class:`Decision` is that mapping, checked and filled with the kind's defaults. A
@@ -16,9 +16,9 @@ import json
 from typing import Any
 
 from hmp.config import config_from_dict, config_to_dict
-from hmp.hrl.deciders.base import FALLBACK, Decider, DecisionView
-from hmp.hrl.deciders.critic import CriticDecider
-from hmp.hrl.deciders.ddqn import DDQNDecider
+from hmp.hrl.deciders.decider import FALLBACK, Decider, DecisionView
+from hmp.hrl.deciders.critic_decider import CriticDecider
+from hmp.hrl.deciders.ddqn_decider import DDQNDecider
 
 __all__ = ["DECIDERS", "FALLBACK", "Decider", "Decision", "DecisionView", "make_decider"]
 

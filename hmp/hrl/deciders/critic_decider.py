@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hmp.hrl.deciders.base import FALLBACK, DecisionView
-from hmp.hrl.deciders.ddqn import DDQNDecider
+from hmp.hrl.deciders.decider import FALLBACK, DecisionView
+from hmp.hrl.deciders.ddqn_decider import DDQNDecider
 
 __all__ = ["CriticDecider", "CriticSettings"]
 

@@ -14,7 +14,7 @@ import numpy as np
 import torch
 
 from hmp.files import load_arrays, load_tensors
-from hmp.hrl.deciders.base import Decider, DecisionView
+from hmp.hrl.deciders.decider import Decider, DecisionView
 from hmp.rl import DDQN, ReplayBuffer
 from hmp.rl.weights import acting_state, load_acting_state
 
