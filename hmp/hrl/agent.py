@@ -64,7 +64,6 @@ class HierarchicalAgent(Agent):
         self.obs_high = None if obs_high is None else np.asarray(obs_high, dtype=np.float32)
         self.seed = int(seed)
         self.manager = MPManager(config.manager, config.chain, obs_dim, self.obs_low, self.obs_high, seed)
-        self.manager.on_mp_added = lambda n_mps: self.decider.on_mp_added(n_mps)
         self.rng = np.random.default_rng(seed + 7)
         self.view = DecisionView(self.manager, self.rng)
         self.decider: Decider | None = None
@@ -95,6 +94,7 @@ class HierarchicalAgent(Agent):
         previous, self.decider = self.decider, make_decider(config, self.obs_dim, self.obs_low, self.obs_high, self.seed)
         if previous is not None:
             self.decider.adopt(previous)
+        self.manager.on_mp_added = self.decider.on_mp_added  # a bound method: an agent's deep copy keeps its own
 
     @property
     def library(self) -> MPLibrary:

@@ -163,3 +163,16 @@ def test_a_saved_config_of_an_earlier_version_loads_and_a_removed_variant_is_ref
             bad[part] = {**old[part], key: value}
         with pytest.raises(ValueError, match=rf"^{where}\.{key} = .*commit {VARIANTS_COMMIT}"):
             upgrade_saved_config(bad)
+
+
+def test_a_deep_copy_tells_its_own_decider_of_the_mps_its_manager_adds(plain_agent_dir):
+    """Probes and greedy evaluations act on a deep copy of the agent: its manager's listener must be the
+    copy's decider, not the original's (else a copy that learnt would grow the original's DDQN)."""
+    import copy
+
+    agent = HierarchicalAgent.load(plain_agent_dir)
+    twin = copy.deepcopy(agent)
+    assert twin.manager.on_mp_added.__self__ is twin.decider is not agent.decider
+    n = agent.ddqn.n_actions
+    twin.manager.on_mp_added(n + 1)
+    assert twin.ddqn.n_actions == n + 1 and agent.ddqn.n_actions == n
