@@ -6,6 +6,8 @@ import pytest
 import torch
 
 from hmp.agent_interface import run_episode
+from hmp.hrl.deciders import Decision
+from hmp.hrl.deciders.ddqn_decider import DDQNDecider
 from hmp.hrl import HierarchicalAgent, MPManager
 from hmp.hrl.quick import toy_config
 from hmp.options import CreationInfo, PointMassRoadEnv, TerminationKind, Trajectory
@@ -13,7 +15,7 @@ from hmp.options import CreationInfo, PointMassRoadEnv, TerminationKind, Traject
 
 def fitted_option(mgr, x0, x1, seed=0):
     chain = mgr.chain
-    o = chain.new_option(TerminationKind.GOAL, None, CreationInfo(0, 0, "test", "chain"))
+    o = chain.new_option(TerminationKind.GOAL, None, CreationInfo(0, 0, "test", "chain"), donor=mgr.fallback)
     S = np.zeros((100, 8), np.float32)
     S[:, 0] = np.random.default_rng(seed).uniform(x0, x1, 100)
     S[:, 4] = S[:, 0] + 100
@@ -34,17 +36,22 @@ def road_traj(x0=0.0, x1=30.0, n=60, vehicle=False):
     return Trajectory(obs, np.zeros((n, 1), np.float32), np.zeros(n, np.float32), goal.copy(), goal)
 
 
-def test_ddqn_gains_a_node_per_mp_and_keeps_old_values():
-    mgr = MPManager(toy_config().manager, toy_config().chain, seed=0)
-    assert mgr.ddqn is None
+def test_the_ddqn_decider_gains_a_node_per_mp_and_keeps_old_values():
+    """The manager tells its listener of each MP added; the DDQN decider grows its net and its memory's
+    masks by one node, old values kept."""
+    config = toy_config()
+    mgr = MPManager(config.manager, config.chain, seed=0)
+    decider = DDQNDecider(Decision("ddqn").settings, config, 8, None, None, seed=0)
+    mgr.on_mp_added = decider.on_mp_added
+    assert decider.ddqn is None
     o0 = fitted_option(mgr, 0, 15)
-    assert mgr.add_mp(o0) == 0 and mgr.ddqn.n_actions == 1 and mgr.upper_buffer.mask_dim == 1
+    assert mgr.add_mp(o0) == 0 and decider.ddqn.n_actions == 1 and decider.buffer.mask_dim == 1
     s = road_traj().obs[:5]
-    q_before = mgr.ddqn.q_values_batch(s).copy()
+    q_before = decider.ddqn.q_values_batch(s).copy()
     o1 = fitted_option(mgr, 15, 30, seed=1)
     assert mgr.add_mp(o1) == 1
-    assert mgr.ddqn.n_actions == 2 == mgr.n_mps and mgr.upper_buffer.mask_dim == 2
-    np.testing.assert_array_equal(mgr.ddqn.q_values_batch(s)[:, :1], q_before)
+    assert decider.ddqn.n_actions == 2 == mgr.n_mps and decider.buffer.mask_dim == 2
+    np.testing.assert_array_equal(decider.ddqn.q_values_batch(s)[:, :1], q_before)
     assert [e["event"] for e in mgr.events] == ["added", "added"]
 
 
@@ -131,7 +138,7 @@ def test_grow_before_create_gives_nearby_uncovered_states_to_the_novelty_mp():
         cfg = toy_config()
         mgr = MPManager(dataclasses.replace(cfg.manager, grow_radius=radius, grow_min_new=1), cfg.chain, seed=0)
         mgr.add_mp(fitted_option(mgr, -5, 35))  # the empty road, everywhere
-        nov = mgr.chain.new_option(TerminationKind.COVERED, None, CreationInfo(0, 0, "test", "novelty"))
+        nov = mgr.chain.new_option(TerminationKind.COVERED, None, CreationInfo(0, 0, "test", "novelty"), mgr.fallback)
         nov.positives.add(road_traj(0.0, 10.0, n=100, vehicle=True).obs)
         mgr.chain.initialise(nov, None, 0)
         mgr.add_mp(nov)
