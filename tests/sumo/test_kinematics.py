@@ -13,21 +13,28 @@ DT = 0.1
 GEOM, LIM, PP = VehicleGeometry(), LongitudinalLimits(), PurePursuitParams()
 
 
-def _track(path: Path, s0: float, s1: float, v: float = 5.0, lateral0: float = 0.0) -> float:
-    """Drive the bicycle model at constant speed with pure pursuit from s0 to s1; max |lateral error|."""
+def _lateral_errors(path: Path, s0: float, s1: float, v: float = 5.0,
+                    lateral0: float = 0.0) -> list[tuple[float, float]]:
+    """Drive the bicycle model at constant speed with pure pursuit from s0 to s1, starting ``lateral0`` to
+    the left of the path: ``(s, lateral error)`` at the start and after every step."""
     x, y, yaw = path.pose_at(s0)
     x -= lateral0 * math.sin(yaw)
     y += lateral0 * math.cos(yaw)
     idx = path.nearest_index(x, y)
-    idx, s, _ = path.track(x, y, idx)
-    worst = 0.0
+    idx, s, lat = path.track(x, y, idx)
+    out = [(s, lat)]
     while s < s1:
         tx, ty = path.point_at(s + lookahead_m(v, PP))
         steer = pure_pursuit_steer(x, y, yaw, tx, ty, GEOM.wheelbase_m, GEOM.max_steer_rad)
         x, y, yaw, v = bicycle_step(x, y, yaw, v, 0.0, steer, GEOM.wheelbase_m, DT, LIM.v_max_mps)
         idx, s, lat = path.track(x, y, idx)
-        worst = max(worst, abs(lat))
-    return worst
+        out.append((s, lat))
+    return out
+
+
+def _track(path: Path, s0: float, s1: float, v: float = 5.0) -> float:
+    """Max |lateral error| driving from s0 to s1 on the path."""
+    return max(abs(lat) for _, lat in _lateral_errors(path, s0, s1, v)[1:])
 
 
 @pytest.fixture(scope="module")
@@ -47,9 +54,17 @@ def test_route_includes_internal_junction_lanes(host_route):
 def test_pure_pursuit_tracks_straight_approach(host_route):
     path, _ = host_route
     assert _track(path, 100.0, 185.0) < 0.3
-    # and converges from a 1 m offset: after 30 m the error is small
-    x_err = _track(path, 100.0, 130.0, lateral0=1.0)
-    assert x_err <= 1.0 + 1e-9
+
+
+def test_pure_pursuit_converges_from_a_1m_offset(host_route):
+    """From 1 m left of the lane's centre line the error falls under 5 cm within 10 m (the lookahead is 2 m
+    at 5 m/s) and stays there to 30 m, without swinging more than 5 cm past the line."""
+    path, _ = host_route
+    errors = _lateral_errors(path, 100.0, 130.0, lateral0=1.0)
+    assert errors[0][1] == pytest.approx(1.0, abs=1e-6)  # it really starts 1 m off
+    later = [lat for s, lat in errors if s >= 110.0]
+    assert len(later) >= 40 and max(abs(lat) for lat in later) < 0.05
+    assert min(lat for _, lat in errors) > -0.05  # no overshoot past the line
 
 
 def test_pure_pursuit_tracks_left_turn_arc_at_5mps(host_route):
