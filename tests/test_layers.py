@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from collections import Counter
 
+import pytest
+
 from test_import_graph import ROOT, circles, import_graph
 
 # file name -> why two modules may share it (they hold the same kind of thing); empty: no exception
@@ -47,7 +49,7 @@ def cycle_through(graph: dict[str, set[str]], start: str, members: set[str]) -> 
                     paths[w] = paths[v] + [w]
                     nxt.append(w)
         frontier = nxt
-    raise AssertionError(f"{component} is not strongly connected")
+    raise AssertionError(f"{sorted(members)} is not strongly connected: no cycle from {start} back to it")
 
 
 def layer_cycles(graph: dict[str, set[str]]) -> list[str]:
@@ -75,6 +77,16 @@ def test_the_checker_names_a_layer_cycle():
     graph["hmp.experiments.rundir"] = set()
     del graph["hmp.analysis.drivers"]
     assert layer_cycles(graph) == []
+
+
+def test_the_cycle_search_names_a_set_that_is_no_cycle():
+    """The search's own failure path: a set of layers that is not strongly connected is an AssertionError
+    that names it (not a crash of the checker)."""
+    graph = {"hmp.a": {"hmp.b"}, "hmp.b": set()}
+    with pytest.raises(AssertionError, match=r"\['hmp.a', 'hmp.b'\] is not strongly connected: no cycle from hmp.a"):
+        cycle_through(graph, "hmp.a", {"hmp.a", "hmp.b"})
+    assert cycle_through({"hmp.a": {"hmp.b"}, "hmp.b": {"hmp.a"}}, "hmp.a", {"hmp.a", "hmp.b"}) == [
+        "hmp.a", "hmp.b", "hmp.a"]
 
 
 def test_no_import_cycle_between_layers():
