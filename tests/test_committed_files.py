@@ -16,11 +16,12 @@ import pytest
 from hmp.paths import REPO_ROOT, repo_relative, resolve_stored
 
 
-def _tracked(*patterns: str) -> list[Path]:
+def _tracked(*patterns: str) -> list[Path] | None:
+    """The tracked files matching ``patterns``; ``None`` outside a git checkout (or without git)."""
     try:
         out = subprocess.run(["git", "ls-files", "-z", *patterns], cwd=REPO_ROOT, capture_output=True, check=True)
     except (OSError, subprocess.CalledProcessError):
-        pytest.skip("not a git checkout")
+        return None
     return [REPO_ROOT / f for f in out.stdout.decode().split("\0") if f]
 
 
@@ -28,10 +29,14 @@ def _is_policy_file(p: Path) -> bool:
     return p.parent.name == "policy"  # hmp.experiments.policy_artefact: weights, Q-tables, classifiers, manifests
 
 
-EPISODES = [p for p in _tracked("*.npz") if not _is_policy_file(p)]
-CONFIGS = _tracked("*config.json")
-POLICIES = _tracked("*/policy/policy.json")
-V1_FINISHED = _tracked("experiments/results/runs/*/*/DONE")
+# Outside a git checkout (an unpacked archive) the tests of committed files are skipped, and the rest of the
+# suite runs: a skip raised while this module is collected would stop the whole run.
+IN_CHECKOUT = _tracked("pyproject.toml") is not None
+needs_checkout = pytest.mark.skipif(not IN_CHECKOUT, reason="not a git checkout: no committed files to check")
+EPISODES = [p for p in _tracked("*.npz") or [] if not _is_policy_file(p)]
+CONFIGS = _tracked("*config.json") or []
+POLICIES = _tracked("*/policy/policy.json") or []
+V1_FINISHED = _tracked("experiments/results/runs/*/*/DONE") or []
 
 
 def test_paths_are_stored_relative_to_the_repository_and_resolved_there(tmp_path):
@@ -45,6 +50,7 @@ def test_paths_are_stored_relative_to_the_repository_and_resolved_there(tmp_path
     assert resolve_stored("beside.xml", tmp_path) == tmp_path / "beside.xml"
 
 
+@needs_checkout
 def test_there_are_committed_episodes_and_run_configs():
     assert len(EPISODES) >= 45 and len(CONFIGS) >= 15
 
@@ -113,6 +119,7 @@ def test_every_committed_policy_loads_and_replays_its_runs_evaluation(path, make
 MACHINE_PATH = re.compile(r"(?<![\w.~/-])/(?:work|home|Users|root|mnt|scratch|data)/[\w.-]")
 
 
+@needs_checkout
 def test_no_committed_file_holds_an_absolute_path_of_a_machine():
     """Text files and the metadata of episode files: no path of a home or work folder, and not the
     root of this clone (a command that wrote its own location into a committed file)."""
