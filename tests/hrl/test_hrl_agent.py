@@ -67,12 +67,17 @@ def test_evaluation_without_observe_learns_nothing(plain_agent_dir):
 
 
 def test_same_seed_same_trajectory():
-    def returns(seed):
+    """The agent's seed alone sets what it does: two agents of one seed drive the same episodes (the same
+    env seeds) to the same returns, and an agent of another seed to other ones."""
+    def returns(seed, episodes=5):
         env = PointMassRoadEnv()
         agent = HierarchicalAgent.from_env(env, toy_config(), seed=seed)
-        return [run_episode(env, agent, seed=ep)["return"] for ep in range(5)]
+        return [run_episode(env, agent, seed=ep)["return"] for ep in range(episodes)]
 
-    assert returns(3) == returns(3)
+    same = returns(3)
+    assert same == returns(3)
+    other = returns(4, episodes=3)  # seed 4's fifth episode creates an MP: seconds more, and no more contrast
+    assert all(a != b for a, b in zip(other, same))
 
 
 def test_mp_critic_fallback_trains_the_mp_actors_on_the_fallbacks_critic_only(plain_agent_dir):
