@@ -239,20 +239,67 @@ def test_write_tables_rewrites_only_a_blocks_rows(tmp_path, monkeypatch, capsys)
     assert cmp.main(["--write-readme"]) == 2 and "error: unknown README block" in capsys.readouterr().err
 
 
-def test_decision_gaps_are_the_best_mps_value_over_the_fallbacks(tmp_path):
+def test_decision_gaps_are_the_best_mps_value_over_the_fallbacks(tmp_path, monkeypatch):
     """Every recorded gap is the critic's best MP value minus the fallback's at a decision with MPs
-    available, so an MP won exactly where it is positive; a DDQN-decision run is refused."""
+    available (worked out here from the critic itself, at each such decision), beside the fallback's
+    value; a DDQN-decision run is refused."""
+    from critic_helpers import values_by_hand
+
+    from hmp.hrl import FALLBACK, strategies
+
     mod = _script("decision_gaps")
     with pytest.raises(SystemExit, match="needs 'critic'"):
         mod.gaps(COMMITTED_MP_RUN, episodes=1)
+    by_hand = []  # (gap, fallback value) at each decision among the fallback and at least one MP
+    inner = strategies.candidate_values
+
+    def watching(agent, obs, candidates):
+        if candidates[0] == FALLBACK and len(candidates) > 1:
+            v = values_by_hand(agent, obs, candidates)
+            by_hand.append((max(v[1:]) - v[0], v[0]))
+        return inner(agent, obs, candidates)
+
+    monkeypatch.setattr(strategies, "candidate_values", watching)  # the script wraps whatever is there
     d = mod.gaps(_critic_decision_run(tmp_path), episodes=1)
-    assert len(d) > 0 and set(d["task"]) <= {"empty", "lane_change", "left_turn", "u_turn"}
+    assert len(d) == len(by_hand) > 0 and set(d["task"]) <= {"empty", "lane_change", "left_turn", "u_turn"}
     # (the committed run's policy carries no critic, its decision being the DDQN's: the values here are an
     # untrained critic's; tests/hrl/test_hrl_policy.py holds a critic-decision policy to its trained critic)
+    np.testing.assert_allclose(d["gap"], [g for g, _ in by_hand], rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(d["fallback_q"], [q for _, q in by_hand], rtol=1e-5, atol=1e-6)
+
+
+def test_a_gap_is_the_best_available_mps_value_over_the_fallbacks_at_a_decision_only(monkeypatch):
+    """The committed run has one MP available at each decision, so here, with given values: among several
+    MPs the best one's value counts, and a running MP's yield test (the MP first) records nothing."""
+    from hmp.hrl import FALLBACK, strategies
+
+    mod = _script("decision_gaps")
+    given = {FALLBACK: 1.0, 0: 3.0, 1: -4.0, 2: 5.0}
+    monkeypatch.setattr(strategies, "candidate_values",
+                        lambda agent, obs, candidates: np.array([given[c] for c in candidates]))
+    records = []
+    values = mod._recording(records)
+    np.testing.assert_array_equal(values(None, None, [FALLBACK, 0, 1, 2]), [1.0, 3.0, -4.0, 5.0])  # passed on
+    values(None, None, [0, FALLBACK, 2])  # MP 0 runs: does another candidate beat it by the margin?
+    values(None, None, [FALLBACK])  # no MP available
+    values(None, None, [FALLBACK, 1])
+    assert records == [(4.0, 1.0), (-5.0, 1.0)]
+
+
+def test_decision_gaps_summary_against_hand_worked_quantiles():
+    """``summarise``: per seed and task, the decisions, the gap's quantiles (linear interpolation), the
+    share of gaps above 0 (a gap of 0 is no win) and the fallback value's median and IQR."""
+    mod = _script("decision_gaps")
+    d = pd.DataFrame({"seed": [0] * 5 + [1] * 2, "task": ["empty"] * 5 + ["u_turn"] * 2,
+                      "episode": 0, "gap": [5.0, -1.0, 2.0, 0.0, 3.0, -2.0, -1.0],
+                      "fallback_q": [1.0, 2.0, 3.0, 4.0, 5.0, 10.0, 20.0]})
     s = mod.summarise(d)
-    assert (s["gap min"] <= s["gap median"]).all() and (s["gap median"] <= s["gap max"]).all()
-    wins = 100 * d.assign(won=d["gap"] > 0).groupby(["seed", "task"], sort=False)["won"].mean()
-    np.testing.assert_allclose(s["MP wins %"].to_numpy(), wins.to_numpy())
+    assert list(s.index) == [(0, "empty"), (1, "u_turn")]
+    expected = pd.DataFrame(
+        {"decisions": [5.0, 2.0], "gap min": [-1.0, -2.0], "gap 10%": [-0.6, -1.9], "gap median": [2.0, -1.5],
+         "gap 90%": [4.2, -1.1], "gap max": [5.0, -1.0], "MP wins %": [60.0, 0.0],
+         "Q(fallback) median": [3.0, 15.0], "Q(fallback) IQR": [2.0, 5.0]}, index=s.index)
+    pd.testing.assert_frame_equal(s.astype(float), expected, check_exact=False, rtol=1e-12, atol=1e-12)
 
 
 @pytest.mark.parametrize("script", ["decision_gaps", "fallback_only"])

@@ -7,6 +7,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from critic_helpers import values_by_hand
 
 from hmp.agent_interface import run_episode
 from hmp.hrl import FALLBACK, HierarchicalAgent, HierarchicalConfig
@@ -75,18 +76,10 @@ def test_a_running_mp_yields_only_to_a_candidate_better_by_the_margin(known_valu
 
 
 def test_candidate_values_are_the_fallback_critics_values_of_each_greedy_action(plain_agent_dir):
-    import torch
-
     agent = HierarchicalAgent.load(plain_agent_dir)
     obs, _ = PointMassRoadEnv().reset(seed=3)
     candidates = [FALLBACK, *range(len(agent.library))]
-    fb = agent.manager.fallback
-    by_hand = []
-    for c in candidates:
-        a = (fb if c == FALLBACK else agent.library[c].policy).act(obs, 0.0)
-        with torch.no_grad():
-            x = fb._scale(torch.from_numpy(np.asarray(obs, np.float32)[None]))
-            by_hand.append(float(fb.critic(x, torch.from_numpy(a[None]))))
+    by_hand = values_by_hand(agent, obs, candidates)
     np.testing.assert_allclose(strategies.candidate_values(agent, obs, candidates), by_hand, rtol=1e-6)
 
 
@@ -102,7 +95,7 @@ def test_critic_decision_drives_episodes_with_the_fallback_where_mps_are_availab
         idx = inner(a, obs, avail, explore)
         if idx is not None:
             cands = [FALLBACK, *(int(j) for j in np.flatnonzero(avail))]
-            best = cands[int(np.argmax(strategies.candidate_values(a, obs, cands)))]
+            best = cands[int(np.argmax(values_by_hand(a, obs, cands)))]
             chosen.append((idx, best, bool(avail.any())))
         return idx
 
