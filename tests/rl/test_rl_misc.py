@@ -89,22 +89,42 @@ def test_the_public_helpers_no_other_test_imports():
     assert np.shares_memory(t.obs.numpy(), batch.obs) and t.k.dtype == torch.int32  # no copy, same dtypes
 
 
-def test_learning_step_benchmark_interleaves_rounds_and_reports_medians():
-    from hmp.experiments.learner_benchmarks import learning_step
+def test_learning_step_benchmark_interleaves_rounds_and_reports_medians(monkeypatch):
+    """With a clock that makes every block take a chosen time, the figures are the hand-worked medians over
+    rounds and the ratios the medians of the per-round ratios (chosen so that neither a mean nor a ratio of
+    medians gives the same numbers), in the contenders' interleaved order."""
+    import types
 
-    r = learning_step(steps=60, warmup=200, rounds=3)
-    assert r["rounds"] == 3 and r["block"] == 20
-    logged = {"tb": 3} if importlib.util.find_spec("tensorboard") else {}  # the [tensorboard] extra
-    assert {k: len(v) for k, v in r["per_round"].items()} == {"bare": 3, "hmp": 3, "sb3": 3, "td3": 3, "td3_bare": 3,
-                                                              **logged}
-    assert r["hmp_step_ms"] == float(np.median(r["per_round"]["hmp"]))
-    ratios = np.asarray(r["per_round"]["bare"]) / np.asarray(r["per_round"]["hmp"])
-    assert r["hmp_vs_bare"] == float(np.median(ratios))
-    assert r["hmp_vs_sb3"] == float(np.median(np.asarray(r["per_round"]["sb3"]) / np.asarray(r["per_round"]["hmp"])))
-    td3 = np.asarray(r["per_round"]["td3"]) / np.asarray(r["per_round"]["hmp"])
-    assert r["td3_vs_ddpg_step"] == float(np.median(td3))
-    if logged:
-        tb = np.asarray(r["per_round"]["tb"]) / np.asarray(r["per_round"]["hmp"])
-        assert r["tb_slowdown"] == float(np.median(tb) - 1.0)
-        assert np.isfinite(r["log_us_per_step"])  # measured (NaN without a log)
-        assert r["log_share"] == r["log_us_per_step"] / (1e3 * r["hmp_step_ms"])
+    from hmp.experiments import learner_benchmarks as lb
+
+    tb = importlib.util.find_spec("tensorboard") is not None  # the [tensorboard] extra
+    # ms per step of each contender in rounds 1-3, in the order they are timed within a round
+    ms = {"bare": [1.0, 4.0, 2.0], "hmp": [2.0, 2.0, 8.0], "td3_bare": [2.0, 2.0, 1.0], "td3": [3.0, 5.0, 4.0],
+          **({"tb": [2.2, 2.4, 8.8]} if tb else {}), "sb3": [6.0, 3.0, 16.0]}
+    block, log_s = 2, 0.1  # the logging-cost loop (20,000 calls) takes 0.1 s: 5 us a step
+    ticks, now = [], 0.0
+    for r in range(3):
+        for name in ms:
+            ticks += [now, now + ms[name][r] * block / 1e3]
+            now += 1.0
+    ticks += [now, now + log_s] if tb else []
+    clock = iter(ticks)
+    monkeypatch.setattr(lb, "time", types.SimpleNamespace(perf_counter=lambda: next(clock)))
+    r = lb.learning_step(steps=6, warmup=130, rounds=3)  # learning from step 65: one batch of 64 and some
+    assert next(clock, None) is None  # every tick read: each block timed once, in this order
+    assert r["rounds"] == 3 and r["block"] == block
+    assert r["per_round"].keys() == ms.keys()
+    for name, got in r["per_round"].items():
+        assert got == pytest.approx(ms[name]), name
+    assert r["bare_update_ms"] == pytest.approx(2.0) and r["hmp_step_ms"] == pytest.approx(2.0)
+    assert r["sb3_step_ms"] == pytest.approx(6.0) and r["td3_step_ms"] == pytest.approx(4.0)
+    assert r["td3_bare_update_ms"] == pytest.approx(2.0)
+    assert r["hmp_steps_per_s"] == pytest.approx(500.0) and r["sb3_steps_per_s"] == pytest.approx(1e3 / 6)
+    assert r["hmp_vs_bare"] == pytest.approx(0.5)  # bare / hmp per round: 0.5, 2, 0.25 (medians: 1)
+    assert r["hmp_vs_sb3"] == pytest.approx(2.0)  # 3, 1.5, 2 (medians: 3)
+    assert r["td3_vs_ddpg_step"] == pytest.approx(1.5)  # 1.5, 2.5, 0.5 (medians: 2)
+    assert r["td3_vs_ddpg_update"] == pytest.approx(0.5)  # 2, 0.5, 0.5 (medians: 1)
+    if tb:
+        assert r["tb_step_ms"] == pytest.approx(2.4)
+        assert r["tb_slowdown"] == pytest.approx(0.1)  # 1.1, 1.2, 1.1
+        assert r["log_us_per_step"] == pytest.approx(5.0) and r["log_share"] == pytest.approx(5.0 / 2e3)
