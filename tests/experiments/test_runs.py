@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -155,15 +156,31 @@ def test_mps_list_and_show_read_a_saved_library(tmp_path):
 
 
 def test_a_finished_mp_run_keeps_its_library_description_and_mps_list_reads_it(tmp_path, tiny):
+    """A finished tiny MP run writes ``mp_library.json`` (it builds no MP in its few epochs), and ``mps list``
+    reads a run from it alone; ``mps list`` and ``mps show`` read a committed run's description of 20 MPs
+    the same way, each MP's own record."""
     import shutil
 
     run = run_one("mps", 0, tiny, tmp_path / "r")
     desc = json.loads((run / "mp_library.json").read_text())
     assert desc["format"] == "hmp.mplibrary-description/1" and desc["n_mps"] == len(desc["mps"])
+    assert desc["n_mps"] == pd.read_csv(run / "metrics.csv")["n_mps"].iloc[-1]  # the library it ended with
     shutil.rmtree(run / "checkpoints")  # as committed, and without its policy: the description alone
     shutil.rmtree(run / "policy")
     r = _cli("mps", "list", str(run))
     assert r.returncode == 0 and f"{desc['n_mps']} MP(s)" in r.stdout and "mp_library.json" in r.stdout
-    if desc["mps"]:
-        r = _cli("mps", "show", str(run), str(desc["mps"][0]["id"]))
-        assert r.returncode == 0 and "termination" in r.stdout
+    committed = Path(__file__).resolve().parents[2] / "experiments" / "results" / "runs" / "mps" / "seed0"
+    described = tmp_path / "described"  # the committed run's config and description, without its policy
+    described.mkdir()
+    for f in ("config.json", "mp_library.json"):
+        shutil.copy(committed / f, described / f)
+    mps = json.loads((described / "mp_library.json").read_text())["mps"]
+    assert len(mps) >= 2
+    r = _cli("mps", "list", str(described))
+    assert r.returncode == 0 and f"{len(mps)} MP(s)" in r.stdout and "mp_library.json" in r.stdout
+    last = mps[-1]  # not the first: `show` finds the MP by its id
+    r = _cli("mps", "show", str(described), str(last["id"]))
+    assert r.returncode == 0, r.stderr
+    shown = dict(line.strip().split(": ", 1) for line in r.stdout.splitlines() if ": " in line)
+    assert shown["id"] == str(last["id"]) and shown["name"] == str(last["name"])
+    assert shown["termination"] == str(last["termination"]) and shown["created_epoch"] == str(last["created_epoch"])
