@@ -33,8 +33,12 @@ $(STAMP): pyproject.toml .apt.stamp
 
 setup: $(STAMP)
 
+# The suite on every core, at most 8 (pytest-xdist; each test's files and SUMO ports are its own); a module
+# whose tests share an expensive module-scoped fixture is an xdist_group, run by one worker. TEST_JOBS=0 runs
+# it in this one process.
+TEST_JOBS ?= $(shell n=$$(nproc); echo $$(( n > 8 ? 8 : n )))
 test: $(STAMP)
-	$(PY) -m pytest
+	$(PY) -m pytest -n $(TEST_JOBS) --dist loadgroup
 
 demo: $(STAMP)
 	$(HMP) demo --episodes 5

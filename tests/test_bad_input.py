@@ -88,6 +88,10 @@ def test_a_wrong_action_shape_or_type(make_env, action):
     assert env.step([0.5])[4]["step"] == 1
 
 
+# one worker under pytest-xdist (make test): the module-scoped fixture `trained_run` is built once, not on each
+pytestmark = pytest.mark.xdist_group("test_bad_input")
+
+
 @pytest.fixture(scope="module")
 def trained_run(tmp_path_factory):
     """A tiny flat-DDPG run stopped at the test stage (what `hmp test --run` continues)."""

@@ -25,6 +25,10 @@ PROFILE = {
                {"name": "eval", "epochs": 1, "learn": False, "presence": ALL}]}
 
 
+# one worker under pytest-xdist (make test): the module-scoped fixture `runs` is built once, not on each
+pytestmark = pytest.mark.xdist_group("test_no_pickled_code")
+
+
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
     d = tmp_path_factory.mktemp("payload_runs")

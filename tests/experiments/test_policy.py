@@ -33,6 +33,10 @@ PROFILE = {
                {"name": "eval", "epochs": 3, "learn": False, "presence": ALL}]}
 
 
+# one worker under pytest-xdist (make test): the module-scoped fixture `runs` is built once, not on each
+pytestmark = pytest.mark.xdist_group("test_policy")
+
+
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
     d = tmp_path_factory.mktemp("policy_runs")

@@ -1,6 +1,8 @@
 """A toy agent trained on the plain point-mass road until its skill chain is complete (shared, read-only:
 tests that change it work on a save/load copy)."""
 
+import os
+
 import pytest
 
 from hmp.agent_interface import run_episode
@@ -22,8 +24,20 @@ def train_plain(seed: int = 1, max_episodes: int = 30) -> HierarchicalAgent:
 
 @pytest.fixture(scope="session")
 def plain_agent_dir(tmp_path_factory):
-    """Directory of a saved plain-trained agent (with replay memories, to resume learning)."""
-    agent = train_plain()
-    d = tmp_path_factory.mktemp("plain_agent")
-    agent.save(d, include_buffers=True)
+    """Directory of a saved plain-trained agent (with replay memories, to resume learning).
+
+    Under pytest-xdist the workers of one run share it: the first to need it trains and saves it in the
+    run's common temporary folder, holding a lock, and the others wait for it and read it (its training
+    takes a good part of the hrl tests' time)."""
+    from filelock import FileLock
+
+    if os.environ.get("PYTEST_XDIST_WORKER") is None:  # one process: nobody to share with
+        root = tmp_path_factory.mktemp("plain_agent_root")
+    else:
+        root = tmp_path_factory.getbasetemp().parent  # popen-gw<N>'s parent: this run's, every worker's
+    d = root / "plain_agent"
+    with FileLock(str(root / "plain_agent.lock")):
+        if not (root / "plain_agent.done").is_file():
+            train_plain().save(d, include_buffers=True)
+            (root / "plain_agent.done").write_text("")
     return d

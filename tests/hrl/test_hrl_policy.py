@@ -12,6 +12,10 @@ from hmp.options import PointMassRoadEnv
 from hmp.rl.weights import load_weights
 
 
+# one worker under pytest-xdist (make test): the module-scoped fixture `agent` is built once, not on each
+pytestmark = pytest.mark.xdist_group("test_hrl_policy")
+
+
 @pytest.fixture(scope="module")
 def agent(plain_agent_dir) -> HierarchicalAgent:
     """The toy chain agent after a crossing vehicle made it add a novelty MP (read-only here)."""

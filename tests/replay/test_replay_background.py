@@ -9,6 +9,10 @@ import pytest
 from replay_helpers import needs_gui
 
 
+# one worker under pytest-xdist (make test): the module-scoped fixture `with_background` is built once, not on each
+pytestmark = pytest.mark.xdist_group("test_replay_background")
+
+
 @pytest.fixture(scope="module")
 def with_background():
     from hmp.env import IntersectionEnv
