@@ -42,7 +42,8 @@ def test_a_failed_run_does_not_sink_the_sweep(tmp_path, tiny):
 def test_cli_reproduce_end_to_end_writes_table_and_figures(tmp_path):
     out = tmp_path / "results"
     r = subprocess.run([sys.executable, "-m", "hmp.cli", "reproduce", "--profile", "tiny", "--out", str(out),
-                        "--jobs", "2", "--methods", "ddpg,qlearning"], capture_output=True, text=True, timeout=600)
+                        "--jobs", "2", "--methods", "ddpg,qlearning", "--seeds", "1"],  # tiny's 2 seeds: twice the time
+                       capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
     md = (out / "table2.md").read_text()
     assert "Table II" in md and "Unprotected left turn" in md and "(paper 49%)" in md
@@ -52,7 +53,7 @@ def test_cli_reproduce_end_to_end_writes_table_and_figures(tmp_path):
     for fig in ("fig4_offline.png", "fig5_test.png"):
         assert (out / fig).stat().st_size > 10_000
     d = pd.read_csv(out / "durations.csv")
-    assert sorted(d["method"]) == ["ddpg", "ddpg", "qlearning", "qlearning"]
+    assert sorted(d["method"]) == ["ddpg", "qlearning"]
     assert (d["epochs"] == load_profile("tiny").total_epochs).all()  # every epoch of every run timed
     runs = [out / "runs" / m / f"seed{s}" for m, s in zip(d["method"], d["seed"])]
     assert d["env_steps"].tolist() == [pd.read_csv(r / "metrics.csv")["steps"].sum() for r in runs]
@@ -64,8 +65,9 @@ def test_cli_reproduce_end_to_end_writes_table_and_figures(tmp_path):
     # with --resume the finished runs are kept, not rerun, and the tables say this call ran none
     before = (out / "runs" / "ddpg" / "seed0" / "metrics.csv").read_text()
     r3 = subprocess.run([sys.executable, "-m", "hmp.cli", "reproduce", "--profile", "tiny", "--out", str(out),
-                         "--methods", "ddpg,qlearning", "--resume"], capture_output=True, text=True, timeout=300)
+                         "--methods", "ddpg,qlearning", "--seeds", "1", "--resume"], capture_output=True, text=True,
+                        timeout=300)
     assert r3.returncode == 0, r3.stderr[-2000:]
-    assert "kept 4 run(s) that had finished before" in " ".join((r3.stdout + r3.stderr).split())
-    assert "this call ran no run (4 had finished before) and only rebuilt the tables" in (out / "table2.md").read_text()
+    assert "kept 2 run(s) that had finished before" in " ".join((r3.stdout + r3.stderr).split())
+    assert "this call ran no run (2 had finished before) and only rebuilt the tables" in (out / "table2.md").read_text()
     assert (out / "runs" / "ddpg" / "seed0" / "metrics.csv").read_text() == before

@@ -62,10 +62,14 @@ def test_sigkill_then_resume_gives_contiguous_epochs(tmp_path):
 
 
 def test_same_seed_twice_gives_identical_metrics_file(tmp_path, tiny):
-    a = run_one("ddpg", 11, tiny, tmp_path / "a")
-    b = run_one("ddpg", 11, tiny, tmp_path / "b")
+    """Through the learning stages (DDPG's updates start at its 1000th step, in them; the whole run's
+    determinism, test and eval stages included, is the killed-and-resumed test's: the same seed twice)."""
+    until = tiny.stage_start("test")
+    a = run_one("ddpg", 11, tiny, tmp_path / "a", until_epoch=until)
+    b = run_one("ddpg", 11, tiny, tmp_path / "b", until_epoch=until)
     assert (a / "metrics.csv").read_bytes() == (b / "metrics.csv").read_bytes()
-    c = run_one("ddpg", 12, tiny, tmp_path / "c")
+    assert pd.read_csv(a / "metrics.csv")["steps"].sum() > 1000  # past learning_starts: updates are compared too
+    c = run_one("ddpg", 12, tiny, tmp_path / "c", until_epoch=until)
     assert (a / "metrics.csv").read_bytes() != (c / "metrics.csv").read_bytes()
 
 
@@ -136,7 +140,13 @@ def test_non_empty_directory_is_not_overwritten_without_force(tmp_path, tiny):
 
 
 def _cli(*args):
-    return subprocess.run([*HMP, *args], capture_output=True, text=True)
+    """``hmp *args`` in this process (a subprocess costs seconds of imports): exit code, stdout, stderr."""
+    from typer.testing import CliRunner
+
+    from hmp.cli import app
+
+    r = CliRunner().invoke(app, [str(a) for a in args])
+    return subprocess.CompletedProcess(args, r.exit_code, r.stdout, r.stderr)
 
 
 def test_mps_list_and_show_read_a_saved_library(tmp_path):
