@@ -2,11 +2,19 @@
 and close it afterwards; torch runs on one thread (DESIGN §8)."""
 
 import dataclasses
+import os
 
 import pytest
 import torch
 
 torch.set_num_threads(1)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def sb3_folders_in_the_runs_temp(tmp_path_factory):
+    """Stable-Baselines3's default logger makes a folder ``SB3-<time>`` in /tmp at every ``learn``: under
+    pytest they go to this run's temporary folder (subprocesses inherit it), unless SB3_LOGDIR is set."""
+    os.environ.setdefault("SB3_LOGDIR", str(tmp_path_factory.mktemp("sb3_logs")))
 
 
 @pytest.fixture(scope="session")

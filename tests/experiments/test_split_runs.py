@@ -1,10 +1,12 @@
 """A run split into `hmp train`, `hmp test` and `hmp eval` (a fresh process each) equals one uninterrupted
 run, epoch for epoch, for all three learners (DESIGN §6, §8).
 
-The profile is long in episodes and short in steps: 200 epochs of 20 steps, every subtask present in its
+The profile is long in episodes and short in steps: 200 epochs of 10 steps, every subtask present in its
 stages and in the test, on the v1 scenario with its triggers removed so that every vehicle moves from the
 first step and its speed profile shapes every observation. With the per-process speed-profile cache this
-run once depended on which episodes had run before in the same process."""
+run once depended on which episodes had run before in the same process (5e1f900: a cache keyed by the speed
+rounded to 1 mm/s; put back, it fails the ddpg case at 10 steps an epoch as at 20, and passes at 70 epochs:
+the 200 epochs are its chance to draw two speeds that close, tests/PLANTED_FAULTS.md)."""
 
 import subprocess
 import sys
@@ -18,9 +20,9 @@ from hmp.experiments import load_profile, run_one
 
 HMP = [sys.executable, "-m", "hmp.cli"]
 PROFILE = {
-    "extends": "full", "seeds": 1, "checkpoint_every": 1000, "record_eval_episodes": 0, "max_steps": 20,
+    "extends": "full", "seeds": 1, "checkpoint_every": 1000, "record_eval_episodes": 0, "max_steps": 10,
     # 2 probes per task at each learning stage's end: the split still runs them, at a tenth of full's 50
-    # (1000 probe episodes of 20 steps were most of this test's time)
+    # (1000 probe episodes were most of this test's time)
     "probe_episodes": 2, "probe_episodes_by_method": {}, "record_probe_episodes": 0,
     "stages": [
         {"name": "stage0_empty", "epochs": 5, "learn": True, "presence": {"lane_change": 0.0, "left_turn": 0.0, "u_turn": 0.0}},
