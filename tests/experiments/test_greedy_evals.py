@@ -5,8 +5,6 @@ the profile entry is validated."""
 
 import dataclasses
 import json
-import subprocess
-import sys
 
 import pandas as pd
 import pytest
@@ -150,11 +148,13 @@ def test_the_profile_entry_is_validated_merged_and_off_when_absent(tmp_path):
 
 def test_cli_reports_a_bad_greedy_evals_entry_in_one_line(tmp_path):
     bad = _write(tmp_path, yaml.safe_dump({"extends": "tiny", "greedy_evals": {"every": 100, "episodes": 40}}))
-    r = subprocess.run([sys.executable, "-m", "hmp.cli", "train", "--profile", bad, "--out", str(tmp_path / "r")],
-                       capture_output=True, text=True, timeout=120)
-    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
-    assert r.returncode == 2 and len(lines) == 1 and lines[0].startswith("error: "), r.stderr
-    assert "greedy_evals: unknown key(s) ['every']" in lines[0] and "missing ['every_test_epochs']" in lines[0]
+    from typer.testing import CliRunner
+
+    from cli_helpers import one_error_line
+    from hmp.cli import app
+
+    one_error_line(CliRunner().invoke(app, ["train", "--profile", bad, "--out", str(tmp_path / "r")]),
+                   "greedy_evals: unknown key(s) ['every']", "missing ['every_test_epochs']")
     assert not (tmp_path / "r").exists()
 
 

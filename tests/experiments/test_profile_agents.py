@@ -4,8 +4,6 @@ run as passing that config by hand."""
 
 import dataclasses
 import json
-import subprocess
-import sys
 
 import pandas as pd
 import pytest
@@ -114,9 +112,13 @@ def test_a_profile_override_is_the_run_the_same_config_by_hand_gives(tmp_path, m
 
 def test_cli_reports_a_bad_agents_entry_without_a_traceback(tmp_path):
     bad = _write(tmp_path, "extends: tiny\nagents: {mps: {max_mps: 3}}\n")
-    r = subprocess.run([sys.executable, "-m", "hmp.cli", "train", "--profile", bad, "--out", str(tmp_path / "r")],
-                       capture_output=True, text=True, timeout=120)
-    assert r.returncode != 0 and "unknown key(s) ['max_mps']" in r.stderr and "Traceback" not in r.stderr
+    from typer.testing import CliRunner
+
+    from cli_helpers import one_error_line
+    from hmp.cli import app
+
+    one_error_line(CliRunner().invoke(app, ["train", "--profile", bad, "--out", str(tmp_path / "r")]),
+                   "unknown key(s) ['max_mps']")
     assert not (tmp_path / "r").exists()
 
 

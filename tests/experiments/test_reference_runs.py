@@ -3,15 +3,11 @@ the evaluation epochs only, with the learners' epoch seeds, by method name from 
 `hmp reproduce`; a profile names its env id and an unknown one is refused."""
 
 import json
-import subprocess
-import sys
 
 import pandas as pd
 import pytest
 
 from hmp.experiments import ProfileError, load_profile, run_one
-
-HMP = [sys.executable, "-m", "hmp.cli"]
 
 
 @pytest.fixture(scope="module")
@@ -34,18 +30,23 @@ def test_a_reference_run_holds_the_evaluation_epochs_with_the_learners_seeds(tmp
 
 
 def test_hmp_eval_runs_a_reference_driver_by_name_and_refuses_a_learner(tmp_path):
-    r = subprocess.run([*HMP, "eval", "--method", "blind", "--seed", "1", "--profile", "tiny", "--out",
-                        str(tmp_path / "b")], capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
+    """In this process (Typer's CliRunner; a subprocess each cost seconds of imports): the refusals are one
+    ``error:`` line each, without a traceback."""
+    from typer.testing import CliRunner
+
+    from cli_helpers import one_error_line
+    from hmp.cli import app
+
+    cli = CliRunner()
+    r = cli.invoke(app, ["eval", "--method", "blind", "--seed", "1", "--profile", "tiny", "--out", str(tmp_path / "b")])
+    assert r.exit_code == 0, r.output
     assert len(pd.read_csv(tmp_path / "b" / "metrics.csv")) == load_profile("tiny").stages[-1].epochs
-    r = subprocess.run([*HMP, "eval", "--method", "ddpg", "--out", str(tmp_path / "d")], capture_output=True, text=True)
-    assert r.returncode == 2 and "ddpg learns: `hmp train --method ddpg` first" in r.stderr
-    r = subprocess.run([*HMP, "train", "--method", "blind", "--out", str(tmp_path / "t")], capture_output=True, text=True)
-    assert r.returncode == 2 and "blind is a reference driver" in r.stderr
-    r = subprocess.run([*HMP, "eval", "--method", "blind"], capture_output=True, text=True)
-    assert r.returncode == 2 and "--method needs --out DIR" in r.stderr
-    r = subprocess.run([*HMP, "eval"], capture_output=True, text=True)
-    assert r.returncode == 2 and "give either --run DIR" in r.stderr
+    one_error_line(cli.invoke(app, ["eval", "--method", "ddpg", "--out", str(tmp_path / "d")]),
+                   "ddpg learns: `hmp train --method ddpg` first")
+    one_error_line(cli.invoke(app, ["train", "--method", "blind", "--out", str(tmp_path / "t")]),
+                   "blind is a reference driver")
+    one_error_line(cli.invoke(app, ["eval", "--method", "blind"]), "--method needs --out DIR")
+    one_error_line(cli.invoke(app, ["eval"]), "give either --run DIR")
 
 
 def test_profiles_name_their_env(tmp_path):
