@@ -97,6 +97,10 @@ def test_an_out_of_range_action_is_clipped_as_the_message_says(make_env):
     assert env.step([1.0])[4]["speed_mps"] == far
 
 
+# one worker under pytest-xdist (make test): the module-scoped fixture `trained_run` is built once, not on each
+pytestmark = pytest.mark.xdist_group("test_bad_input")
+
+
 @pytest.fixture(scope="module")
 def trained_run(tmp_path_factory):
     """A tiny flat-DDPG run stopped at the test stage (what `hmp test --run` continues)."""

@@ -6,6 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from critic_helpers import values_by_hand
 
 from hmp.agent_interface import run_episode
 from hmp.hrl import FALLBACK, HierarchicalAgent, HierarchicalConfig
@@ -102,18 +103,10 @@ def test_a_running_mp_yields_only_to_a_candidate_better_by_the_margin():
 
 
 def test_candidate_values_are_the_fallback_critics_values_of_each_greedy_action(plain_agent_dir):
-    import torch
-
     agent = HierarchicalAgent.load(plain_agent_dir)
     obs, _ = PointMassRoadEnv().reset(seed=3)
     candidates = [FALLBACK, *range(len(agent.library))]
-    fb = agent.manager.fallback
-    by_hand = []
-    for c in candidates:
-        a = (fb if c == FALLBACK else agent.library[c].policy).act(obs, 0.0)
-        with torch.no_grad():
-            x = fb._scale(torch.from_numpy(np.asarray(obs, np.float32)[None]))
-            by_hand.append(float(fb.critic(x, torch.from_numpy(a[None]))))
+    by_hand = values_by_hand(agent, obs, candidates)
     np.testing.assert_allclose(DecisionView(agent.manager, agent.rng).values(obs, candidates), by_hand, rtol=1e-6)
 
 
@@ -130,7 +123,7 @@ def test_critic_decision_drives_episodes_with_the_fallback_where_mps_are_availab
         idx = inner(view, obs, avail, explore)
         if idx is not None:
             cands = [FALLBACK, *(int(j) for j in np.flatnonzero(avail))]
-            best = cands[int(np.argmax(view.values(obs, cands)))]
+            best = cands[int(np.argmax(values_by_hand(a, obs, cands)))]
             chosen.append((idx, best, bool(avail.any())))
         return idx
 
