@@ -54,8 +54,9 @@ def test_agents_entry_is_validated_and_merged_through_extends(tmp_path):
                   "base.yaml")
     child = _write(tmp_path, f"extends: {base}\nagents: {{mps: {{max_mp_updates_per_step: 3}}}}\n")
     p = load_profile(child)
-    assert p.agents == {"mps": {"max_mp_updates_per_step": 3}, "ddpg": {"train_every_steps": 2}}
-    assert load_profile("tiny").agents == {}
+    tiny = load_profile("tiny").agents
+    assert set(tiny) == {"imitation"}  # tiny cuts the imitation bound's fit to seconds; nothing else
+    assert p.agents == {"mps": {"max_mp_updates_per_step": 3}, "ddpg": {"train_every_steps": 2}, **tiny}
     for text, message in [("agents: {sarsa: {}}", "unknown method 'sarsa'"),
                           ("agents: {mps: {update_every: 3}}", r"unknown key\(s\) \['update_every'\]"),
                           ("agents: [mps]", "expected a mapping"),
@@ -104,7 +105,8 @@ def test_a_profile_override_is_the_run_the_same_config_by_hand_gives(tmp_path, m
                       agent_factory=lambda env, seed: HierarchicalAgent.from_env(env, cfg, seed))
     recorded = json.loads((by_profile / "config.json").read_text())
     assert recorded["agent_config"]["fallback_schedule"] == {"every_steps": 2, "gradient_steps": 1}
-    assert recorded["profile"]["agents"] == {"mps": {"fallback_schedule": {"every_steps": 2}}}
+    assert recorded["profile"]["agents"] == {"mps": {"fallback_schedule": {"every_steps": 2}},
+                                             **load_profile("tiny").agents}
     a, b = pd.read_csv(by_profile / "metrics.csv"), pd.read_csv(by_hand / "metrics.csv")
     assert len(a) == 3
     pd.testing.assert_frame_equal(a, b)

@@ -123,7 +123,7 @@ def test_critic_decision_drives_episodes_with_the_fallback_where_mps_are_availab
         idx = inner(view, obs, avail, explore)
         if idx is not None:
             cands = [FALLBACK, *(int(j) for j in np.flatnonzero(avail))]
-            best = cands[int(np.argmax(values_by_hand(a, obs, cands)))]
+            best = cands[int(np.argmax(values_by_hand(view, obs, cands)))]
             chosen.append((idx, best, bool(avail.any())))
         return idx
 
