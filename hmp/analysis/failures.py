@@ -16,6 +16,7 @@ Every rate is the mean over seeds of each seed's rate, with a 95% bootstrap inte
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -33,10 +34,9 @@ def _eval_rows(metrics: pd.DataFrame) -> pd.DataFrame:
     return metrics[metrics["stage"] == "eval"]
 
 
-def _extra(runs: list[Path], rel: str, columns: list[str]) -> pd.DataFrame:
-    """One per-episode file of each run (``rel`` under the run), keyed by method, seed and epoch."""
-    import json
-
+def _extra(runs: list[Path], rel: str, columns: list[str], names: dict[Path, str]) -> pd.DataFrame:
+    """One per-episode file of each run (``rel`` under the run), keyed by method (``names``: a variant's runs
+    go by the variant's name, as in the metrics), seed and epoch."""
     frames = []
     for r in runs:
         f = r / rel
@@ -45,17 +45,18 @@ def _extra(runs: list[Path], rel: str, columns: list[str]) -> pd.DataFrame:
         cfg = json.loads((r / "config.json").read_text())
         df = pd.read_csv(f, keep_default_na=False)
         keep = [c for c in columns if c in df.columns]
-        frames.append(df[["epoch", *keep]].assign(method=cfg["method"], seed=int(cfg["seed"])))
+        frames.append(df[["epoch", *keep]].assign(method=names.get(r, cfg["method"]), seed=int(cfg["seed"])))
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=["method", "seed", "epoch"])
 
 
-def episode_table(runs: list[Path], metrics: pd.DataFrame) -> pd.DataFrame:
+def episode_table(runs: list[Path], metrics: pd.DataFrame, names: dict[Path, str] | None = None) -> pd.DataFrame:
     """The evaluation epochs with the collided vehicle (``hit``; "" for none, "unknown" where the run has
-    no replay of its evaluation) and the entry speeds where they were measured."""
+    no replay of its evaluation) and the entry speeds where they were measured; ``names``: the method name
+    of runs that go by another one in ``metrics`` (a variant's)."""
     ev = _eval_rows(metrics).copy()
-    hits = _extra(runs, "robustness/none.csv", ["collided_with"])
+    hits = _extra(runs, "robustness/none.csv", ["collided_with"], names or {})
     entry_cols = [f"{n}_entry_speed_mps" for n in SUBTASKS]
-    entries = _extra(runs, "failures/conflict_entry.csv", entry_cols)
+    entries = _extra(runs, "failures/conflict_entry.csv", entry_cols, names or {})
     ev = ev.merge(hits, on=["method", "seed", "epoch"], how="left")
     ev = ev.merge(entries, on=["method", "seed", "epoch"], how="left")
     if "collided_with" not in ev:
@@ -194,9 +195,9 @@ def failures_figure(t: pd.DataFrame, path: Path, labels: dict[str, str] | None =
 
 
 def write_failures(runs: list[Path], metrics: pd.DataFrame, out: Path, provenance: str = "",
-                   labels: dict[str, str] | None = None) -> pd.DataFrame:
+                   labels: dict[str, str] | None = None, names: dict[Path, str] | None = None) -> pd.DataFrame:
     """failures.csv (tidy), failures.md and fig_failures.png under ``out``; returns the table."""
-    t = failure_table(episode_table(runs, metrics))
+    t = failure_table(episode_table(runs, metrics, names))
     if t.empty:
         return t
     t.to_csv(out / "failures.csv", index=False)

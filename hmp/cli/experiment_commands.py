@@ -585,7 +585,7 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
         (out / "drivers.md").write_text(drivers_markdown(drivers, prov))
     _write_zone_usage(runs, out, prov)
     _write_retention(runs, metrics, out, prov)
-    write_failures(runs + v_all, both, out, prov_v, labels)
+    write_failures(runs + v_all, both, out, prov_v, labels, {r: n for n, rs in v_runs.items() for r in rs})
     write_ceiling(per_seed, out, prov_v, labels)
     write_robustness(runs, out, prov)
     _write_figures(metrics, runs, out)

@@ -95,3 +95,12 @@ def test_per_seed_rates_feed_the_gaps(tmp_path):
     m = pd.DataFrame(_rows("ddpg", 0, a) + _rows("causal", 0, [(1, 1, 1, ""), (1, 1, 1, "")]))
     t = ceiling_gaps(per_seed_rates(m))
     assert t["gap_points"].tolist() == [50.0]
+
+
+def test_a_variants_runs_go_by_the_variants_name(tmp_path):
+    a = [(1, 1, 0, "left_turn"), (1, 1, 1, "")]
+    m = pd.DataFrame(_rows("shared", 0, a))  # load_variants renames a variant's metrics to its name
+    run = _run(tmp_path, "mps", 0, a, speeds=[2.0, 4.0])
+    ep = episode_table([run], m, {run: "shared"})
+    assert ep["hit"].tolist() == ["left_turn", ""] and ep["left_turn_entry_speed_mps"].tolist() == [2.0, 4.0]
+    assert set(episode_table([run], m)["hit"]) == {"unknown"}  # without the name the files do not match
