@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hmp.files import atomic_savez, load_arrays
+from hmp.files import atomic_savez, atomic_write, load_arrays
 from hmp.rl.weights import atomic_torch_save
 
 from .common import load_torch
@@ -148,8 +148,8 @@ class CausalImitation(FlatDDPG):
         """The data, then the weights, then fit.json last: a round counts as done once fit.json says so."""
         atomic_savez(d / "data.npz", {"obs": obs, "act": act})
         atomic_torch_save({"actor": self.ddpg.actor.state_dict(), "optimizer": opt.state_dict()}, d / "model.pt")
-        (d / "fit.json.tmp").write_text(json.dumps(state, indent=1))
-        (d / "fit.json.tmp").replace(d / "fit.json")
+        text = json.dumps(state, indent=1).encode()
+        atomic_write(d / "fit.json", lambda f: f.write(text))
 
 
 __all__ = ["CausalImitation", "DAGGER_STREAM", "FIT_DIR", "ImitationConfig"]

@@ -32,8 +32,8 @@ from .numerics import differences, numeric_environment
 from .policy_artefact import POLICY_DIR, run_source, save_policy
 from .probes import probe_columns, run_probes
 from .profile import Profile
-from .rundir import (Checkpoints, checkpoint_next_epoch, MetricsWriter, RunDirError, atomic_write_text, code_version, load_checkpoint,
-                     truncate_metrics)
+from .rundir import (Checkpoints, MetricsWriter, RunDirError, atomic_write_text, checkpoint_next_epoch, code_version,
+                     load_checkpoint, truncate_metrics)
 from .tensorboard_log import RunLog
 
 SUBTASKS = ("lane_change", "left_turn", "u_turn")

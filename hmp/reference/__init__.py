@@ -1,8 +1,8 @@
 """hmp.reference: the reference drivers that calibrate Table II (README, "Scenario v1").
 
 - ``blind`` (:class:`BlindCruise`), the floor: ignores all traffic and holds a set speed;
-- ``privileged`` (:class:`PrivilegedYield`), the ceiling: reads the simulation's ground truth (paths,
-  speeds, trigger state), which no learner sees, and yields by gap acceptance at each conflict;
+- ``privileged`` (:class:`PrivilegedYield`), an upper bound: reads the simulation's ground truth (paths,
+  speeds, trigger state, whether a vehicle will move at all), which no learner sees, and yields by gap acceptance at each conflict;
 - ``causal`` (:class:`CausalYield`), the ceiling a learner is measured against: the same yielding from
   what is public or sensed (``hmp.env.sensed``), never an episode's draw; ``sees: nearest`` reads only
   the vehicle the 8-d observation shows.

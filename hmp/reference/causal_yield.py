@@ -26,7 +26,6 @@ It is a reference, not a learner: no learning, no exploration, no memory between
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -35,7 +34,7 @@ import numpy as np
 from hmp.env.sensed import SensedView
 from hmp.env.triggers import route_offsets, travel_time_s
 
-from .privileged_yield import PrivilegedYield, PrivilegedYieldConfig
+from .privileged_yield import PrivilegedYield, PrivilegedYieldConfig, background_time_s
 
 SEES = ("all", "nearest")
 
@@ -105,20 +104,14 @@ class CausalYield(PrivilegedYield):
 
     def _window(self, o, enter_m: float, exit_m: float) -> tuple[float, float]:
         if o.speed_range_mps is None:  # background: SUMO decides its speed; predicted at its current one
-            return self._time_to(o, enter_m), self._time_to(o, exit_m)
+            return background_time_s(o, enter_m), background_time_s(o, exit_m)
         lo, hi = o.speed_range_mps
         return self._travel(o, enter_m, hi), self._travel(o, exit_m, lo)
 
     def _travel(self, o, target_m: float, v_set_mps: float) -> float:
-        if o.s_m >= target_m:
-            return 0.0
+        """Its arrival at ``target_m`` for the set speed ``v_set_mps`` (0 where it is there already)."""
         return travel_time_s(o.limit_profile, o.path.ds_m, o.s_m, target_m, v_set_mps, self._pid, self._limits,
                              self._dt, v0_mps=o.v_mps)
-
-    def _time_to(self, o, target_m: float) -> float:
-        if o.s_m >= target_m:
-            return 0.0
-        return (target_m - o.s_m) / o.v_mps if o.v_mps > 0.1 else math.inf
 
 
 __all__ = ["CausalYield", "CausalYieldConfig", "SEES"]

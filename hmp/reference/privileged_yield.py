@@ -40,6 +40,14 @@ from .base import ReferenceDriver, accel_to_action
 BACKGROUND_STOPPED_MPS = 0.1  # a background vehicle slower than this is taken to stay where it is
 
 
+def background_time_s(o, target_m: float) -> float:
+    """When a background vehicle (SUMO decides its speed) reaches ``target_m`` on its path: at its current
+    speed; never, if it stands."""
+    if o.s_m >= target_m:
+        return 0.0
+    return (target_m - o.s_m) / o.v_mps if o.v_mps > BACKGROUND_STOPPED_MPS else math.inf
+
+
 @dataclass(frozen=True)
 class PrivilegedYieldConfig:
     speed_mps: float = 5.0  # cruise speed
@@ -151,9 +159,9 @@ class PrivilegedYield(ReferenceDriver):
         return min(c.cruise_gain_per_s * (v_arrive - host.v_mps), c.idm_accel_mps2)
 
     def _time_to(self, o, target_m: float) -> float:
+        if o.profile is None:  # a background vehicle: SUMO decides its speed; predicted at its current one
+            return background_time_s(o, target_m)
         if o.s_m >= target_m:
             return 0.0
-        if o.profile is None:  # a background vehicle: SUMO decides its speed; predicted at its current one
-            return (target_m - o.s_m) / o.v_mps if o.v_mps > BACKGROUND_STOPPED_MPS else math.inf
         return travel_time_s(o.profile, o.path.ds_m, o.s_m, target_m, o.target_mps, self._pid, self._limits,
                              self._dt, v0_mps=o.v_mps)
