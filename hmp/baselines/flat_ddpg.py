@@ -12,6 +12,7 @@ from hmp.agent_interface import Agent
 from hmp.config import config_from_dict, config_to_dict
 from hmp.files import atomic_savez, one_line
 from hmp.rl import DDPG, DDPG_EPSILON, DDPGConfig, EpsilonConfig
+from hmp.rl.nstep import NStepWriter
 from hmp.rl.weights import atomic_torch_save
 
 from .common import ActorPolicyArtefact, CheckpointError, load_checkpoint_arrays, load_torch
@@ -23,10 +24,13 @@ class FlatDDPGConfig:
     epsilon: EpsilonConfig = DDPG_EPSILON  # per env step, epsilon-greedy (paper II.E(2))
     train_every_steps: int = 4  # not in the paper: one update round every 4 env steps (bounded cost)
     gradient_steps: int = 1  # updates per round: 0.25 updates per env step
+    n_step: int = 1  # not in the paper (one-step targets, eq. 2); issue 41: n-step returns (hmp.rl.nstep)
 
     def __post_init__(self) -> None:
         if self.train_every_steps < 1:
             raise ValueError("FlatDDPGConfig.train_every_steps must be >= 1")
+        if self.n_step < 1:
+            raise ValueError("FlatDDPGConfig.n_step must be >= 1")
 
 
 class FlatDDPG(ActorPolicyArtefact, Agent):
@@ -41,6 +45,7 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
         self.config, self.seed = config, seed
         self.ddpg = DDPG(len(obs_low), 1, config.ddpg, obs_low=obs_low, obs_high=obs_high, seed=seed)
         self.buffer = self.ddpg.make_buffer(seed=seed + 1)
+        self.writer = NStepWriter(self.buffer, config.n_step, config.ddpg.gamma)
         self.epsilon = config.epsilon.make()
         self.obs_low, self.obs_high = np.asarray(obs_low, np.float32), np.asarray(obs_high, np.float32)
         self.steps = 0
@@ -53,7 +58,7 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
     def observe(self, obs, action, reward, next_obs, terminated, truncated, info) -> dict[str, float]:
         """Store and learn; returns the last update's ``critic_loss``, ``actor_loss``, ``q_mean`` when this
         step updated the networks, else ``{}``."""
-        self.buffer.add(obs, action, reward, next_obs, terminated)
+        self.writer.add(obs, action, reward, next_obs, terminated, truncated)
         self.steps += 1
         if self.steps % self.config.train_every_steps == 0:
             m = self.ddpg.train_from(self.buffer, self.config.gradient_steps)
@@ -72,10 +77,10 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
 
     def save(self, directory: str | Path) -> None:
         """``flat_ddpg.pt``: tensors, lists and numbers only (``torch.load(weights_only=True)`` reads it);
-        ``buffer.npz``: the replay memory as NumPy arrays. Both written atomically."""
+        ``buffer.npz``: the replay memory (and any steps the n-step writer holds back) as NumPy arrays. Both written atomically."""
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
-        atomic_savez(d / "buffer.npz", self.buffer.state_dict())
+        atomic_savez(d / "buffer.npz", {**self.buffer.state_dict(), **self.writer.state_dict()})
         atomic_torch_save({"format": self.CHECKPOINT_FORMAT, "config": config_to_dict(self.config), "seed": self.seed,
                            "obs_low": self.obs_low.tolist(), "obs_high": self.obs_high.tolist(),
                            "ddpg": self.ddpg.state_dict(), "steps": self.steps}, d / "flat_ddpg.pt")
@@ -97,6 +102,7 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
         arrays = load_checkpoint_arrays(buffer)
         try:
             agent.buffer.load_state_dict(arrays)
+            agent.writer.load_state_dict(arrays)
         except (KeyError, TypeError, ValueError) as exc:
             raise CheckpointError(f"{buffer}: corrupt checkpoint ({one_line(exc)})") from None
         return agent

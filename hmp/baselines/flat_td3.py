@@ -24,6 +24,7 @@ from hmp.agent_interface import Agent
 from hmp.config import config_from_dict, config_to_dict
 from hmp.files import atomic_savez, one_line
 from hmp.rl import TD3, TD3Config
+from hmp.rl.nstep import NStepWriter
 from hmp.rl.weights import atomic_torch_save
 
 from .common import ActorPolicyArtefact, CheckpointError, load_checkpoint_arrays, load_torch
@@ -34,10 +35,11 @@ class FlatTD3Config:
     td3: TD3Config = field(default_factory=TD3Config)  # Table I sizes and rates, TD3's own settings (hmp.rl.td3)
     train_every_steps: int = 4  # as flat DDPG: one update round every 4 env steps (TD3 and SB3: every step);
     gradient_steps: int = 1  # ... so both flat learners make 0.25 critic updates per env step
+    n_step: int = 1  # as flat DDPG: one-step targets; issue 41: n-step returns (hmp.rl.nstep)
 
     def __post_init__(self) -> None:
-        if self.train_every_steps < 1 or self.gradient_steps < 1:
-            raise ValueError("FlatTD3Config.train_every_steps and gradient_steps must be >= 1")
+        if self.train_every_steps < 1 or self.gradient_steps < 1 or self.n_step < 1:
+            raise ValueError("FlatTD3Config.train_every_steps, gradient_steps and n_step must be >= 1")
 
 
 class FlatTD3(ActorPolicyArtefact, Agent):
@@ -54,6 +56,7 @@ class FlatTD3(ActorPolicyArtefact, Agent):
         self.obs_low, self.obs_high = np.asarray(obs_low, np.float32), np.asarray(obs_high, np.float32)
         self.td3 = TD3(len(self.obs_low), 1, config.td3, obs_low=self.obs_low, obs_high=self.obs_high, seed=self.seed)
         self.buffer = self.td3.make_buffer(seed=self.seed + 1)
+        self.writer = NStepWriter(self.buffer, config.n_step, config.td3.gamma)
         self.steps = 0
         self._last: dict[str, float] = {}
 
@@ -67,7 +70,7 @@ class FlatTD3(ActorPolicyArtefact, Agent):
     def observe(self, obs, action, reward, next_obs, terminated, truncated, info) -> dict[str, float]:
         """Store and learn; returns the last update's ``critic_loss``, ``q_mean`` (and ``actor_loss`` on a
         delayed actor step) when this step updated the networks, else ``{}``."""
-        self.buffer.add(obs, action, reward, next_obs, terminated)
+        self.writer.add(obs, action, reward, next_obs, terminated, truncated)
         self.steps += 1
         if self.steps % self.config.train_every_steps == 0:
             m = self.td3.train_from(self.buffer, self.config.gradient_steps)
@@ -91,7 +94,7 @@ class FlatTD3(ActorPolicyArtefact, Agent):
                            "obs_high": torch.from_numpy(self.obs_high.copy()),
                            "td3": self.td3.state_dict(), "steps": self.steps, "last": dict(self._last)},
                           d / self.CHECKPOINT)
-        atomic_savez(d / self.BUFFER, self.buffer.state_dict())
+        atomic_savez(d / self.BUFFER, {**self.buffer.state_dict(), **self.writer.state_dict()})
 
     @classmethod
     def load(cls, directory: str | Path) -> "FlatTD3":
@@ -111,6 +114,7 @@ class FlatTD3(ActorPolicyArtefact, Agent):
         arrays = load_checkpoint_arrays(d / cls.BUFFER)
         try:
             agent.buffer.load_state_dict(arrays)
+            agent.writer.load_state_dict(arrays)
         except Exception as exc:
             raise CheckpointError(f"{d / cls.BUFFER}: corrupt checkpoint ({one_line(exc)})") from None
         return agent

@@ -56,6 +56,7 @@ class DDPGConfig:
     critic_weight_decay: float = 0.0  # not in the paper (Lillicrap et al. used 1e-2); L2 on the critic
     max_grad_norm: float | None = None  # not in the paper; clip each network's gradient norm if set
     final_init: float | None = DDPG_FINAL_INIT  # not in the paper; U(-3e-3, 3e-3) output layers (Lillicrap)
+    critic_layer_norm: bool = False  # not in the paper; issue 41: LayerNorm in the critic's hidden layers
 
 
 class SoftUpdate:
@@ -173,7 +174,8 @@ class DDPG:
         self.scaler = make_scaler(self.obs_dim, obs_low, obs_high)
         with seeded_init(self.seed):
             self.actor = Actor(self.obs_dim, self.act_dim, config.actor_hidden, final_init=config.final_init)
-            self.critic = Critic(self.obs_dim, self.act_dim, config.critic_hidden, final_init=config.final_init)
+            self.critic = Critic(self.obs_dim, self.act_dim, config.critic_hidden, final_init=config.final_init,
+                                 layer_norm=config.critic_layer_norm)
         self.actor_target = copy.deepcopy(self.actor).eval()
         self.critic_target = copy.deepcopy(self.critic).eval()
         for p in (*self.actor_target.parameters(), *self.critic_target.parameters()):

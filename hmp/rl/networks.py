@@ -31,12 +31,15 @@ __all__ = ["Actor", "Critic", "QNetwork", "mlp"]
 DDPG_FINAL_INIT = 3e-3
 
 
-def mlp(in_dim: int, hidden: Sequence[int], out_dim: int, *, batch_norm: bool = False) -> nn.Sequential:
-    """``Linear -> ReLU [-> BatchNorm1d]`` for each hidden size, then a final ``Linear(out_dim)``."""
+def mlp(in_dim: int, hidden: Sequence[int], out_dim: int, *, batch_norm: bool = False,
+        layer_norm: bool = False) -> nn.Sequential:
+    """``Linear [-> LayerNorm] -> ReLU [-> BatchNorm1d]`` for each hidden size, then a final ``Linear(out_dim)``."""
     layers: list[nn.Module] = []
     last = in_dim
     for width in hidden:
         layers.append(nn.Linear(last, width))
+        if layer_norm:
+            layers.append(nn.LayerNorm(width))
         layers.append(nn.ReLU())
         if batch_norm:
             layers.append(nn.BatchNorm1d(width))
@@ -139,6 +142,9 @@ class Critic(nn.Module):
         obs_dim, act_dim: input sizes.
         hidden: hidden layer widths, Table I: (400, 300).
         final_init: as for :class:`Actor`.
+        layer_norm: a LayerNorm after each hidden Linear, before its ReLU (not in the paper; issue 41's
+            stability lever, as in DroQ, Hiraoka et al. 2022, and Ball et al. 2023). Not on the lean path
+            (:mod:`hmp.rl.lean`): the autograd reference updates such a critic.
     """
 
     def __init__(
@@ -148,11 +154,12 @@ class Critic(nn.Module):
         hidden: Sequence[int] = (400, 300),
         *,
         final_init: float | None = DDPG_FINAL_INIT,
+        layer_norm: bool = False,
     ) -> None:
         super().__init__()
         self.obs_dim = int(obs_dim)
         self.act_dim = int(act_dim)
-        self.net = mlp(self.obs_dim + self.act_dim, tuple(hidden), 1)
+        self.net = mlp(self.obs_dim + self.act_dim, tuple(hidden), 1, layer_norm=layer_norm)
         _uniform_init_(self.net[-1], final_init)
 
     def forward(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:

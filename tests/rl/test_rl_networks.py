@@ -34,6 +34,27 @@ def test_critic_shape_and_relu():
     assert critic(torch.randn(5, 8), torch.randn(5, 1)).shape == (5,)
 
 
+def test_layer_norm_critic_normalises_each_hidden_layer_and_learns_on_the_reference_path():
+    from hmp.rl import DDPGConfig, ReplayBuffer
+
+    critic = Critic(8, 1, (16, 12), layer_norm=True)
+    assert [type(m) for m in critic.net] == [nn.Linear, nn.LayerNorm, nn.ReLU, nn.Linear, nn.LayerNorm, nn.ReLU,
+                                             nn.Linear]
+    h = critic.net[1](critic.net[0](torch.randn(4, 9) * 50))  # before the ReLU: mean 0, variance 1 per row
+    assert torch.allclose(h.mean(1), torch.zeros(4), atol=1e-5)
+    assert torch.allclose(h.var(1, unbiased=False), torch.ones(4), atol=1e-3)
+    plain, normed = DDPG(8, 1, DDPGConfig(critic_hidden=(16, 12))), DDPG(8, 1, DDPGConfig(critic_hidden=(16, 12),
+                                                                                           critic_layer_norm=True))
+    assert plain.lean and not normed.lean  # the lean path covers Linear/ReLU/BatchNorm only
+    buf = ReplayBuffer(64, 8, 1, seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(64):
+        buf.add(rng.normal(size=8), rng.uniform(-1, 1, 1), rng.normal(), rng.normal(size=8), False)
+    before = normed.critic.net[1].weight.detach().clone()
+    normed.update(buf.sample(32))
+    assert not torch.equal(before, normed.critic.net[1].weight)  # the LayerNorm's gain is learned
+
+
 def test_actor_batch_one_in_act_uses_running_stats():
     agent = DDPG(3, 1, seed=0)
     bn = agent.actor.net[2]
