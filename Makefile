@@ -66,11 +66,13 @@ clean-venv:
 # runs as a labelled extra column: a variant chosen on test-stage pilots.
 VARIANTS ?= $(if $(filter full,$(PROFILE)),--variant mps-shared-critic=experiments/results/mps-shared-critic/runs,)
 # With the full profile it also rebuilds the tables of the committed greedy-evaluation reruns (issue 28:
-# DDPG and MPs at the defaults with greedy checkpoint evaluations in the test stage; their own README).
+# DDPG and MPs at the defaults with greedy checkpoint evaluations in the test stage; their own README), and
+# the learner screen's table from its committed runs (issue 41; experiments/learner_screen/README.md).
 GREEDY_RERUNS := experiments/results/greedy-reruns/runs
 reproduce-table2: $(STAMP)
 	$(HMP) reproduce --profile $(PROFILE) --seeds $(SEEDS) --jobs $(JOBS) $(if $(FORCE),--force,$(if $(RESUME),--resume,)) $(VARIANTS)
 	$(if $(filter full,$(PROFILE)),$(HMP) table $(GREEDY_RERUNS),)
+	$(if $(filter full,$(PROFILE)),$(PY) experiments/learner_screen.py table >/dev/null,)
 
 # The direct profile's tables (issue 32): `hmp table` of its committed runs, then each learner staged (the
 # greedy reruns, same machine) beside direct on paired seeds (staged_vs_direct.md and .csv; its README).

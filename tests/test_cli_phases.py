@@ -195,3 +195,15 @@ def test_ctrl_c_in_reproduce_says_how_to_continue(tmp_path, monkeypatch):
     assert r.exit_code == 130, r.output
     assert (f"interrupted: 0 of 1 runs finished (under {tmp_path / 'runs'}); `hmp reproduce --profile tiny --set "
             f"max_steps=50 --out {tmp_path} --methods blind --seeds 1 --resume` keeps them") in r.stderr, r.stderr
+
+
+def test_reproduce_of_a_profile_without_evaluation_stage_runs_and_builds_no_table(tmp_path):
+    prof = tmp_path / "screen.yaml"  # as experiments/profiles/screen-lane-change.yaml: one learning stage
+    prof.write_text("extends: tiny\nmax_steps: 50\nstages:\n  - {name: stage1_lane_change, epochs: 2, learn: true, "
+                    "presence: {lane_change: 1.0, left_turn: 0.0, u_turn: 0.0}}\n")
+    r = cli.invoke(app, ["reproduce", "--profile", str(prof), "--methods", "qlearning", "--seeds", "1", "--jobs", "1",
+                         "--out", str(tmp_path / "out")])
+    assert r.exit_code == 0, r.output
+    assert "profile screen has no evaluation stage: runs only, no Table II" in r.output
+    assert (tmp_path / "out" / "runs" / "qlearning" / "seed0" / "DONE").is_file()
+    assert not (tmp_path / "out" / "table2.md").exists()

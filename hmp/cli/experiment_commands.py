@@ -513,6 +513,11 @@ def reproduce(profile: str = typer.Option("full", help="full (the paper's schedu
         console.print(f"{len(results) - kept} run(s) finished in {elapsed / 60:.1f} min; {len(failed)} failed")
         if len(failed) == len(results):
             fail("every run failed; see the messages above", 1)
+        if prof.stages[-1].learn:  # e.g. the learner screen's profile: learning stages and probes only
+            console.print(f"profile {prof.name} has no evaluation stage: runs only, no Table II", markup=False)
+            if failed:
+                fail(f"{len(failed)} run(s) failed; rerun with --resume to retry them", 1)
+            return
         _write_results(runs_root, root, prof.name, elapsed, jobs, executor, ran=len(results) - kept, kept=kept,
                        variants=variants, summary_only=True)
         if failed:

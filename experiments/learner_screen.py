@@ -1,0 +1,70 @@
+"""The learner screen of issue 41 (its rule: experiments/learner_screen/README.md).
+
+    python experiments/learner_screen.py run ddpg nstep5 [...] [--seeds 6] [--jobs 2]
+    python experiments/learner_screen.py table
+
+``run``: each named variant's runs through ``hmp reproduce --resume`` (finished runs are kept, unfinished
+ones continue from their last checkpoint), into ``experiments/results/learner_screen/<variant>/``. The
+variant ``ddpg`` is the baseline (``experiments/profiles/screen-lane-change.yaml``, hmp's default DDPG); any
+other is ``experiments/learner_screen/<variant>.yaml``. ``table``: ``screen.md``, ``screen.csv`` and
+``screen_seeds.csv`` there, from the finished runs (``hmp.analysis.screen``); it learns nothing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE / "results" / "learner_screen"
+BASELINE = "ddpg"
+
+
+def profile_of(variant: str) -> Path:
+    """The baseline's profile, or the variant's file; ``SystemExit`` naming the file when there is none."""
+    path = HERE / "profiles" / "screen-lane-change.yaml" if variant == BASELINE else HERE / "learner_screen" / f"{variant}.yaml"
+    if not path.is_file():
+        raise SystemExit(f"learner_screen: variant {variant!r}: no profile {path}")
+    return path
+
+
+def run(variants: list[str], seeds: int, jobs: int) -> int:
+    for v in variants:
+        profile_of(v)  # every name checked before the first run starts
+    for v in variants:
+        cmd = [sys.executable, "-m", "hmp.cli", "reproduce", "--profile", str(profile_of(v)), "--methods", "ddpg",
+               "--seeds", str(seeds), "--jobs", str(jobs), "--resume", "--out", str(ROOT / v)]
+        print(f"learner_screen: {v}: hmp {' '.join(cmd[3:])}", flush=True)
+        rc = subprocess.call(cmd)
+        if rc:
+            return rc
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="what", required=True)
+    r = sub.add_parser("run", help="the variants' runs (resumable)")
+    r.add_argument("variants", nargs="+")
+    r.add_argument("--seeds", type=int, default=6)
+    r.add_argument("--jobs", type=int, default=2)
+    sub.add_parser("table", help="screen.md / screen.csv from the finished runs")
+    args = ap.parse_args(argv)
+    if args.what == "run":
+        return run(args.variants, args.seeds, args.jobs)
+    from hmp.analysis.screen import write_screen
+    from hmp.analysis.table import NoRunsError
+
+    try:
+        table = write_screen(ROOT, BASELINE)
+    except (NoRunsError, ValueError, FileNotFoundError) as exc:
+        print(f"learner_screen: {exc}", file=sys.stderr)
+        return 2
+    print((ROOT / "screen.md").read_text())
+    return 0 if len(table) else 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

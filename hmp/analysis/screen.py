@@ -1,0 +1,124 @@
+"""The learner screen's table (issue 41; ``experiments/learner_screen/README.md`` fixes its rule): each
+variant of the base learner against the baseline on paired seeds, judged on one learning stage.
+
+Layout: ``ROOT/<variant>/runs/<method>/seed<N>/`` (one method per variant; the baseline is the variant
+named ``baseline``, default ``ddpg``). Per run:
+
+- ``goal``: the goal rate over every epoch of ``stage`` in ``metrics.csv`` (the deciding statistic);
+- ``goal_moved``: the same over the epochs where the stage's subtask vehicle moved;
+- ``probe_goal``: the greedy probe of ``probe`` after ``stage`` (``probes.csv``);
+- ``minutes``: the run's wall time (``timing.csv`` and ``probe_timing.csv``), on ``machine`` (config.json).
+
+Per variant: the means over its seeds, and on the seeds it shares with the baseline the mean gain in
+``goal`` and P(improvement) with its 95% interval (:func:`hmp.analysis.stats.paired_improvement`), with the
+README's verdict: ``passes`` (the interval's lower end above 0.5), ``promising`` (P > 0.5 and a positive
+mean gain) or ``no gain``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+import json
+
+from hmp.analysis.durations import machine_of
+from hmp.analysis.stats import paired_improvement
+from hmp.analysis.table import find_runs
+
+__all__ = ["run_scores", "screen_table", "screen_markdown", "write_screen", "STAGE", "PROBE"]
+
+STAGE, PROBE, SUBTASK = "stage1_lane_change", "lane_change", "lane_change"
+
+
+def run_scores(run: Path, stage: str = STAGE, probe: str = PROBE, subtask: str = SUBTASK) -> dict:
+    """One finished run's readings (module docstring); ``ValueError`` naming the file if ``stage`` is absent."""
+    m = pd.read_csv(run / "metrics.csv")
+    st = m[m["stage"] == stage]
+    if st.empty:
+        raise ValueError(f"{run / 'metrics.csv'}: no epochs of stage {stage!r}")
+    moved = st[st[f"{subtask}_moved"] == 1]
+    p = pd.read_csv(run / "probes.csv") if (run / "probes.csv").is_file() else pd.DataFrame()
+    pr = p[(p["after_stage"] == stage) & (p["probe"] == probe)] if len(p) else p
+    wall = pd.read_csv(run / "timing.csv")["wall_s"].sum()
+    if (run / "probe_timing.csv").is_file():
+        wall += pd.read_csv(run / "probe_timing.csv")["wall_s"].sum()
+    return {"seed": int(run.name.removeprefix("seed")), "epochs": len(st), "goal": float(st["goal"].mean()),
+            "goal_moved": float(moved["goal"].mean()) if len(moved) else np.nan,
+            "probe_goal": float(pr["goal"].mean()) if len(pr) else np.nan, "minutes": float(wall) / 60.0,
+            "machine": machine_of(json.loads((run / "config.json").read_text()))}
+
+
+def per_seed(root: Path, **kw) -> pd.DataFrame:
+    """``variant, method, seed, goal, goal_moved, probe_goal, minutes, machine`` of every finished run under ``root``."""
+    rows = []
+    for vdir in sorted(p for p in Path(root).iterdir() if (p / "runs").is_dir()):
+        for run in find_runs(vdir / "runs", finished_only=True):
+            rows.append({"variant": vdir.name, "method": run.parent.name, **run_scores(run, **kw)})
+    return pd.DataFrame(rows)
+
+
+def _verdict(p: float, low: float, gain: float) -> str:
+    if np.isnan(p):
+        return "no paired seeds"
+    if low > 0.5:
+        return "passes"
+    return "promising" if p > 0.5 and gain > 0 else "no gain"
+
+
+def screen_table(seeds: pd.DataFrame, baseline: str = "ddpg") -> pd.DataFrame:
+    """One row per variant (the baseline first): means over its seeds and the paired comparison on ``goal``."""
+    if seeds.empty or baseline not in set(seeds["variant"]):
+        raise ValueError(f"no finished runs of the baseline {baseline!r}")
+    base = seeds[seeds["variant"] == baseline].set_index("seed")
+    rows = []
+    order = [baseline] + sorted(set(seeds["variant"]) - {baseline})
+    for v in order:
+        d = seeds[seeds["variant"] == v].set_index("seed")
+        row = {"variant": v, "seeds": len(d), **{c: float(d[c].mean()) for c in ("goal", "goal_moved", "probe_goal",
+                                                                                   "minutes")}}
+        if v != baseline:
+            shared = sorted(set(d.index) & set(base.index))
+            x, y = d.loc[shared, "goal"].to_numpy(), base.loc[shared, "goal"].to_numpy()
+            imp = paired_improvement(x, y)
+            gain = float(np.mean(x - y)) if shared else np.nan
+            row.update(paired_seeds=len(shared), gain=gain, p_improvement=imp.p, p_low=imp.low, p_high=imp.high,
+                       verdict=_verdict(imp.p, imp.low, gain))
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _pct(x: float) -> str:
+    return "-" if np.isnan(x) else f"{100 * x:.1f}%"
+
+
+def screen_markdown(table: pd.DataFrame, baseline: str = "ddpg") -> str:
+    lines = ["| variant | seeds | stage goal | goal where the vehicle moved | greedy probe | min per run | gain vs "
+             f"{baseline} | P(improvement) [95% CI] | verdict |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in table.itertuples():
+        if r.variant == baseline:
+            cmp_ = "(baseline) | | "
+        else:
+            cmp_ = (f"{100 * r.gain:+.1f} pts | {r.p_improvement:.2f} [{r.p_low:.2f}, {r.p_high:.2f}] on "
+                    f"{int(r.paired_seeds)} | {r.verdict}")
+        lines.append(f"| {r.variant} | {r.seeds} | {_pct(r.goal)} | {_pct(r.goal_moved)} | {_pct(r.probe_goal)} | "
+                     f"{r.minutes:.1f} | {cmp_} |")
+    return "\n".join(lines) + "\n"
+
+
+def write_screen(root: Path, baseline: str = "ddpg") -> pd.DataFrame:
+    """``screen.md``, ``screen.csv`` and ``screen_seeds.csv`` in ``root`` from its finished runs."""
+    root = Path(root)
+    seeds = per_seed(root)
+    table = screen_table(seeds, baseline)
+    seeds.to_csv(root / "screen_seeds.csv", index=False, float_format="%.6f")
+    table.to_csv(root / "screen.csv", index=False, float_format="%.6f")
+    head = ("## Learner screen: the lane-change stage alone, 400 learning epochs from scratch (issue 41)\n\n"
+            "Rule (fixed before the variants ran, `experiments/learner_screen/README.md`): the stage's goal rate over "
+            f"all its epochs, each variant against `{baseline}` on paired seeds. Built by "
+            "`python experiments/learner_screen.py table` from the runs under `experiments/results/learner_screen/`"
+            f"; minutes are wall time on {', '.join(sorted(set(seeds['machine'])))}.\n\n")
+    (root / "screen.md").write_text(head + screen_markdown(table, baseline))
+    return table

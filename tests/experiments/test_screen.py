@@ -1,0 +1,64 @@
+"""The learner screen's table (hmp.analysis.screen, issue 41) against hand-made runs: the stage's goal rate,
+the movers' share, the probe, and the paired verdicts of the README's rule."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from hmp.analysis.screen import per_seed, screen_markdown, screen_table, write_screen
+
+STAGE = "stage1_lane_change"
+
+
+def _run(root, variant, seed, goals, moved, probe_goals, wall=(30.0, 30.0)):
+    d = root / variant / "runs" / "ddpg" / f"seed{seed}"
+    d.mkdir(parents=True)
+    (d / "config.json").write_text(json.dumps({"method": "ddpg", "seed": seed}))
+    pd.DataFrame({"epoch": range(len(goals) + 1), "stage": ["other"] + [STAGE] * len(goals),
+                  "goal": [1] + list(goals), "lane_change_moved": [0] + list(moved)}).to_csv(d / "metrics.csv", index=False)
+    pd.DataFrame({"after_stage": [STAGE] * len(probe_goals) + ["other"], "probe": ["lane_change"] * (len(probe_goals) + 1),
+                  "goal": list(probe_goals) + [1]}).to_csv(d / "probes.csv", index=False)
+    pd.DataFrame({"epoch": [0, 1], "wall_s": list(wall)}).to_csv(d / "timing.csv", index=False)
+    (d / "DONE").write_text("2026-12-22T10:00:00\n")
+
+
+def test_readings_of_one_run_are_the_stage_the_movers_and_the_probe(tmp_path):
+    _run(tmp_path, "ddpg", 0, goals=[1, 0, 1, 1], moved=[1, 1, 0, 0], probe_goals=[1, 0, 0, 0])
+    s = per_seed(tmp_path).iloc[0]
+    assert (s["goal"], s["goal_moved"], s["probe_goal"]) == (0.75, 0.5, 0.25)  # the "other" rows left out
+    assert s["minutes"] == 1.0 and s["machine"] == "not recorded"
+
+
+def test_a_clean_sweep_passes_a_mixed_one_is_promising_and_a_loss_has_no_gain(tmp_path):
+    base = [0.5, 0.6, 0.4, 0.5, 0.7, 0.3]
+    for seed, g in enumerate(base):
+        n = int(round(g * 10))
+        _run(tmp_path, "ddpg", seed, [1] * n + [0] * (10 - n), [0] * 10, [1])
+        for variant, shift in (("sweep", 2), ("mixed", 3 if seed < 4 else -1), ("worse", -1)):
+            m = n + shift
+            _run(tmp_path, variant, seed, [1] * m + [0] * (10 - m), [0] * 10, [1])
+    t = screen_table(per_seed(tmp_path)).set_index("variant")
+    assert list(t.index) == ["ddpg", "mixed", "sweep", "worse"]
+    assert t.loc["sweep", "p_improvement"] == 1.0 and t.loc["sweep", "verdict"] == "passes"
+    assert t.loc["sweep", "gain"] == pytest.approx(0.2)
+    assert t.loc["mixed", "p_improvement"] == pytest.approx(4 / 6) and t.loc["mixed", "p_low"] < 0.5
+    assert t.loc["mixed", "verdict"] == "promising"
+    assert t.loc["worse", "p_improvement"] == 0.0 and t.loc["worse", "verdict"] == "no gain"
+    md = screen_markdown(t.reset_index())
+    assert "| sweep | 6 | " in md and "+20.0 pts | 1.00 [1.00, 1.00] on 6 | passes |" in md
+
+
+def test_pairs_only_the_seeds_both_have_and_refuses_without_the_baseline(tmp_path):
+    for seed in range(3):
+        _run(tmp_path, "ddpg", seed, [0, 1], [0, 0], [0])
+    _run(tmp_path, "nstep5", 1, [1, 1], [0, 0], [1])
+    t = screen_table(per_seed(tmp_path)).set_index("variant")
+    assert t.loc["nstep5", "paired_seeds"] == 1 and t.loc["nstep5", "gain"] == 0.5
+    assert np.isnan(t.loc["ddpg", "gain"])
+    with pytest.raises(ValueError, match="baseline 'td3'"):
+        screen_table(per_seed(tmp_path), baseline="td3")
+    write_screen(tmp_path)
+    assert (tmp_path / "screen.md").read_text().startswith("## Learner screen")
+    assert len(pd.read_csv(tmp_path / "screen_seeds.csv")) == 4
