@@ -13,6 +13,7 @@ from hmp.config import config_from_dict, config_to_dict
 from hmp.files import atomic_savez, one_line
 from hmp.rl import DDPG, DDPG_EPSILON, DDPGConfig, EpsilonConfig
 from hmp.rl.nstep import NStepWriter
+from hmp.rl.prioritized import PrioritizedConfig, PrioritizedReplayBuffer
 from hmp.rl.weights import atomic_torch_save
 
 from .common import ActorPolicyArtefact, CheckpointError, load_checkpoint_arrays, load_torch
@@ -25,6 +26,8 @@ class FlatDDPGConfig:
     train_every_steps: int = 4  # not in the paper: one update round every 4 env steps (bounded cost)
     gradient_steps: int = 1  # updates per round: 0.25 updates per env step
     n_step: int = 1  # not in the paper (one-step targets, eq. 2); issue 41: n-step returns (hmp.rl.nstep)
+    # not in the paper (uniform replay); issue 41: prioritized replay when enabled (hmp.rl.prioritized)
+    prioritized: PrioritizedConfig = field(default_factory=PrioritizedConfig)
 
     def __post_init__(self) -> None:
         if self.train_every_steps < 1:
@@ -44,7 +47,8 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
                  seed: int = 0) -> None:
         self.config, self.seed = config, seed
         self.ddpg = DDPG(len(obs_low), 1, config.ddpg, obs_low=obs_low, obs_high=obs_high, seed=seed)
-        self.buffer = self.ddpg.make_buffer(seed=seed + 1)
+        self.buffer = (PrioritizedReplayBuffer(config.ddpg.buffer_size, len(obs_low), 1, config.prioritized, seed=seed + 1)
+                       if config.prioritized.enabled else self.ddpg.make_buffer(seed=seed + 1))
         self.writer = NStepWriter(self.buffer, config.n_step, config.ddpg.gamma)
         self.epsilon = config.epsilon.make()
         self.obs_low, self.obs_high = np.asarray(obs_low, np.float32), np.asarray(obs_high, np.float32)
@@ -61,11 +65,26 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
         self.writer.add(obs, action, reward, next_obs, terminated, truncated)
         self.steps += 1
         if self.steps % self.config.train_every_steps == 0:
-            m = self.ddpg.train_from(self.buffer, self.config.gradient_steps)
+            m = self._learn()
             if m:
                 self._last = m
                 return m
         return {}
+
+    def _learn(self) -> dict[str, float] | None:
+        """``gradient_steps`` updates once the buffer holds ``learning_starts`` rows: uniform batches
+        (:meth:`DDPG.train_from`) or, with prioritized replay, drawn by priority and weighted."""
+        if not self.config.prioritized.enabled:
+            return self.ddpg.train_from(self.buffer, self.config.gradient_steps)
+        if len(self.buffer) < max(self.config.ddpg.learning_starts, 1):
+            return None
+        m = None
+        for _ in range(self.config.gradient_steps):
+            batch, idx, w = self.buffer.sample_prioritized(self.config.ddpg.batch_size,
+                                                           self.config.prioritized.beta(self.ddpg.n_updates))
+            m, td = self.ddpg.update_weighted(batch, w)
+            self.buffer.update_priorities(idx, td)
+        return m
 
     def end_episode(self) -> dict[str, float]:
         return {"epsilon": self.epsilon(self.steps), **self._last}

@@ -372,6 +372,30 @@ class DDPG:
             out.update(cloning_loss=cloning_loss.item(), cloned_share=cloning.better.float().mean().item())
         return out
 
+    def update_weighted(self, batch: Batch | TensorBatch, weights) -> tuple[dict[str, float], np.ndarray]:
+        """:meth:`update_reference` with each row's squared TD error weighted (prioritized replay's importance
+        weights ``(B,)``, :mod:`hmp.rl.prioritized`): critic loss ``mean_i w_i (y_i - Q(s_i, a_i))**2``, the
+        actor's step unchanged. Returns the metrics and each row's ``|y - Q(s, a)|`` before the step (its new
+        priority)."""
+        b = as_tensors(batch)
+        obs = self._scale(b.obs)
+        act = b.action.to(torch.float32).reshape(-1, self.act_dim)
+        y = self.compute_targets(b)
+        q = self.critic(obs, act)
+        td = y - q
+        critic_loss = (torch.as_tensor(weights, dtype=torch.float32).reshape(-1) * td.pow(2)).mean()
+        self.critic_optimizer.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        if self.config.max_grad_norm is not None:
+            nn.utils.clip_grad_norm_(self.critic.parameters(), self.config.max_grad_norm)
+        self.critic_optimizer.step()
+        actor_loss, _ = self._actor_step(obs, self.critic, self._critic_params, obs)
+        self._soft_critic(self.config.tau)
+        self._soft_actor(self.config.tau)
+        self.n_updates += 1
+        return ({"critic_loss": critic_loss.item(), "actor_loss": actor_loss.item(), "q_mean": q.detach().mean().item()},
+                td.detach().abs().numpy())
+
     def _actor_step(self, obs: torch.Tensor, critic: nn.Module, critic_params: list, critic_obs: torch.Tensor,
                     cloning: CloningTargets | None = None, cloning_weight: float = 0.0
                     ) -> tuple[torch.Tensor, torch.Tensor | None]:
