@@ -26,7 +26,7 @@ import json
 
 from hmp.analysis.durations import machine_of
 from hmp.analysis.stats import paired_improvement
-from hmp.analysis.table import find_runs
+from hmp.analysis.table import NoRunsError, find_runs
 
 __all__ = ["run_scores", "screen_table", "screen_markdown", "write_screen", "STAGE", "PROBE"]
 
@@ -52,10 +52,15 @@ def run_scores(run: Path, stage: str = STAGE, probe: str = PROBE, subtask: str =
 
 
 def per_seed(root: Path, **kw) -> pd.DataFrame:
-    """``variant, method, seed, goal, goal_moved, probe_goal, minutes, machine`` of every finished run under ``root``."""
+    """``variant, method, seed, goal, goal_moved, probe_goal, minutes, machine`` of every finished run under ``root``
+    (a variant with none finished yet is left out)."""
     rows = []
     for vdir in sorted(p for p in Path(root).iterdir() if (p / "runs").is_dir()):
-        for run in find_runs(vdir / "runs", finished_only=True):
+        try:
+            runs = find_runs(vdir / "runs", finished_only=True)
+        except NoRunsError:  # a variant whose first runs are still going
+            continue
+        for run in runs:
             rows.append({"variant": vdir.name, "method": run.parent.name, **run_scores(run, **kw)})
     return pd.DataFrame(rows)
 

@@ -54,6 +54,7 @@ def test_pairs_only_the_seeds_both_have_and_refuses_without_the_baseline(tmp_pat
     for seed in range(3):
         _run(tmp_path, "ddpg", seed, [0, 1], [0, 0], [0])
     _run(tmp_path, "nstep5", 1, [1, 1], [0, 0], [1])
+    (tmp_path / "utd1" / "runs" / "ddpg" / "seed0").mkdir(parents=True)  # started, nothing finished: left out
     t = screen_table(per_seed(tmp_path)).set_index("variant")
     assert t.loc["nstep5", "paired_seeds"] == 1 and t.loc["nstep5", "gain"] == 0.5
     assert np.isnan(t.loc["ddpg", "gain"])
