@@ -7,7 +7,9 @@
 ones continue from their last checkpoint), into ``experiments/results/learner_screen/<variant>/``. The
 variant ``ddpg`` is the baseline (``experiments/profiles/screen-lane-change.yaml``, hmp's default DDPG); any
 other is ``experiments/learner_screen/<variant>.yaml``. ``table``: ``screen.md``, ``screen.csv`` and
-``screen_seeds.csv`` there, from the finished runs (``hmp.analysis.screen``); it learns nothing.
+``screen_seeds.csv`` there, from the finished runs (``hmp.analysis.screen``), and ``budget.md``/``.csv``: the
+committed full runs' test-stage goal per 200 epochs (does a learner still improve at the end?). It learns
+nothing.
 """
 
 from __future__ import annotations
@@ -54,11 +56,12 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.what == "run":
         return run(args.variants, args.seeds, args.jobs)
-    from hmp.analysis.screen import write_screen
+    from hmp.analysis.screen import write_budget, write_screen
     from hmp.analysis.table import NoRunsError
 
     try:
         table = write_screen(ROOT, BASELINE)
+        write_budget(HERE / "results" / "runs", ROOT)
     except (NoRunsError, ValueError, FileNotFoundError) as exc:
         print(f"learner_screen: {exc}", file=sys.stderr)
         return 2

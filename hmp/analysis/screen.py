@@ -28,7 +28,8 @@ from hmp.analysis.durations import machine_of
 from hmp.analysis.stats import paired_improvement
 from hmp.analysis.table import NoRunsError, find_runs
 
-__all__ = ["run_scores", "screen_table", "screen_markdown", "write_screen", "STAGE", "PROBE"]
+__all__ = ["run_scores", "screen_table", "screen_markdown", "write_screen", "budget_table", "budget_markdown",
+           "write_budget", "STAGE", "PROBE"]
 
 STAGE, PROBE, SUBTASK = "stage1_lane_change", "lane_change", "lane_change"
 
@@ -126,4 +127,53 @@ def write_screen(root: Path, baseline: str = "ddpg") -> pd.DataFrame:
             "`python experiments/learner_screen.py table` from the runs under `experiments/results/learner_screen/`"
             f"; minutes are wall time on {', '.join(sorted(set(seeds['machine'])))}.\n\n")
     (root / "screen.md").write_text(head + screen_markdown(table, baseline))
+    return table
+
+
+def budget_table(runs_root: Path, stage: str = "test", block: int = 200) -> pd.DataFrame:
+    """Issue 41's budget question, from finished runs that have ``stage``: per method, the learning goal rate in
+    each ``block`` epochs of the stage (mean over seeds) and the per-seed change from the first block to the
+    last. ``method, seeds, block_<k>...`` (``k``: the block's first stage epoch), ``last_minus_first``,
+    ``last_minus_first_low``/``_high`` (95% bootstrap interval over seeds), ``last_minus_previous``."""
+    from hmp.analysis.stats import interval
+
+    per_method: dict[str, list[np.ndarray]] = {}
+    for run in find_runs(runs_root, finished_only=True):
+        m = pd.read_csv(run / "metrics.csv")
+        st = m[m["stage"] == stage]
+        if st.empty:
+            continue
+        per_method.setdefault(run.parent.name, []).append(st.groupby(st["stage_epoch"] // block)["goal"].mean().to_numpy())
+    rows = []
+    for method, curves in sorted(per_method.items()):
+        a = np.array(curves)
+        change = a[:, -1] - a[:, 0]
+        mean, low, high = interval(change)
+        rows.append({"method": method, "seeds": len(a), **{f"block_{k * block}": float(v) for k, v in enumerate(a.mean(0))},
+                     "last_minus_first": mean, "last_minus_first_low": low, "last_minus_first_high": high,
+                     "last_minus_previous": float(np.mean(a[:, -1] - a[:, -2])) if a.shape[1] > 1 else np.nan})
+    return pd.DataFrame(rows)
+
+
+def budget_markdown(table: pd.DataFrame, block: int = 200) -> str:
+    blocks = [c for c in table.columns if c.startswith("block_")]
+    head = " | ".join(f"epochs {c.removeprefix('block_')}-{int(c.removeprefix('block_')) + block - 1}" for c in blocks)
+    lines = [f"| method | seeds | {head} | last block minus first [95% CI] | last minus the one before |",
+             "|---|---|" + "---|" * len(blocks) + "---|---|"]
+    for r in table.to_dict("records"):
+        cells = " | ".join(_pct(r[c]) for c in blocks)
+        lines.append(f"| {r['method']} | {r['seeds']} | {cells} | {100 * r['last_minus_first']:+.1f} pts "
+                     f"[{100 * r['last_minus_first_low']:+.1f}, {100 * r['last_minus_first_high']:+.1f}] | "
+                     f"{100 * r['last_minus_previous']:+.1f} pts |")
+    return "\n".join(lines) + "\n"
+
+
+def write_budget(runs_root: Path, out: Path) -> pd.DataFrame:
+    """``budget.md`` and ``budget.csv`` in ``out`` from the finished runs under ``runs_root`` (:func:`budget_table`)."""
+    table = budget_table(runs_root)
+    table.to_csv(Path(out) / "budget.csv", index=False, float_format="%.6f")
+    head = ("## Budget: the test stage's learning goal rate per 200 epochs (issue 41)\n\n"
+            "From the committed full runs (`experiments/results/runs`), mean over seeds; a learner that still improved at "
+            "the stage's end would gain from more epochs. Built by `python experiments/learner_screen.py table`.\n\n")
+    (Path(out) / "budget.md").write_text(head + budget_markdown(table))
     return table

@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hmp.analysis.screen import per_seed, screen_markdown, screen_table, write_screen
+from hmp.analysis.screen import budget_markdown, budget_table, per_seed, screen_markdown, screen_table, write_screen
 
 STAGE = "stage1_lane_change"
 
@@ -63,3 +63,20 @@ def test_pairs_only_the_seeds_both_have_and_refuses_without_the_baseline(tmp_pat
     write_screen(tmp_path)
     assert (tmp_path / "screen.md").read_text().startswith("## Learner screen")
     assert len(pd.read_csv(tmp_path / "screen_seeds.csv")) == 4
+
+
+def test_budget_reads_the_test_stage_in_blocks_and_the_change_per_seed(tmp_path):
+    for seed, (first, last) in enumerate([(0.5, 0.7), (0.6, 0.7)]):
+        d = tmp_path / "ddpg" / f"seed{seed}"
+        d.mkdir(parents=True)
+        (d / "config.json").write_text("{}")
+        (d / "DONE").write_text("x")
+        goals = [1] * int(first * 10) + [0] * (10 - int(first * 10)) + [1] * int(last * 10) + [0] * (10 - int(last * 10))
+        pd.DataFrame({"stage": ["stage0"] * 3 + ["test"] * 20, "stage_epoch": list(range(3)) + list(range(20)),
+                      "goal": [0] * 3 + goals}).to_csv(d / "metrics.csv", index=False)
+    t = budget_table(tmp_path, block=10).iloc[0]
+    assert (t["seeds"], t["block_0"], t["block_10"]) == (2, pytest.approx(0.55), pytest.approx(0.7))
+    assert t["last_minus_first"] == pytest.approx(0.15)  # +0.2 and +0.1
+    assert t["last_minus_first_low"] == pytest.approx(0.1) and t["last_minus_first_high"] == pytest.approx(0.2)
+    md = budget_markdown(budget_table(tmp_path, block=10), block=10)
+    assert "| epochs 0-9 | epochs 10-19 |" in md and "| ddpg | 2 | 55.0% | 70.0% | +15.0 pts [+10.0, +20.0] |" in md
