@@ -102,7 +102,7 @@ def train_sb3(env, seed: int, steps: int, learning_starts: int, log_dir: str):
     model = SplitRateTD3(
         "MlpPolicy", ScaleObservation(env), learning_rate=td3.critic_lr, buffer_size=td3.buffer_size,
         learning_starts=learning_starts, batch_size=td3.batch_size, tau=td3.tau, gamma=td3.gamma,
-        train_freq=(cfg.train_every_steps, "step"), gradient_steps=cfg.gradient_steps,
+        train_freq=(cfg.schedule.train_every_steps, "step"), gradient_steps=cfg.schedule.gradient_steps,
         action_noise=NormalActionNoise(np.zeros(1), td3.exploration_noise * np.ones(1)),
         policy_delay=td3.policy_delay, target_policy_noise=td3.target_noise, target_noise_clip=td3.target_noise_clip,
         policy_kwargs={"net_arch": list(td3.actor_hidden), "optimizer_kwargs": {"eps": 1e-8}},

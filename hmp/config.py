@@ -14,8 +14,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["check_choice", "config_to_dict", "config_from_dict", "config_replace", "drop_retired", "json_default",
-           "yaml_problem", "ANY", "RETIRED_VARIANTS_COMMIT"]
+__all__ = ["check_choice", "config_to_dict", "config_from_dict", "config_replace", "drop_retired", "move_setting",
+           "json_default", "yaml_problem", "ANY", "RETIRED_VARIANTS_COMMIT"]
 
 # The last commit whose code runs every pilot variant that left the core (issue 29;
 # experiments/results/pilots/README.md, "Variants that left the core")
@@ -42,6 +42,25 @@ def drop_retired(d: dict, retired: dict[str, Any], where: str) -> dict:
             if unused is not ANY and value != unused:
                 raise ValueError(f"{where}.{name} = {value!r}: a pilot variant that left hmp's core (issue 29); the "
                                  f"code of commit {RETIRED_VARIANTS_COMMIT} runs it (experiments/results/pilots/README.md)")
+    return out
+
+
+def move_setting(d: dict, old: str, new: tuple[str, ...], where: str) -> dict:
+    """``d`` (a saved config or a profile's overrides) with its field ``old`` at ``new``, a path of field
+    names into nested mappings (``("schedule", "train_every_steps")``): a setting that moved or was renamed.
+    ``d`` is not changed. Both given with different values is a ``ValueError`` at ``where`` (one line)."""
+    if old not in d:
+        return d
+    out = dict(d)
+    value = out.pop(old)
+    node = out
+    for name in new[:-1]:
+        node[name] = dict(node.get(name) or {})
+        node = node[name]
+    if new[-1] in node and node[new[-1]] != value:
+        raise ValueError(f"{where}: {old} = {value!r} and {'.'.join(new)} = {node[new[-1]]!r}: one setting under its "
+                         f"old and its new name; keep {'.'.join(new)}")
+    node[new[-1]] = value
     return out
 
 

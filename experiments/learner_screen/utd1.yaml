@@ -2,4 +2,4 @@
 # Stable-Baselines3's DDPG and TD3 do) instead of hmp's 1 per 4. Batch 64 (Table I). About 3x the cost.
 extends: screen-lane-change
 agents:
-  ddpg: {train_every_steps: 1}
+  ddpg: {schedule: {train_every_steps: 1}}

@@ -34,7 +34,8 @@ from hmp.hrl import HierarchicalAgent, HierarchicalConfig
 HERE = Path(__file__).resolve().parent
 
 # Every layer learning every 4 env steps, flat DDPG's rate (hmp's default is 8)
-EVERY_4 = {"fallback_schedule": {"every_steps": 4}, "mp_schedule": {"every_steps": 4}, "ddqn_schedule": {"every_steps": 4}}
+EVERY_4 = {"fallback_schedule": {"train_every_steps": 4}, "mp_schedule": {"train_every_steps": 4},
+           "ddqn_schedule": {"train_every_steps": 4}}
 
 # rest-grow-shared-critic-4, the best variant (2026-12-17), which later variants extend; the profile
 # experiments/profiles/mps-shared-critic.yaml runs the same settings through the full schedule
@@ -58,7 +59,7 @@ VARIANTS: dict[str, dict] = {
     # the fallback, whose critic the MPs ascend, keeps flat DDPG's 4: is the shared critic's rate what made
     # rest-grow-shared-critic-4 better than -shared-critic, and can the variant's run then cost what a DDPG
     # run does (issue 12, condition 6; its MP actor steps and DDQN updates took a third of the time)?
-    "rsc4-upper-8": {**RSC4, "mp_schedule": {"every_steps": 8}, "ddqn_schedule": {"every_steps": 8}},
+    "rsc4-upper-8": {**RSC4, "mp_schedule": {"train_every_steps": 8}, "ddqn_schedule": {"train_every_steps": 8}},
     # Critic-guided reuse (issue 30, design 1; 2026-12-18, not yet run): the best so far, and when nothing runs
     # the fallback's critic chooses among the fallback and the available MPs (generalised policy improvement),
     # so an MP drives only where the critic values its action above the fallback's; the profile

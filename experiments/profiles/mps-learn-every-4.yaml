@@ -5,4 +5,7 @@
 extends: v0
 methods: [mps]
 agents:
-  mps: {fallback_schedule: {every_steps: 4}, mp_schedule: {every_steps: 4}, ddqn_schedule: {every_steps: 4}}
+  mps:
+    fallback_schedule: {train_every_steps: 4}
+    mp_schedule: {train_every_steps: 4}
+    ddqn_schedule: {train_every_steps: 4}

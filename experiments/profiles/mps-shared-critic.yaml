@@ -12,7 +12,7 @@ agents:
   mps:
     mp_critic: fallback
     fallback_update_mode: always
-    fallback_schedule: {every_steps: 4}   # every layer learns every 4 env steps (flat DDPG's rate)
-    mp_schedule: {every_steps: 4}
-    ddqn_schedule: {every_steps: 4}
+    fallback_schedule: {train_every_steps: 4}   # every layer learns every 4 env steps (flat DDPG's rate)
+    mp_schedule: {train_every_steps: 4}
+    ddqn_schedule: {train_every_steps: 4}
     manager: {novelty_cooldown_episodes: 80, grow_radius: 2.0}

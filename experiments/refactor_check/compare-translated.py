@@ -2,7 +2,10 @@
 moves a setting (issue 43): issue 30's ``decision: critic`` with ``decision_margin: M`` is the tagged
 ``decision: {kind: critic, margin: M}`` (``decision: ddqn`` is ``{kind: ddqn}``), and the chain's dead
 ``ddpg`` settings (ChainConfig.ddpg, which never took effect) left. The translation is written here by hand,
-not taken from hmp, so that it checks hmp's own (``hmp.hrl.agent_config.upgrade_saved_config``).
+not taken from hmp, so that it checks hmp's own (``hmp.hrl.agent_config.upgrade_saved_config``). The learn
+schedule's moves of issue 43 (flat DDPG's and TD3's ``train_every_steps``/``gradient_steps`` into ``schedule``,
+a schedule's ``every_steps`` renamed ``train_every_steps``) are read by ``compare.py`` itself (its ``MOVED``), so
+that a plain ``compare.py`` of the flat runs sees them too.
 
 usage: .venv/bin/python experiments/refactor_check/compare-translated.py BEFORE AFTER
 """

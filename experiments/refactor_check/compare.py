@@ -1,5 +1,6 @@
 """Compare two bitcheck trees: byte-identical data files; JSON files equal once the fields that
-issue 29 removed (and provenance: code version, export time) are taken out."""
+issue 29 removed (and provenance: code version, export time) are taken out, and the settings that moved are
+read in this version's form (``MOVED``)."""
 import hashlib, json, sys
 from pathlib import Path
 
@@ -15,7 +16,25 @@ REMOVED = {"interrupt_outside_own", "mp_learning", "critic_next_action", "mp_upd
 # Settings a change added, with the value that keeps the earlier behaviour: dropped where they hold it
 # (issue 30's decision strategies: the paper's DDQN decision, no yielding)
 ADDED = {"decision": "ddqn", "interrupt_margin": None}
+# Settings a change moved, read in the new form on both sides (issue 43: one LearnSchedule for every learner):
+# flat DDPG's and TD3's top-level fields -> their ``schedule``; the MP agent's schedules' ``every_steps``
+MOVED = {"train_every_steps": ("schedule", "train_every_steps"), "gradient_steps": ("schedule", "gradient_steps")}
+SCHEDULE_RENAMED = {"every_steps": "train_every_steps"}
 PROVENANCE = {"run_code_version", "exported_by", "exported", "code_version", "files", "bytes", "run", "wall_time"}
+
+def moved(o):
+    """``o`` with the settings of ``MOVED`` where this version keeps them (a flat learner's config: it has
+    ``ddpg`` or ``td3`` beside them)."""
+    if isinstance(o, list):
+        return [moved(v) for v in o]
+    if not isinstance(o, dict):
+        return o
+    o = {k: moved(v) for k, v in o.items()}
+    if ("ddpg" in o or "td3" in o) and any(k in o for k in MOVED):
+        for old, (parent, new) in MOVED.items():
+            if old in o:
+                o[parent] = {**o.get(parent, {}), new: o.pop(old)}
+    return o
 
 def strip(o):
     if isinstance(o, dict):
@@ -28,8 +47,9 @@ def strip(o):
 def schedules(cfg):
     """The old timing fields or the new schedules as one comparable tuple."""
     if "fallback_schedule" in cfg:
-        f, m, d = cfg["fallback_schedule"], cfg["mp_schedule"], cfg["ddqn_schedule"]
-        return (f["every_steps"], f["gradient_steps"], m["every_steps"], m["gradient_steps"], d["every_steps"], d["gradient_steps"])
+        f, m, d = ({SCHEDULE_RENAMED.get(k, k): v for k, v in cfg[s].items()}
+                   for s in ("fallback_schedule", "mp_schedule", "ddqn_schedule"))
+        return tuple(s[k] for s in (f, m, d) for k in ("train_every_steps", "gradient_steps"))
     e = cfg["update_every_steps"]
     return (e, cfg["fallback_updates_per_step"], cfg.get("mp_update_every_steps") or e, cfg["mp_updates_per_step"],
             cfg.get("ddqn_update_every_steps") or e, cfg["ddqn_updates_per_step"])
@@ -42,7 +62,7 @@ for rel in files:
     if not y.exists():
         print("MISSING", rel); ok = False; continue
     if x.suffix == ".json":
-        jx, jy = json.loads(x.read_text()), json.loads(y.read_text())
+        jx, jy = moved(json.loads(x.read_text())), moved(json.loads(y.read_text()))
         same = strip(jx) == strip(jy)
         if "config" in jx and isinstance(jx["config"], dict) and "manager" in jx["config"]:
             same = same and schedules(jx["config"]) == schedules(jy["config"])

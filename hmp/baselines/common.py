@@ -1,5 +1,6 @@
 """Checkpoint helpers shared by the agents: clear errors on corrupt or unsafe files (atomic writes:
-hmp.rl.weights, hmp.files). Nothing here unpickles code (hmp.files)."""
+hmp.rl.weights, hmp.files). Nothing here unpickles code (hmp.files). And :func:`upgrade_flat_config`, the
+one translation of a flat learner's settings of an earlier version."""
 
 from __future__ import annotations
 
@@ -7,9 +8,25 @@ from pathlib import Path
 
 import numpy as np
 
-from hmp.config import config_from_dict, config_to_dict
+from hmp.config import config_from_dict, config_to_dict, move_setting
 from hmp.files import UnsafeOrCorruptFile, load_arrays, load_tensors, unsafe_globals
 from hmp.rl.weights import acting_state, load_acting_state, load_weights, save_weights
+
+
+# Flat DDPG's and flat TD3's fields before issue 43 -> where they are now (one LearnSchedule, as every learner's)
+_MOVED = {"train_every_steps": ("schedule", "train_every_steps"), "gradient_steps": ("schedule", "gradient_steps")}
+
+
+def upgrade_flat_config(d: dict | None, where: str = "config") -> dict | None:
+    """A flat learner's settings (``FlatDDPGConfig``, ``FlatTD3Config``, ``ImitationConfig``) as a dict of
+    any hmp version, in this version's form: a run's ``config.json``, a checkpoint's or a policy manifest's
+    ``config``, a profile's ``agents: {ddpg: ...}``. Before issue 43 the learn schedule's two fields stood at
+    the top (``train_every_steps: 1``); they are ``schedule: {train_every_steps: 1}``. ``d`` is not changed."""
+    if not isinstance(d, dict):
+        return d
+    for old, new in _MOVED.items():
+        d = move_setting(d, old, new, where)
+    return d
 
 
 class CheckpointError(RuntimeError):
@@ -75,7 +92,7 @@ class ActorPolicyArtefact:
         """An agent that acts greedily exactly as the one :meth:`save_policy` saved (its critics are untrained)."""
         path = Path(directory) / "actor.pt"
         agent = cls(np.asarray(meta["obs_low"], np.float32), np.asarray(meta["obs_high"], np.float32),
-                    config_from_dict(cls.CONFIG, meta["config"]), int(meta["seed"]))
+                    config_from_dict(cls.CONFIG, upgrade_flat_config(meta["config"])), int(meta["seed"]))
         load_acting_state(getattr(agent, cls.LEARNER), load_weights(path).get("actor", {}), str(path))
         agent.steps = int(meta["steps"])
         return agent

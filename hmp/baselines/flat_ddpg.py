@@ -11,27 +11,25 @@ import numpy as np
 from hmp.agent_interface import Agent
 from hmp.config import config_from_dict, config_to_dict
 from hmp.files import atomic_savez, one_line
-from hmp.rl import DDPG, DDPG_EPSILON, DDPGConfig, EpsilonConfig
+from hmp.rl import DDPG, DDPG_EPSILON, DDPGConfig, EpsilonConfig, LearnSchedule
 from hmp.rl.nstep import NStepWriter
 from hmp.rl.prioritized import PrioritizedConfig, PrioritizedReplayBuffer
 from hmp.rl.weights import atomic_torch_save
 
-from .common import ActorPolicyArtefact, CheckpointError, load_checkpoint_arrays, load_torch
+from .common import ActorPolicyArtefact, CheckpointError, load_checkpoint_arrays, load_torch, upgrade_flat_config
 
 
 @dataclass(frozen=True)
 class FlatDDPGConfig:
     ddpg: DDPGConfig = field(default_factory=DDPGConfig)  # Table I
     epsilon: EpsilonConfig = DDPG_EPSILON  # per env step, epsilon-greedy (paper II.E(2))
-    train_every_steps: int = 4  # not in the paper: one update round every 4 env steps (bounded cost)
-    gradient_steps: int = 1  # updates per round: 0.25 updates per env step
+    # not in the paper: one update every 4 env steps (bounded cost), 0.25 updates per env step
+    schedule: LearnSchedule = LearnSchedule(train_every_steps=4, gradient_steps=1)
     n_step: int = 1  # not in the paper (one-step targets, eq. 2); issue 41: n-step returns (hmp.rl.nstep)
     # not in the paper (uniform replay); issue 41: prioritized replay when enabled (hmp.rl.prioritized)
     prioritized: PrioritizedConfig = field(default_factory=PrioritizedConfig)
 
     def __post_init__(self) -> None:
-        if self.train_every_steps < 1:
-            raise ValueError("FlatDDPGConfig.train_every_steps must be >= 1")
         if self.n_step < 1:
             raise ValueError("FlatDDPGConfig.n_step must be >= 1")
 
@@ -64,7 +62,7 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
         step updated the networks, else ``{}``."""
         self.writer.add(obs, action, reward, next_obs, terminated, truncated)
         self.steps += 1
-        if self.steps % self.config.train_every_steps == 0:
+        if self.config.schedule.due(self.steps):
             m = self._learn()
             if m:
                 self._last = m
@@ -72,14 +70,14 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
         return {}
 
     def _learn(self) -> dict[str, float] | None:
-        """``gradient_steps`` updates once the buffer holds ``learning_starts`` rows: uniform batches
+        """``schedule.gradient_steps`` updates once the buffer holds ``learning_starts`` rows: uniform batches
         (:meth:`DDPG.train_from`) or, with prioritized replay, drawn by priority and weighted."""
         if not self.config.prioritized.enabled:
-            return self.ddpg.train_from(self.buffer, self.config.gradient_steps)
+            return self.ddpg.train_from(self.buffer, self.config.schedule.gradient_steps)
         if len(self.buffer) < max(self.config.ddpg.learning_starts, 1):
             return None
         m = None
-        for _ in range(self.config.gradient_steps):
+        for _ in range(self.config.schedule.gradient_steps):
             batch, idx, w = self.buffer.sample_prioritized(self.config.ddpg.batch_size,
                                                            self.config.prioritized.beta(self.ddpg.n_updates))
             m, td = self.ddpg.update_weighted(batch, w)
@@ -112,7 +110,7 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
             if state.get("format") != cls.CHECKPOINT_FORMAT:
                 raise ValueError(f"format {state.get('format')!r}, expected {cls.CHECKPOINT_FORMAT}")
             agent = cls(np.asarray(state["obs_low"], np.float32), np.asarray(state["obs_high"], np.float32),
-                        config_from_dict(cls.CONFIG, state["config"]), int(state["seed"]))
+                        config_from_dict(cls.CONFIG, upgrade_flat_config(state["config"])), int(state["seed"]))
             agent.ddpg.load_state_dict(state["ddpg"])
             agent.steps = int(state["steps"])
         except (AttributeError, KeyError, TypeError, ValueError, RuntimeError) as exc:

@@ -23,23 +23,24 @@ import torch
 from hmp.agent_interface import Agent
 from hmp.config import config_from_dict, config_to_dict
 from hmp.files import atomic_savez, one_line
-from hmp.rl import TD3, TD3Config
+from hmp.rl import TD3, LearnSchedule, TD3Config
 from hmp.rl.nstep import NStepWriter
 from hmp.rl.weights import atomic_torch_save
 
-from .common import ActorPolicyArtefact, CheckpointError, load_checkpoint_arrays, load_torch
+from .common import ActorPolicyArtefact, CheckpointError, load_checkpoint_arrays, load_torch, upgrade_flat_config
 
 
 @dataclass(frozen=True)
 class FlatTD3Config:
     td3: TD3Config = field(default_factory=TD3Config)  # Table I sizes and rates, TD3's own settings (hmp.rl.td3)
-    train_every_steps: int = 4  # as flat DDPG: one update round every 4 env steps (TD3 and SB3: every step);
-    gradient_steps: int = 1  # ... so both flat learners make 0.25 critic updates per env step
+    # as flat DDPG: one update every 4 env steps (TD3 and SB3: every step), so both flat learners make 0.25
+    # critic updates per env step
+    schedule: LearnSchedule = LearnSchedule(train_every_steps=4, gradient_steps=1)
     n_step: int = 1  # as flat DDPG: one-step targets; issue 41: n-step returns (hmp.rl.nstep)
 
     def __post_init__(self) -> None:
-        if self.train_every_steps < 1 or self.gradient_steps < 1 or self.n_step < 1:
-            raise ValueError("FlatTD3Config.train_every_steps, gradient_steps and n_step must be >= 1")
+        if self.n_step < 1:
+            raise ValueError("FlatTD3Config.n_step must be >= 1")
 
 
 class FlatTD3(ActorPolicyArtefact, Agent):
@@ -72,8 +73,8 @@ class FlatTD3(ActorPolicyArtefact, Agent):
         delayed actor step) when this step updated the networks, else ``{}``."""
         self.writer.add(obs, action, reward, next_obs, terminated, truncated)
         self.steps += 1
-        if self.steps % self.config.train_every_steps == 0:
-            m = self.td3.train_from(self.buffer, self.config.gradient_steps)
+        if self.config.schedule.due(self.steps):
+            m = self.td3.train_from(self.buffer, self.config.schedule.gradient_steps)
             if m:
                 self._last.update(m)
                 return m
@@ -106,7 +107,7 @@ class FlatTD3(ActorPolicyArtefact, Agent):
         state = load_torch(path)  # tensors and plain data only (hmp.files)
         try:
             agent = cls(state["obs_low"].numpy(), state["obs_high"].numpy(),
-                        config_from_dict(FlatTD3Config, state["config"]), int(state["seed"]))
+                        config_from_dict(FlatTD3Config, upgrade_flat_config(state["config"])), int(state["seed"]))
             agent.td3.load_state_dict(state["td3"])
             agent.steps, agent._last = int(state["steps"]), dict(state["last"])
         except Exception as exc:  # missing keys, wrong sizes

@@ -16,7 +16,7 @@ import torch
 
 from hmp.baselines import FlatDDPG, FlatDDPGConfig, FlatTD3, FlatTD3Config
 from hmp.env import IntersectionEnv
-from hmp.rl import DDPGConfig, TD3Config
+from hmp.rl import DDPGConfig, LearnSchedule, TD3Config
 from hmp.rl.update_timing import ddpg_update_step, td3_update_step
 
 from .methods import make_agent
@@ -45,9 +45,10 @@ def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: 
     bare, bare_td3 = ddpg_update_step(seed=seed), td3_update_step(seed=seed)
     bare_ref, bare_td3_ref = ddpg_update_step(seed=seed, lean=False), td3_update_step(seed=seed, lean=False)
     env = IntersectionEnv(presence=1.0)
-    cfg = FlatDDPGConfig(ddpg=replace(DDPGConfig(), learning_starts=warmup // 2), train_every_steps=1, gradient_steps=1)
+    every_step = LearnSchedule(train_every_steps=1, gradient_steps=1)
+    cfg = FlatDDPGConfig(ddpg=replace(DDPGConfig(), learning_starts=warmup // 2), schedule=every_step)
     agent = FlatDDPG(env.observation_space.low, env.observation_space.high, cfg, seed=seed)
-    td3_cfg = FlatTD3Config(td3=replace(TD3Config(), learning_starts=warmup // 2), train_every_steps=1, gradient_steps=1)
+    td3_cfg = FlatTD3Config(td3=replace(TD3Config(), learning_starts=warmup // 2), schedule=every_step)
     td3_agent = FlatTD3(env.observation_space.low, env.observation_space.high, td3_cfg, seed=seed)
     agent_ref = FlatDDPG(env.observation_space.low, env.observation_space.high, cfg, seed=seed)
     agent_ref.ddpg.lean = False

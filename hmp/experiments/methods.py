@@ -20,6 +20,8 @@ REFERENCES = ("blind", "privileged", "causal", "causal-nearest")
 # a bound on what the network and the observation can express, not a learner
 BOUNDS = ("imitation",)
 METHODS = LEARNERS + REFERENCES + BOUNDS
+# one actor-critic each, its settings a FlatDDPGConfig or FlatTD3Config (hmp.baselines)
+FLAT_ACTOR_CRITICS = ("ddpg", "td3", "imitation")
 
 
 def default_config(method: str):
@@ -61,14 +63,19 @@ def default_config(method: str):
 
 def agent_config(method: str, overrides: dict | None = None):
     """``method``'s defaults with a profile's ``agents: {method: {...}}`` overrides put in
-    (:func:`hmp.config.config_replace`: nested keys change only what they name). The MP agent's
-    overrides may be in an earlier version's form (a committed run's recorded profile, an older YAML file):
-    :func:`hmp.hrl.agent_config.upgrade_saved_config` translates them. Raises ``ValueError`` for an unknown
-    method or key, or a value the config rejects."""
+    (:func:`hmp.config.config_replace`: nested keys change only what they name). The overrides may be in
+    an earlier version's form (a committed run's recorded profile, an older YAML file): the MP agent's are
+    translated by :func:`hmp.hrl.agent_config.upgrade_saved_config`, the flat learners' by
+    :func:`hmp.baselines.common.upgrade_flat_config`. Raises ``ValueError`` for an unknown method or key, or
+    a value the config rejects."""
     if method == "mps" and overrides:
         from hmp.hrl.agent_config import upgrade_saved_config
 
         overrides = upgrade_saved_config(overrides, method)
+    if method in FLAT_ACTOR_CRITICS and overrides:
+        from hmp.baselines.common import upgrade_flat_config
+
+        overrides = upgrade_flat_config(overrides, method)
     try:
         return config_replace(default_config(method), overrides, method)
     except TypeError as exc:  # e.g. a mapping where a number belongs

@@ -10,7 +10,7 @@ derives a shorter profile from the paper's schedule; ``max_steps`` overrides the
 so a profile without the offline stages (``direct.yaml``: offset 1600) draws the same test-stage and
 evaluation episodes as ``full`` does.
 ``agents`` changes a method's settings from hmp's defaults, e.g. ``agents: {mps: {mp_schedule:
-{every_steps: 4}}}`` (keys are the fields of ``HierarchicalConfig``, ``FlatDDPGConfig``, ``FlatTD3Config`` or ``TabularQConfig``; a nested
+{train_every_steps: 4}}}`` (keys are the fields of ``HierarchicalConfig``, ``FlatDDPGConfig``, ``FlatTD3Config`` or ``TabularQConfig``; a nested
 mapping changes only the keys it names; a profile that extends another merges per method). The Profile
 keeps them as written (``agents``, what a run's config.json records) and holds each method's settings
 dataclass built from them once, when it is made (``agent_config(method)``), so that the runner and every

@@ -96,7 +96,8 @@ def check_resume(run_dir: Path, method: str, seed: int, profile: Profile, scenar
         diffs.append(f"seed {cfg.get('seed')} (not {seed}: --seed {cfg.get('seed')})")
     stored = Profile.from_dict(cfg["profile"])
     a, b = stored.to_dict(), profile.to_dict()
-    keys = sorted(k for k in set(a) | set(b) if k not in _RUN_INDEPENDENT and a.get(k) != b.get(k))
+    keys = sorted(k for k in set(a) | set(b) if k not in _RUN_INDEPENDENT and a.get(k) != b.get(k)
+                  and not (k == "agents" and _same_settings(stored, profile)))
     if keys:
         diffs.append(f"profile {stored.name} with other {', '.join(keys)} than {profile.name}'s "
                      f"(--profile {stored.name}{''.join(f' --set {o}' for o in stored.overrides)})")
@@ -105,6 +106,12 @@ def check_resume(run_dir: Path, method: str, seed: int, profile: Profile, scenar
     if diffs:
         raise RunDirError(f"{run_dir}: this run was started with " + "; ".join(diffs) + "; resume it with those "
                           "options (or leave them out), or start a new run in another --out")
+
+
+def _same_settings(a: Profile, b: Profile) -> bool:
+    """Whether two profiles give every method they name the same settings, whatever the spelling of their
+    ``agents`` (a run started before a setting moved records the old one, translated when it loads)."""
+    return all(a.agent_config(m) == b.agent_config(m) for m in set(a.agents) | set(b.agents))
 
 
 def resumable_epoch(run_dir: Path, profile: Profile) -> int:

@@ -8,7 +8,8 @@ the reference drivers implement it without importing this package.
 * :mod:`hmp.hrl.deciders`  - the decision layer, one :class:`~hmp.hrl.deciders.decider.Decider` per file: the
   paper's DDQN, the critic-guided choice; chosen by ``decision: {kind: ...}``
 * :mod:`hmp.hrl.agent`     - :class:`HierarchicalAgent`: the paper's loop (decide, execute, store/learn/advance)
-* :mod:`hmp.hrl.agent_config`    - :class:`HierarchicalConfig`, :class:`LearnSchedule`; saved configs of earlier versions
+* :mod:`hmp.hrl.agent_config`    - :class:`HierarchicalConfig` (one :class:`~hmp.rl.LearnSchedule` per learner); saved configs
+  of earlier versions
 * :mod:`hmp.hrl.strategies` - the kept learning variants (where the fallback learns, which critic an MP ascends)
 * :mod:`hmp.hrl.checkpoint` - the agent's save format (act identically, resume exactly)
 * :mod:`hmp.hrl.policy`    - the acting-only policy artefact

@@ -11,7 +11,7 @@ The paper's loop, one env step at a time (:meth:`HierarchicalAgent.act`, then :m
 3. **Store, learn, advance** (:meth:`observe`, split as SB3 splits collection from training):
    * :meth:`_store`: the transition goes to the fallback's replay memory and to that of the running MP and
      of every MP whose initiation set contains ``s`` (an MP learns off-policy from what happens inside it);
-   * :meth:`_learn`: each learner takes its gradient steps when its :class:`~hmp.hrl.agent_config.LearnSchedule`
+   * :meth:`_learn`: each learner takes its gradient steps when its :class:`~hmp.rl.schedules.LearnSchedule`
      is due: the fallback and at most ``max_mp_updates_per_step`` MPs (running MP first) as the config's
      strategies say (:class:`~hmp.hrl.strategies.ExecutionLearning`), then the decider (the DDQN from SMDP
      transitions ``(s0, o, R, s', terminated, k, mask(s'))``, ``R = sum_{i<k} gamma^i r_i``, one per

@@ -1,4 +1,5 @@
-"""Settings of the hierarchical agent: :class:`HierarchicalConfig`, one :class:`LearnSchedule` per learner.
+"""Settings of the hierarchical agent: :class:`HierarchicalConfig`, one :class:`~hmp.rl.schedules.LearnSchedule`
+per learner.
 
 The config holds the paper's method (II.A-E, Table I) with hmp's choices where the paper names none, and
 the two variants a committed profile runs (``experiments/profiles/mps-shared-critic.yaml``):
@@ -6,46 +7,28 @@ the two variants a committed profile runs (``experiments/profiles/mps-shared-cri
 ``grow_radius`` (:class:`~hmp.hrl.manager.ManagerConfig`).
 
 The pilots' other variants left the core (issue 29). A saved config of an earlier version (a committed
-run's ``agent.json`` or ``mp_policy.json``) still loads through :func:`upgrade_saved_config`: its timing
-fields become the schedules, and a removed variant's field is dropped where it holds its default (the
-run did not use the variant) and refused where it does not, naming the commit whose code runs it
-(``experiments/results/pilots/README.md``, "Variants that left the core"). Issue 30's ``decision_margin``
-is the critic decision's ``margin`` since issue 43 (``decision: {kind: critic, margin: M}``).
+run's ``agent.json`` or ``mp_policy.json``, or a profile's ``agents: {mps: ...}``) still loads through
+:func:`upgrade_saved_config`: its timing fields become the schedules (a schedule's ``every_steps``, its
+name before issue 43, is ``train_every_steps``), and a removed variant's field is dropped where it holds
+its default (the run did not use the variant) and refused where it does not, naming the commit whose code
+runs it (``experiments/results/pilots/README.md``, "Variants that left the core"). Issue 30's
+``decision_margin`` is the critic decision's ``margin`` since issue 43 (``decision: {kind: critic, margin: M}``).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from hmp.config import RETIRED_VARIANTS_COMMIT, check_choice, drop_retired
+from hmp.config import RETIRED_VARIANTS_COMMIT, check_choice, drop_retired, move_setting
 from hmp.hrl.deciders import Decision
 from hmp.hrl.manager import RETIRED as MANAGER_RETIRED
 from hmp.hrl.manager import ManagerConfig
 from hmp.options.chain import ChainConfig, upgrade_saved_chain_config
-from hmp.rl import EpsilonConfig
+from hmp.rl import EpsilonConfig, LearnSchedule
 
-__all__ = ["LearnSchedule", "HierarchicalConfig", "upgrade_saved_config", "VARIANTS_COMMIT"]
+__all__ = ["HierarchicalConfig", "upgrade_saved_config", "VARIANTS_COMMIT"]
 
 VARIANTS_COMMIT = RETIRED_VARIANTS_COMMIT  # the commit whose code runs every pilot variant
-
-
-@dataclass(frozen=True)
-class LearnSchedule:
-    """When one learner learns: ``gradient_steps`` updates on every ``every_steps``-th env step."""
-
-    every_steps: int = 8
-    gradient_steps: int = 1
-
-    def __post_init__(self) -> None:
-        for name in ("every_steps", "gradient_steps"):
-            value = getattr(self, name)
-            low = 1 if name == "every_steps" else 0
-            if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise ValueError(f"LearnSchedule.{name} must be an integer >= {low}, got {value!r}")
-
-    def due(self, step: int) -> bool:
-        """Whether env step ``step`` (counted from 1) is one to learn on."""
-        return step % self.every_steps == 0
 
 
 @dataclass(frozen=True)
@@ -126,7 +109,8 @@ _RETIRED = {
     "mp_replay": "own", "share_transitions": True, "interrupt_on_novel": True,
 }
 # Timing fields of earlier versions -> (schedule, its field)
-_TIMING = {"update_every_steps": (("fallback_schedule", "mp_schedule", "ddqn_schedule"), "every_steps"),
+_SCHEDULES = ("fallback_schedule", "mp_schedule", "ddqn_schedule")
+_TIMING = {"update_every_steps": (_SCHEDULES, "train_every_steps"),
            "fallback_updates_per_step": (("fallback_schedule",), "gradient_steps"),
            "mp_updates_per_step": (("mp_schedule",), "gradient_steps"),
            "ddqn_updates_per_step": (("ddqn_schedule",), "gradient_steps")}
@@ -144,6 +128,9 @@ def upgrade_saved_config(d: dict, where: str = "config") -> dict:
             value = out.pop(old)
             for s in schedules:
                 out[s] = {**out.get(s, {}), key: value}
+    for s in _SCHEDULES:  # issue 43: every learner's LearnSchedule spells it train_every_steps
+        if isinstance(out.get(s), dict):
+            out[s] = move_setting(out[s], "every_steps", ("train_every_steps",), f"{where}.{s}")
     if isinstance(out.get("manager"), dict):
         out["manager"] = drop_retired(out["manager"], MANAGER_RETIRED, f"{where}.manager")
     if isinstance(out.get("chain"), dict):

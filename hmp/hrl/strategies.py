@@ -151,7 +151,7 @@ class ExecutionLearning:
         if cfg.fallback_schedule.due(step) and self._fallback_learns(fallback_drives, covered) and fb_ready:
             for _ in range(cfg.fallback_schedule.gradient_steps):
                 batch = manager.fallback_buffer.sample(fb.config.batch_size)
-                m = fb.update(batch, cloning=self._cloning_targets(lib, fb, receivers), cloning_weight=cfg.cloning_weight)
+                m = fb.update_with_cloning(batch, self._cloning_targets(lib, fb, receivers), cfg.cloning_weight)
                 metrics.update({f"fallback_{k}": v for k, v in m.items()})  # critic_loss, actor_loss, q_mean
         if cfg.mp_schedule.due(step):
             for j in self._learning_mps(lib, manager.stage, receivers)[: cfg.max_mp_updates_per_step]:

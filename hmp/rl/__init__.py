@@ -6,7 +6,8 @@
 * :mod:`hmp.rl.ddpg`         - :class:`DDPG` (execution layer / flat baseline), :func:`soft_update`
 * :mod:`hmp.rl.td3`          - :class:`TD3` (twin delayed DDPG: a reference flat learner, not the paper's)
 * :mod:`hmp.rl.ddqn`         - :class:`DDQN` (decision layer: double DQN over options, growable)
-* :mod:`hmp.rl.schedules`    - epsilon schedules and their proposed defaults
+* :mod:`hmp.rl.schedules`    - :class:`LearnSchedule` (when a learner learns), epsilon schedules and
+  their proposed defaults
 * :mod:`hmp.rl.update_timing` - update-time micro-benchmarks
 
 Hyperparameter defaults follow the paper's Table I. Call ``torch.set_num_threads(1)`` in each worker.
@@ -24,6 +25,7 @@ from hmp.rl.schedules import (
     ConstantSchedule,
     EpsilonConfig,
     ExponentialSchedule,
+    LearnSchedule,
     LinearSchedule,
 )
 
@@ -41,6 +43,7 @@ __all__ = [
     "DDQN_EPSILON",
     "EpsilonConfig",
     "ExponentialSchedule",
+    "LearnSchedule",
     "LinearSchedule",
     "QNetwork",
     "ReplayBuffer",

@@ -208,15 +208,9 @@ class ReplayBuffer:
     # ------------------------------------------------------------------ reading
     def sample(self, batch_size: int, rng: np.random.Generator | None = None) -> Batch:
         """``batch_size`` rows drawn uniformly with replacement from the stored rows (copies)."""
-        return self.sample_rows(batch_size, rng)[0]
-
-    def sample_rows(self, batch_size: int, rng: np.random.Generator | None = None) -> tuple[Batch, np.ndarray]:
-        """:meth:`sample` and the row indices it drew (the same draw: a caller that keeps a column of its
-        own beside the buffer, indexed by :attr:`pos` when it adds, reads that column at these rows)."""
         if self.size == 0:
             raise ValueError("cannot sample from an empty ReplayBuffer")
-        idx = (rng or self.rng).integers(0, self.size, size=batch_size)
-        return self._get(idx), idx
+        return self._get((rng or self.rng).integers(0, self.size, size=batch_size))
 
     def _get(self, idx: np.ndarray) -> Batch:
         return Batch(

@@ -134,7 +134,7 @@ def _np_rng_state(rng: np.random.Generator) -> dict:
 
 @dataclass(frozen=True)
 class CloningTargets:
-    """What :meth:`DDPG.update`'s cloning term pulls the actor towards: scaled states ``obs`` ``(B_c,
+    """What :meth:`DDPG.update_with_cloning`'s term pulls the actor towards: scaled states ``obs`` ``(B_c,
     obs_dim)``, a teacher's actions there ``(B_c, act_dim)`` and the states where they are the better
     ones, ``better`` ``(B_c,)`` bool (:meth:`DDPG.cloning_targets`)."""
 
@@ -260,15 +260,11 @@ class DDPG:
         return self.actor_target.forward_running_stats(scaled_obs)
 
     @torch.no_grad()
-    def compute_targets(self, batch: Batch | TensorBatch, next_action: torch.Tensor | None = None) -> torch.Tensor:
-        """Eq. 2 with SMDP duration: ``y = r + gamma**k * (1 - terminated) * Q'(s', a')``, ``(B,)``, with
-        ``a' = pi'(s')`` or, where given, ``next_action`` ``(B, act_dim)``: the action another policy takes
-        at ``s'`` (a hierarchy's critic: the pilot variant ``critic_next_action: hierarchy`` of commit ff75e50)."""
+    def compute_targets(self, batch: Batch | TensorBatch) -> torch.Tensor:
+        """Eq. 2 with SMDP duration: ``y = r + gamma**k * (1 - terminated) * Q'(s', pi'(s'))``, ``(B,)``."""
         b = as_tensors(batch)
         next_obs = self._scale(b.next_obs)
-        if next_action is None:
-            next_action = self._target_policy(next_obs)
-        q_next = self.critic_target(next_obs, next_action.reshape(-1, self.act_dim))
+        q_next = self.critic_target(next_obs, self._target_policy(next_obs))
         discount = torch.pow(self.config.gamma, b.k.to(torch.float32))
         not_done = 1.0 - b.terminated.to(torch.float32)
         return b.reward + discount * not_done * q_next
@@ -277,7 +273,7 @@ class DDPG:
     def cloning_targets(self, batch: Batch | TensorBatch, teacher: DDPG, margin: float) -> CloningTargets | None:
         """Where ``teacher`` drives better than this actor, in this learner's critic: the states of ``batch``
         whose ``Q(s, pi_teacher(s))`` exceeds ``Q(s, pi(s))`` by more than ``margin``, with the teacher's
-        greedy actions there, for :meth:`update`'s cloning term; ``None`` where no state qualifies."""
+        greedy actions there, for :meth:`update_with_cloning`; ``None`` where no state qualifies."""
         b = as_tensors(batch)
         obs = self._scale(b.obs)
         teacher_action = teacher.actor.forward_running_stats(teacher._scale(b.obs))
@@ -288,21 +284,21 @@ class DDPG:
             return None
         return CloningTargets(obs, teacher_action, better)
 
-    def update(self, batch: Batch | TensorBatch, next_action: torch.Tensor | None = None,
-               cloning: CloningTargets | None = None, cloning_weight: float = 0.0) -> dict[str, float]:
-        """:meth:`update_reference`, through the lean path (:mod:`hmp.rl.lean`: the same numbers, bit for
-        bit) where :attr:`lean` is set and no cloning term is asked for."""
-        if self.lean and cloning is None:
-            return self._update_lean(batch, next_action)
-        return self.update_reference(batch, next_action, cloning, cloning_weight)
+    def update(self, batch: Batch | TensorBatch) -> dict[str, float]:
+        """One gradient step on critic (eq. 3) and actor (eq. 4), then soft target updates (eq. 5):
+        :meth:`update_reference`, through the lean path (:mod:`hmp.rl.lean`: the same numbers, bit for bit)
+        where :attr:`lean` is set."""
+        if self.lean:
+            return self._update_lean(batch)
+        return self.update_reference(batch)
 
-    def _update_lean(self, batch: Batch | TensorBatch, next_action: torch.Tensor | None) -> dict[str, float]:
-        """:meth:`update_reference` without cloning, by :mod:`hmp.rl.lean`'s hand-written backward."""
+    def _update_lean(self, batch: Batch | TensorBatch) -> dict[str, float]:
+        """:meth:`update_reference` by :mod:`hmp.rl.lean`'s hand-written backward."""
         cfg = self.config
         b = as_tensors(batch)
         obs = self._scale(b.obs)
         act = b.action.to(torch.float32).reshape(-1, self.act_dim)
-        y = self._lean_targets(b, next_action)
+        y = self._lean_targets(b)
         critic_loss, q, grads = lean.critic_step_grads([self.critic], obs, act, y)
         lean.adam_step(self.critic_optimizer, grads)
         if not self.actor.training:  # the reference leaves the actor in train mode
@@ -315,38 +311,47 @@ class DDPG:
         return {"critic_loss": critic_loss.item(), "actor_loss": actor_loss.item(), "q_mean": q.mean().item()}
 
     @torch.no_grad()
-    def _lean_targets(self, b: TensorBatch, next_action: torch.Tensor | None) -> torch.Tensor:
+    def _lean_targets(self, b: TensorBatch) -> torch.Tensor:
         """:meth:`compute_targets` with the target critic's functional forward (the same kernels)."""
         next_obs = self._scale(b.next_obs)
-        if next_action is None:
-            next_action = self._target_policy(next_obs)
-        q_next = lean.mlp_q(self.critic_target, next_obs, next_action.reshape(-1, self.act_dim))
+        q_next = lean.mlp_q(self.critic_target, next_obs, self._target_policy(next_obs))
         discount = torch.pow(self.config.gamma, b.k.to(torch.float32))
         not_done = 1.0 - b.terminated.to(torch.float32)
         return b.reward + discount * not_done * q_next
 
-    def update_reference(self, batch: Batch | TensorBatch, next_action: torch.Tensor | None = None,
-                         cloning: CloningTargets | None = None, cloning_weight: float = 0.0) -> dict[str, float]:
+    def update_reference(self, batch: Batch | TensorBatch) -> dict[str, float]:
         """The pinned autograd reference of :meth:`update` (kept for the equality tests, ``hmp bench learn``
-        and what the lean path does not cover). One gradient step on critic (eq. 3) and actor (eq. 4), then soft target updates (eq. 5);
-        ``next_action`` as in :meth:`compute_targets`.
+        and what the lean path does not cover).
 
-        ``cloning`` (from :meth:`cloning_targets`) adds a behaviour-cloning term to the actor's loss, as
-        TD3+BC does (Fujimoto & Gu, NeurIPS 2021): ``-mean Q(s, pi(s)) + cloning_weight * mean|Q| *
-        sum_better (pi(s_c) - a_c)^2 / B_c``. Scaling by the batch's ``mean |Q|`` (detached) keeps the
-        balance whatever the scale of the rewards (``cloning_weight`` 0.4 is TD3+BC's alpha of 2.5), and
-        dividing by all ``B_c`` states, not only the better ones, makes the pull fade as the actor catches
-        up (fewer states qualify).
+        Returns ``critic_loss`` (MSE), ``actor_loss`` (``-mean Q(s, pi(s))``) and ``q_mean`` (``mean Q(s, a)``
+        of the batch actions, before the step)."""
+        return self._autograd_update(batch, None, 0.0)
 
-        Returns ``critic_loss`` (MSE), ``actor_loss`` (``-mean Q(s, pi(s))``), ``q_mean``
-        (``mean Q(s, a)`` of the batch actions, before the step), and with ``cloning`` ``cloning_loss``
-        (the cloning term before its weight) and ``cloned_share`` (the better states' share of ``B_c``).
-        """
+    def update_with_cloning(self, batch: Batch | TensorBatch, cloning: CloningTargets | None,
+                            cloning_weight: float) -> dict[str, float]:
+        """:meth:`update` with a behaviour-cloning term in the actor's loss (the MP agent's ``cloning_margin``),
+        by autograd; without ``cloning`` (``None``: :meth:`cloning_targets` found no state) it is :meth:`update`.
+
+        ``cloning`` (from :meth:`cloning_targets`) adds the term as TD3+BC does (Fujimoto & Gu, NeurIPS 2021):
+        ``-mean Q(s, pi(s)) + cloning_weight * mean|Q| * sum_better (pi(s_c) - a_c)^2 / B_c``. Scaling by the
+        batch's ``mean |Q|`` (detached) keeps the balance whatever the scale of the rewards (``cloning_weight``
+        0.4 is TD3+BC's alpha of 2.5), and dividing by all ``B_c`` states, not only the better ones, makes the
+        pull fade as the actor catches up (fewer states qualify).
+
+        Returns :meth:`update_reference`'s metrics and ``cloning_loss`` (the cloning term before its weight)
+        and ``cloned_share`` (the better states' share of ``B_c``)."""
+        if cloning is None:
+            return self.update(batch)
+        return self._autograd_update(batch, cloning, cloning_weight)
+
+    def _autograd_update(self, batch: Batch | TensorBatch, cloning: CloningTargets | None,
+                         cloning_weight: float) -> dict[str, float]:
+        """:meth:`update_reference`, with :meth:`update_with_cloning`'s term where ``cloning`` is given."""
         cfg = self.config
         b = as_tensors(batch)
         obs = self._scale(b.obs)
         act = b.action.to(torch.float32).reshape(-1, self.act_dim)
-        y = self.compute_targets(b, next_action)
+        y = self.compute_targets(b)
 
         # Critic: minimise (y - Q(s, a))^2 (eq. 3).
         q = self.critic(obs, act)
@@ -399,7 +404,7 @@ class DDPG:
     def _actor_step(self, obs: torch.Tensor, critic: nn.Module, critic_params: list, critic_obs: torch.Tensor,
                     cloning: CloningTargets | None = None, cloning_weight: float = 0.0
                     ) -> tuple[torch.Tensor, torch.Tensor | None]:
-        """One policy-gradient step ascending ``critic(critic_obs, pi(obs))`` (plus :meth:`update`'s cloning
+        """One policy-gradient step ascending ``critic(critic_obs, pi(obs))`` (plus :meth:`update_with_cloning`'s
         term); the critic is frozen for this pass (no weight grads). Returns the policy loss and the cloning
         term (``None`` without ``cloning``). With cloning the actor sees both sets of states in one pass
         (one set of BatchNorm statistics)."""

@@ -1,7 +1,12 @@
-"""Exploration schedules for epsilon-greedy (paper II.E(2): "we use Epsilon-Greedy as the exploration
-strategy" in both layers; the paper gives no schedule, so these defaults are hmp's).
+"""Schedules: when a learner learns (:class:`LearnSchedule`, one concept for every learner) and epsilon for
+epsilon-greedy exploration (paper II.E(2): "we use Epsilon-Greedy as the exploration strategy" in both
+layers; the paper gives no schedule, so these defaults are hmp's).
 
-A schedule maps a counter ``t`` (whatever the caller counts: env steps for an intra-option DDPG,
+A :class:`LearnSchedule` says on which env steps a learner takes gradient steps and how many
+(Stable-Baselines3's ``train_freq`` and ``gradient_steps``): flat DDPG's and flat TD3's ``schedule``, and
+the MP agent's ``fallback_schedule``, ``mp_schedule`` and ``ddqn_schedule``.
+
+An epsilon schedule maps a counter ``t`` (whatever the caller counts: env steps for an intra-option DDPG,
 decisions for the DDQN) to epsilon. Proposed defaults (:data:`DDPG_EPSILON`, :data:`DDQN_EPSILON`):
 
 * DDPG (execution layer), per env step of *that* learner: linear 1.0 -> 0.05 over 20,000 steps.
@@ -11,7 +16,7 @@ decisions for the DDQN) to epsilon. Proposed defaults (:data:`DDPG_EPSILON`, :da
 * DDQN (decision layer), per decision (one option run): linear 1.0 -> 0.05 over 2,000 decisions,
   about one offline stage with a handful of options per epoch.
 
-Whether a schedule restarts at each stage is the experiment protocol's choice, not this module's.
+Whether an epsilon schedule restarts at each stage is the experiment protocol's choice, not this module's.
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ from dataclasses import dataclass
 from typing import Literal, Protocol
 
 __all__ = [
+    "LearnSchedule",
     "Schedule",
     "LinearSchedule",
     "ExponentialSchedule",
@@ -29,6 +35,28 @@ __all__ = [
     "DDPG_EPSILON",
     "DDQN_EPSILON",
 ]
+
+
+@dataclass(frozen=True)
+class LearnSchedule:
+    """When one learner learns: ``gradient_steps`` updates on every ``train_every_steps``-th env step.
+    The defaults are the MP agent's (:class:`~hmp.hrl.agent_config.HierarchicalConfig`); flat DDPG and TD3
+    set their own. Before issue 43 the MP agent's field was ``every_steps`` and flat DDPG's and TD3's two
+    fields stood in their configs; saved configs of that form load (``upgrade_saved_config``,
+    ``upgrade_flat_config``)."""
+
+    train_every_steps: int = 8
+    gradient_steps: int = 1
+
+    def __post_init__(self) -> None:
+        for name, low in (("train_every_steps", 1), ("gradient_steps", 0)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise ValueError(f"LearnSchedule.{name} must be an integer >= {low}, got {value!r}")
+
+    def due(self, step: int) -> bool:
+        """Whether env step ``step`` (counted from 1) is one to learn on."""
+        return step % self.train_every_steps == 0
 
 
 class Schedule(Protocol):

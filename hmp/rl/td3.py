@@ -220,6 +220,9 @@ class TD3(DDPG):
     def update_actor_against(self, batch, other) -> dict[str, float]:
         raise NotImplementedError("TD3 has no MP-agent experiments: its actor follows its own Q1")
 
+    def update_with_cloning(self, batch, cloning, cloning_weight) -> dict[str, float]:
+        raise NotImplementedError("TD3 has no MP-agent experiments: no cloning term in its actor's loss")
+
     # ------------------------------------------------------------------ checkpoints
     def state_dict(self) -> dict:
         """:meth:`DDPG.state_dict` plus the second critic, its target and the smoothing-noise RNG

@@ -1,11 +1,15 @@
 """Baselines: the documented discretisation, save/load round trips, the shared interface."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from hmp.baselines import CheckpointError, FlatDDPG, TabularQ, TabularQConfig, discretise
+from hmp.baselines import CausalImitation, CheckpointError, FlatDDPG, FlatTD3, TabularQ, TabularQConfig, discretise
+from hmp.baselines.common import load_torch, upgrade_flat_config
+from hmp.rl import LearnSchedule
+from hmp.rl.weights import atomic_torch_save
 
 LOW = np.array([-310, -310, -math.pi, 0] * 2, np.float32)
 HIGH = np.array([310, 310, math.pi, 12] * 2, np.float32)
@@ -59,3 +63,39 @@ def test_corrupt_or_missing_checkpoint_is_a_clear_error(tmp_path):
     (tmp_path / "tabular_q.json").write_text("{not json")
     with pytest.raises(CheckpointError, match="corrupt checkpoint"):
         TabularQ.load(tmp_path)
+
+
+@pytest.mark.parametrize("cls", [FlatDDPG, FlatTD3, CausalImitation])
+def test_a_config_in_the_spelling_before_issue_43_loads(tmp_path, cls):
+    """Before issue 43 a flat learner's ``train_every_steps`` and ``gradient_steps`` stood at the top of its
+    config; a checkpoint and a policy manifest of that form load, the two in the config's ``schedule``."""
+    config = replace(cls.CONFIG(), schedule=LearnSchedule(train_every_steps=2, gradient_steps=3))
+
+    def old_form(d: dict) -> dict:
+        d = dict(d)
+        schedule = d.pop("schedule")
+        return {**d, **schedule}
+
+    agent = cls(LOW, HIGH, config, seed=1)
+    agent.save(tmp_path / "checkpoint")
+    (f,) = (tmp_path / "checkpoint").glob("*.pt")
+    state = load_torch(f)
+    state["config"] = old_form(state["config"])
+    assert "schedule" not in state["config"] and state["config"]["train_every_steps"] == 2
+    atomic_torch_save(state, f)
+    assert cls.load(tmp_path / "checkpoint").config == config
+    meta = agent.save_policy(tmp_path / "policy")
+    assert cls.load_policy(tmp_path / "policy", {**meta, "config": old_form(meta["config"])}).config == config
+
+
+def test_upgrade_flat_config_moves_the_old_fields_and_refuses_two_values():
+    old = {"ddpg": {"actor_lr": 1e-3}, "train_every_steps": 1}
+    assert upgrade_flat_config(old, "ddpg") == {"ddpg": {"actor_lr": 1e-3}, "schedule": {"train_every_steps": 1}}
+    assert old == {"ddpg": {"actor_lr": 1e-3}, "train_every_steps": 1}  # the input is not changed
+    both = {"gradient_steps": 2, "schedule": {"train_every_steps": 3, "gradient_steps": 2}}
+    assert upgrade_flat_config(both) == {"schedule": {"train_every_steps": 3, "gradient_steps": 2}}  # the same value
+    new = {"schedule": {"train_every_steps": 3}}
+    assert upgrade_flat_config(new) == new and upgrade_flat_config(None) is None
+    with pytest.raises(ValueError, match=r"^td3: train_every_steps = 1 and schedule.train_every_steps = 3: one setting "
+                                         r"under its old and its new name; keep schedule.train_every_steps$"):
+        upgrade_flat_config({"train_every_steps": 1, "schedule": {"train_every_steps": 3}}, "td3")

@@ -9,12 +9,12 @@ import pytest
 import torch
 
 from hmp.baselines import CheckpointError, FlatTD3, FlatTD3Config
-from hmp.rl import TD3Config
+from hmp.rl import LearnSchedule, TD3Config
 
 LOW = np.array([-310, -310, -math.pi, 0] * 2, np.float32)
 HIGH = np.array([310, 310, math.pi, 12] * 2, np.float32)
 SMALL = FlatTD3Config(td3=TD3Config(actor_hidden=(16, 16), critic_hidden=(16, 16), batch_size=8, learning_starts=30),
-                      train_every_steps=2)
+                      schedule=LearnSchedule(train_every_steps=2))
 
 
 def _stream(n: int, seed: int = 0):
@@ -91,5 +91,5 @@ def test_policy_artefact_acts_as_the_trained_agent(tmp_path):
     for o, _, _, _ in _stream(30, seed=5):
         assert np.array_equal(agent.act(o, explore=False), policy.act(o, explore=False))
     assert not np.array_equal(agent.act(o, explore=False), fresh.act(o, explore=False))
-    with pytest.raises(ValueError, match="must be >= 1"):
-        replace(SMALL, train_every_steps=0)
+    with pytest.raises(ValueError, match="n_step must be >= 1"):
+        replace(SMALL, n_step=0)

@@ -29,7 +29,7 @@ def test_each_variant_builds_a_config(name):
     cfg = config_replace(HierarchicalConfig(), overrides, "variant")
     assert (cfg != HierarchicalConfig()) == bool(overrides)  # a variant changes something; the baseline nothing
     if "mp_schedule" in overrides:
-        assert cfg.mp_schedule.every_steps == overrides["mp_schedule"]["every_steps"]
+        assert cfg.mp_schedule.train_every_steps == overrides["mp_schedule"]["train_every_steps"]
 
 
 def test_a_variant_that_left_the_core_names_the_commit_that_runs_it():

@@ -24,9 +24,9 @@ def test_config_replace_changes_only_the_named_keys():
     from hmp.hrl import HierarchicalConfig
 
     base = HierarchicalConfig()
-    cfg = config_replace(base, {"mp_schedule": {"every_steps": 5}, "upper_epsilon": {"end": 0.1},
+    cfg = config_replace(base, {"mp_schedule": {"train_every_steps": 5}, "upper_epsilon": {"end": 0.1},
                                 "manager": {"max_mps": 7}})
-    assert cfg.mp_schedule.every_steps == 5 and cfg.manager.max_mps == 7
+    assert cfg.mp_schedule.train_every_steps == 5 and cfg.manager.max_mps == 7
     assert cfg.mp_schedule.gradient_steps == base.mp_schedule.gradient_steps
     assert cfg.fallback_schedule == base.fallback_schedule
     # the nested instance keeps its other values (not EpsilonConfig's class defaults)
@@ -50,23 +50,73 @@ def test_check_choice_names_the_field_and_every_allowed_value():
 
 
 def test_agents_entry_is_validated_and_merged_through_extends(tmp_path):
-    base = _write(tmp_path, "extends: tiny\nagents: {mps: {max_mp_updates_per_step: 5}, ddpg: {train_every_steps: 2}}\n",
-                  "base.yaml")
+    base = _write(tmp_path, "extends: tiny\nagents: {mps: {max_mp_updates_per_step: 5}, "
+                  "ddpg: {schedule: {train_every_steps: 2}}}\n", "base.yaml")
     child = _write(tmp_path, f"extends: {base}\nagents: {{mps: {{max_mp_updates_per_step: 3}}}}\n")
     p = load_profile(child)
     tiny = load_profile("tiny").agents
     assert set(tiny) == {"imitation"}  # tiny cuts the imitation bound's fit to seconds; nothing else
-    assert p.agents == {"mps": {"max_mp_updates_per_step": 3}, "ddpg": {"train_every_steps": 2}, **tiny}
+    assert p.agents == {"mps": {"max_mp_updates_per_step": 3}, "ddpg": {"schedule": {"train_every_steps": 2}}, **tiny}
     for text, message in [("agents: {sarsa: {}}", "unknown method 'sarsa'"),
                           ("agents: {mps: {update_every: 3}}", r"unknown key\(s\) \['update_every'\]"),
                           ("agents: [mps]", "expected a mapping"),
                           ("agents: {ddpg: {ddpg: 3}}", "ddpg.ddpg: expected a mapping, got int"),
                           ("agents: {mps: {max_mp_updates_per_step: fast}}", "expected int, got 'fast'"),
                           ("agents: {qlearning: {alpha: true}}", "expected float, got True"),
-                          ("agents: {mps: {mp_schedule: {every_steps: 0}}}", "every_steps must be an integer >= 1"),
-                          ("agents: {ddpg: {train_every_steps: 0}}", "train_every_steps must be >= 1")]:
+                          ("agents: {mps: {mp_schedule: {train_every_steps: 0}}}",
+                           "LearnSchedule.train_every_steps must be an integer >= 1, got 0"),
+                          ("agents: {ddpg: {schedule: {train_every_steps: 0}}}",
+                           "LearnSchedule.train_every_steps must be an integer >= 1, got 0"),
+                          ("agents: {td3: {schedule: {gradient_steps: -1}}}",
+                           "LearnSchedule.gradient_steps must be an integer >= 0, got -1"),
+                          ("agents: {ddpg: {schedule: {train_every_steps: 2.5}}}", "expected int, got 2.5"),
+                          ("agents: {ddpg: {schedule: {every: 2}}}", r"ddpg.schedule: unknown key\(s\) \['every'\]")]:
         with pytest.raises(ProfileError, match=message):
             load_profile(_write(tmp_path, f"extends: tiny\n{text}\n", "bad.yaml"))
+
+
+OLD_SPELLING = ("agents: {ddpg: {train_every_steps: 1}, td3: {train_every_steps: 2, gradient_steps: 3}, "
+                "imitation: {gradient_steps: 2}, mps: {mp_schedule: {every_steps: 4}}}")
+NEW_SPELLING = ("agents: {ddpg: {schedule: {train_every_steps: 1}}, td3: {schedule: {train_every_steps: 2, "
+                "gradient_steps: 3}}, imitation: {schedule: {gradient_steps: 2}}, "
+                "mps: {mp_schedule: {train_every_steps: 4}}}")
+
+
+def test_a_profile_in_the_spelling_before_issue_43_gives_the_same_settings(tmp_path):
+    """Before issue 43 flat DDPG's and TD3's learn schedule stood at the top of their settings and the MP
+    agent's schedules said ``every_steps``: such a profile (a committed run's recorded one, an older YAML
+    file, a --set item) builds the settings of the new spelling."""
+    from hmp.rl import LearnSchedule
+
+    old = load_profile(_write(tmp_path, f"extends: tiny\n{OLD_SPELLING}\n", "old.yaml"))
+    new = load_profile(_write(tmp_path, f"extends: tiny\n{NEW_SPELLING}\n", "new.yaml"))
+    for method in ("ddpg", "td3", "imitation", "mps"):
+        assert old.agent_config(method) == new.agent_config(method), method
+    assert old.agent_config("ddpg").schedule == LearnSchedule(train_every_steps=1, gradient_steps=1)
+    assert old.agent_config("td3").schedule == LearnSchedule(train_every_steps=2, gradient_steps=3)
+    assert old.agent_config("mps").mp_schedule == LearnSchedule(train_every_steps=4, gradient_steps=1)
+    by_set = load_profile("tiny", ["agents.ddpg.train_every_steps=1"])
+    assert by_set.agent_config("ddpg") == new.agent_config("ddpg")
+    with pytest.raises(ProfileError, match=r"ddpg: train_every_steps = 1 and schedule.train_every_steps = 2"):
+        load_profile(_write(tmp_path, "extends: tiny\nagents: {ddpg: {train_every_steps: 1, "
+                                      "schedule: {train_every_steps: 2}}}\n", "both.yaml"))
+
+
+def test_a_run_started_in_the_old_spelling_resumes_under_the_new(tmp_path):
+    """check_resume compares what the profiles' ``agents`` set, not how they spell it: a run whose config.json
+    records the spelling before issue 43 continues under the profile file rewritten in the new one."""
+    from hmp.experiments.rundir import RunDirError
+    from hmp.experiments.runner import check_resume
+
+    old = load_profile(_write(tmp_path, f"extends: tiny\n{OLD_SPELLING}\n", "p.yaml"))
+    new = load_profile(_write(tmp_path, f"extends: tiny\n{NEW_SPELLING}\n", "p.yaml"))
+    (tmp_path / "run").mkdir()
+    (tmp_path / "run" / "config.json").write_text(json.dumps({"method": "ddpg", "seed": 0, "profile": old.to_dict()}))
+    check_resume(tmp_path / "run", "ddpg", 0, new, None)
+    other = load_profile(_write(tmp_path, "extends: tiny\nagents: {ddpg: {schedule: {train_every_steps: 2}}}\n",
+                                "p.yaml"))
+    with pytest.raises(RunDirError, match="with other agents than"):
+        check_resume(tmp_path / "run", "ddpg", 0, other, None)
 
 
 def test_a_profile_holds_each_methods_settings_and_pickles_with_them(tmp_path, monkeypatch):
@@ -74,9 +124,10 @@ def test_a_profile_holds_each_methods_settings_and_pickles_with_them(tmp_path, m
 
     from hmp.experiments import profile as profile_module
 
-    p = load_profile(_write(tmp_path, "extends: tiny\nagents: {mps: {mp_schedule: {every_steps: 3}}, ddpg: {train_every_steps: 2}}\n"))
-    assert p.agent_config("mps") == agent_config("mps", {"mp_schedule": {"every_steps": 3}})
-    assert p.agent_config("ddpg").train_every_steps == 2
+    p = load_profile(_write(tmp_path, "extends: tiny\nagents: {mps: {mp_schedule: {train_every_steps: 3}}, "
+                                      "ddpg: {schedule: {train_every_steps: 2}}}\n"))
+    assert p.agent_config("mps") == agent_config("mps", {"mp_schedule": {"train_every_steps": 3}})
+    assert p.agent_config("ddpg").schedule.train_every_steps == 2
     assert p.agent_config("td3") == agent_config("td3")  # no entry: hmp's defaults
     assert "agent_configs" not in p.to_dict() and p.to_dict()["agents"] == p.agents  # config.json keeps the overrides
 
@@ -92,7 +143,7 @@ def test_a_profile_override_is_the_run_the_same_config_by_hand_gives(tmp_path, m
     from hmp.experiments import methods
     from hmp.hrl import HierarchicalAgent
 
-    profile = load_profile(_write(tmp_path, "extends: tiny\nagents: {mps: {fallback_schedule: {every_steps: 2}}}\n"))
+    profile = load_profile(_write(tmp_path, "extends: tiny\nagents: {mps: {fallback_schedule: {train_every_steps: 2}}}\n"))
 
     def rebuilt(*_):
         raise AssertionError("the runner built the settings again instead of using the profile's")
@@ -100,12 +151,12 @@ def test_a_profile_override_is_the_run_the_same_config_by_hand_gives(tmp_path, m
     with monkeypatch.context() as m:
         m.setattr(methods, "agent_config", rebuilt)
         by_profile = run_one("mps", 0, profile, tmp_path / "profile", stop_after=3)
-    cfg = agent_config("mps", {"fallback_schedule": {"every_steps": 2}})
+    cfg = agent_config("mps", {"fallback_schedule": {"train_every_steps": 2}})
     by_hand = run_one("mps", 0, load_profile("tiny"), tmp_path / "hand", stop_after=3,
                       agent_factory=lambda env, seed: HierarchicalAgent.from_env(env, cfg, seed))
     recorded = json.loads((by_profile / "config.json").read_text())
-    assert recorded["agent_config"]["fallback_schedule"] == {"every_steps": 2, "gradient_steps": 1}
-    assert recorded["profile"]["agents"] == {"mps": {"fallback_schedule": {"every_steps": 2}},
+    assert recorded["agent_config"]["fallback_schedule"] == {"train_every_steps": 2, "gradient_steps": 1}
+    assert recorded["profile"]["agents"] == {"mps": {"fallback_schedule": {"train_every_steps": 2}},
                                              **load_profile("tiny").agents}
     a, b = pd.read_csv(by_profile / "metrics.csv"), pd.read_csv(by_hand / "metrics.csv")
     assert len(a) == 3

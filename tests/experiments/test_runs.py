@@ -91,9 +91,9 @@ def test_agent_factory_replaces_the_default_agent_and_is_recorded(tmp_path, tiny
 
     from hmp.hrl import HierarchicalAgent, HierarchicalConfig
 
-    from hmp.hrl.agent_config import LearnSchedule
+    from hmp.rl import LearnSchedule
 
-    cfg = dataclasses.replace(HierarchicalConfig(), mp_schedule=LearnSchedule(every_steps=6))
+    cfg = dataclasses.replace(HierarchicalConfig(), mp_schedule=LearnSchedule(train_every_steps=6))
     made = []
 
     def factory(env, seed):
@@ -103,7 +103,7 @@ def test_agent_factory_replaces_the_default_agent_and_is_recorded(tmp_path, tiny
     run = run_one("mps", 0, tiny, tmp_path / "r", stop_after=2, agent_factory=factory)
     assert len(made) == 1 and made[0].step > 0
     recorded = json.loads((run / "config.json").read_text())
-    assert recorded["agent_factory"] is True and recorded["agent_config"]["mp_schedule"]["every_steps"] == 6
+    assert recorded["agent_factory"] is True and recorded["agent_config"]["mp_schedule"]["train_every_steps"] == 6
 
 
 def test_partial_last_row_is_dropped(tmp_path):

@@ -102,8 +102,8 @@ def test_mp_critic_fallback_trains_the_mp_actors_on_the_fallbacks_critic_only(pl
 
 def test_each_learner_learns_on_its_own_schedule(plain_agent_dir):
     """LearnSchedule: the fallback's, the MPs' and the DDQN's updates fall only on env steps that are
-    multiples of their own ``every_steps``, ``gradient_steps`` of them on each such step."""
-    from hmp.hrl.agent_config import LearnSchedule
+    multiples of their own ``train_every_steps``, ``gradient_steps`` of them on each such step."""
+    from hmp.rl import LearnSchedule
 
     def update_steps(fallback, mps, ddqn):
         agent = HierarchicalAgent.load(plain_agent_dir)
@@ -137,8 +137,8 @@ def test_each_learner_learns_on_its_own_schedule(plain_agent_dir):
     fb = own["fallback"]
     assert all(fb.count(s) == 2 for s in fb)  # two gradient steps on each step it learns
     for bad in (0, "fast", True):
-        with pytest.raises(ValueError, match="LearnSchedule.every_steps must be an integer >= 1"):
-            LearnSchedule(every_steps=bad)
+        with pytest.raises(ValueError, match="LearnSchedule.train_every_steps must be an integer >= 1"):
+            LearnSchedule(train_every_steps=bad)
     with pytest.raises(ValueError, match="LearnSchedule.gradient_steps must be an integer >= 0"):
         LearnSchedule(gradient_steps=-1)
 
@@ -147,7 +147,8 @@ def test_a_saved_config_of_an_earlier_version_loads_and_a_removed_variant_is_ref
     """upgrade_saved_config: old timing fields become the schedules; a removed variant's field at its
     "not used" value is dropped, at any other value refused with the commit that runs it."""
     from hmp.config import config_from_dict, config_to_dict
-    from hmp.hrl.agent_config import LearnSchedule, VARIANTS_COMMIT, upgrade_saved_config
+    from hmp.hrl.agent_config import VARIANTS_COMMIT, upgrade_saved_config
+    from hmp.rl import LearnSchedule
 
     old = config_to_dict(HierarchicalConfig())
     for name in ("fallback_schedule", "mp_schedule", "ddqn_schedule"):
@@ -168,6 +169,26 @@ def test_a_saved_config_of_an_earlier_version_loads_and_a_removed_variant_is_ref
             bad[part] = {**old[part], key: value}
         with pytest.raises(ValueError, match=rf"^{where}\.{key} = .*commit {VARIANTS_COMMIT}"):
             upgrade_saved_config(bad)
+
+
+def test_a_schedule_in_the_spelling_before_issue_43_loads():
+    """A saved schedule's or a profile's ``every_steps`` (the MP agent's name before issue 43) is
+    ``train_every_steps``; both names with different values are refused in one line naming the schedule."""
+    from hmp.config import config_from_dict, config_to_dict
+    from hmp.hrl.agent_config import upgrade_saved_config
+    from hmp.rl import LearnSchedule
+
+    old = config_to_dict(HierarchicalConfig())
+    for name in ("fallback_schedule", "mp_schedule", "ddqn_schedule"):
+        old[name] = {"every_steps": 4, "gradient_steps": 2 if name == "mp_schedule" else 1}
+    cfg = config_from_dict(HierarchicalConfig, upgrade_saved_config(old), "config")
+    assert cfg.fallback_schedule == cfg.ddqn_schedule == LearnSchedule(train_every_steps=4, gradient_steps=1)
+    assert cfg.mp_schedule == LearnSchedule(train_every_steps=4, gradient_steps=2)
+    assert old["mp_schedule"] == {"every_steps": 4, "gradient_steps": 2}  # the saved dict is not changed
+    assert upgrade_saved_config({"mp_schedule": {"every_steps": 3}}, "mps") == {"mp_schedule": {"train_every_steps": 3}}
+    with pytest.raises(ValueError, match=r"^mps\.mp_schedule: every_steps = 3 and train_every_steps = 5: one setting "
+                                         r"under its old and its new name; keep train_every_steps$"):
+        upgrade_saved_config({"mp_schedule": {"every_steps": 3, "train_every_steps": 5}}, "mps")
 
 
 def test_a_deep_copy_tells_its_own_decider_of_the_mps_its_manager_adds(plain_agent_dir):

@@ -72,15 +72,14 @@ def test_ddpg_lean_update_equals_reference(batch_size):
     assert float(new.actor_optimizer.state_dict()["state"][0]["step"]) == 150
 
 
-def test_ddpg_lean_state_equal_with_weight_decay_and_next_action():
+def test_ddpg_lean_state_equal_with_weight_decay():
     cfg = DDPGConfig(critic_weight_decay=1e-2, actor_hidden=(32, 16), critic_hidden=(24, 12))
     ref, new = _pair(DDPG, cfg)
     buf = _buffer(ref)
     rows = np.random.default_rng(5)
-    for i in range(100):
+    for _ in range(100):
         batch = buf._get(rows.integers(0, len(buf), 64))
-        na = None if i % 2 else torch.from_numpy(rows.uniform(-1, 1, (64, 1)).astype(np.float32))
-        assert ref.update(batch, next_action=na) == new.update(batch, next_action=na)
+        assert ref.update(batch) == new.update(batch)
     assert_same_state(ref, new)
 
 
@@ -121,7 +120,7 @@ def test_lean_then_reference_calls_mix():
     for i in range(40):
         batch = buf._get(rows.integers(0, len(buf), 64))
         cl = ref.cloning_targets(batch, teacher, -1e9) if i % 5 == 4 else None
-        assert ref.update(batch, cloning=cl, cloning_weight=0.4) == new.update(batch, cloning=cl, cloning_weight=0.4)
+        assert ref.update_with_cloning(batch, cl, 0.4) == new.update_with_cloning(batch, cl, 0.4)
     assert_same_state(ref, new)
 
 

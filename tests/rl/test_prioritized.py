@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from hmp.baselines import FlatDDPG, FlatDDPGConfig
-from hmp.rl import DDPG, DDPGConfig
+from hmp.rl import DDPG, DDPGConfig, LearnSchedule
 from hmp.rl.prioritized import PrioritizedConfig, PrioritizedReplayBuffer, SumTree
 
 LINEAR = PrioritizedConfig(enabled=True, alpha=1.0, eps=1e-12)  # priorities = |TD errors|
@@ -92,7 +92,8 @@ def test_weighted_update_with_unit_weights_is_the_plain_update_and_reports_td_er
 
 def test_flat_ddpg_on_prioritized_replay_learns_and_resumes_identically(tmp_path):
     cfg = FlatDDPGConfig(ddpg=DDPGConfig(actor_hidden=(8,), critic_hidden=(8,), learning_starts=8, batch_size=8),
-                         train_every_steps=1, prioritized=PrioritizedConfig(enabled=True, beta_updates=50))
+                         schedule=LearnSchedule(train_every_steps=1),
+                         prioritized=PrioritizedConfig(enabled=True, beta_updates=50))
     low, high = -np.ones(2, np.float32), np.ones(2, np.float32)
     rng = np.random.default_rng(0)
     steps = [(rng.uniform(-1, 1, 2).astype(np.float32), rng.uniform(-1, 1, 1).astype(np.float32), float(rng.normal()))

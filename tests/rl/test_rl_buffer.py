@@ -101,16 +101,6 @@ def test_sample_is_reproducible_with_seed():
     np.testing.assert_array_equal(a.sample(16).reward, b.sample(16).reward)
 
 
-def test_sample_rows_is_sample_with_its_row_indices():
-    a, b = ReplayBuffer(50, 2, seed=3), ReplayBuffer(50, 2, seed=3)
-    for buf in (a, b):
-        buf.add_batch(*_columns(range(40)))
-    batch, rows = a.sample_rows(16)
-    np.testing.assert_array_equal(batch.reward, b.sample(16).reward)  # the same draw as sample()
-    np.testing.assert_array_equal(batch.reward, a.reward[rows])  # and the rows it came from
-    np.testing.assert_array_equal(batch.obs, a.obs[rows])
-
-
 def test_state_dict_round_trip_through_npz(tmp_path):
     buf = ReplayBuffer(5, 2, discrete=True, mask_dim=3, seed=1)
     for i in range(7):

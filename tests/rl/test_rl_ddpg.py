@@ -52,20 +52,6 @@ def test_target_gamma_k_and_terminated_by_hand():
     torch.testing.assert_close(agent.compute_targets(b), torch.tensor(expected))
 
 
-def test_target_with_supplied_next_actions_by_hand():
-    """``next_action``: the action another policy takes at s' (the MP agent's critic of its hierarchy)
-    replaces pi'(s') in eq. 2; without it the target is the usual one."""
-    agent = DDPG(2, 1, replace(SMALL, gamma=0.9))
-    agent.actor_target, agent.critic_target = FixedPolicy(), FixedCritic()
-    b = _batch(next_obs=[[2.0, 1.0], [-4.0, 3.0]], reward=[1.0, -2.0], terminated=[False, False], k=[1, 2])
-    # Q'(s', a') = s'_1 + 2 a' with a' = [0.25, -1] -> [1.5, 1]
-    torch.testing.assert_close(agent.compute_targets(b, torch.tensor([[0.25], [-1.0]])),
-                               torch.tensor([1 + 0.9 * 1.5, -2 + 0.9**2 * 1.0]))
-    own = agent.target_action(torch.tensor(b.next_obs))  # pi'(s') = 0.5 s'_0
-    torch.testing.assert_close(own, torch.tensor([[1.0], [-2.0]]))
-    torch.testing.assert_close(agent.compute_targets(b, own), agent.compute_targets(b))
-
-
 def test_target_uses_scaled_next_obs():
     agent = DDPG(2, 1, SMALL, obs_low=np.array([0.0, -1.0]), obs_high=np.array([10.0, 1.0]))
     agent.actor_target, agent.critic_target = FixedPolicy(), FixedCritic()
@@ -221,7 +207,7 @@ def test_cloning_targets_are_the_states_where_the_critic_prefers_the_teacher():
 
 
 def test_update_with_cloning_pulls_the_actor_to_the_teacher_on_the_better_states_only():
-    """The cloning term of update (issue 30): with a large weight the actor goes to the teacher's 0.9 on the
+    """update_with_cloning's term (issue 30): with a large weight the actor goes to the teacher's 0.9 on the
     states marked better, and stays away from it on the others; without cloning it does not go there."""
     runs = {}
     for weight in (None, 50.0):
@@ -231,7 +217,7 @@ def test_update_with_cloning_pulls_the_actor_to_the_teacher_on_the_better_states
         better = torch.from_numpy(batch.obs[:, 0] > 0)
         targets = CloningTargets(obs, torch.full((64, 1), 0.9), better)
         for _ in range(300):
-            m = learner.update(batch, cloning=None if weight is None else targets, cloning_weight=weight or 0.0)
+            m = learner.update_with_cloning(batch, None if weight is None else targets, weight or 0.0)
         runs[weight] = (learner.act_batch(batch.obs), better.numpy(), m)
     actions, better, m = runs[50.0]
     np.testing.assert_allclose(actions[better], 0.9, atol=0.05)
