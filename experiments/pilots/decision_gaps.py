@@ -47,7 +47,7 @@ def gaps(run: Path, episodes: int) -> pd.DataFrame:
     torch.set_num_threads(1)
     from hmp.experiments.policy_artefact import finished_run_config, load_policy
     from hmp.experiments.rundir import eval_env
-    from hmp.experiments.runner import _run_epoch
+    from hmp.experiments.epoch import run_epoch
 
     cfg = finished_run_config(run, "mps")
     env = eval_env(cfg)
@@ -61,7 +61,7 @@ def gaps(run: Path, episodes: int) -> pd.DataFrame:
             raise SystemExit(f"{run}: its decision is {policy.agent.config.decision.kind!r}; this needs 'critic'")
         policy.set_stage("probe")
         records.clear()
-        for task, ep, _, _ in probe_episodes(env, policy, _run_epoch, episodes, "mps"):
+        for task, ep, _, _ in probe_episodes(env, policy, run_epoch, episodes, "mps"):
             rows += [{"seed": int(cfg["seed"]), "task": task, "episode": ep, "gap": g, "fallback_q": q}
                      for g, q in records]
             records.clear()

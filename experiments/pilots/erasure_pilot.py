@@ -93,7 +93,7 @@ def main(argv: list[str] | None = None) -> None:
     from hmp.env import EnvConfig, IntersectionEnv, scenario_of
     from hmp.experiments.probes import run_probes
     from hmp.experiments.profile import Profile
-    from hmp.experiments.runner import _run_epoch, epoch_seed
+    from hmp.experiments.epoch import epoch_seed, run_epoch
     from hmp.hrl import HierarchicalAgent
 
     cfg = json.loads((args.run / "config.json").read_text())
@@ -117,9 +117,9 @@ def main(argv: list[str] | None = None) -> None:
             goals, mps_before = [], agent.manager.n_mps
             driver = agent if explore else _Greedy(agent)
             for k in range(n_test):
-                row = _run_epoch(env, driver, epoch_seed(seed, test_start + k), True, None, "mps", args.out / "x.npz")
+                row = run_epoch(env, driver, epoch_seed(seed, test_start + k), True, None, "mps", args.out / "x.npz")
                 goals.append(row["goal"])
-            probes = run_probes(env, agent, _run_epoch, prof.probe_episodes, "test", test_start + n_test)
+            probes = run_probes(env, agent, run_epoch, prof.probe_episodes, "test", test_start + n_test)
             after = pd.DataFrame(probes).groupby("probe")["goal"].mean()
             r = {"variant": variant, "test_goal": sum(goals) / len(goals), "test_first100": sum(goals[:100]) / min(100, len(goals)),
                  "mps_before": mps_before, "mps_after": agent.manager.n_mps}

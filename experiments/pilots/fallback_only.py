@@ -100,7 +100,7 @@ def drive(run: Path, episodes: int, margins: list[float] = (), yield_margins: li
     torch.set_num_threads(1)
     from hmp.experiments.policy_artefact import finished_run_config, load_policy
     from hmp.experiments.rundir import eval_env
-    from hmp.experiments.runner import _run_epoch
+    from hmp.experiments.epoch import run_epoch
     from hmp.paths import repo_relative
 
     cfg = finished_run_config(run, "mps")
@@ -117,7 +117,7 @@ def drive(run: Path, episodes: int, margins: list[float] = (), yield_margins: li
             elif mode.startswith("yield="):
                 _set_yield_margin(policy.agent, float(mode.removeprefix("yield=")))
             mp_steps = _count_mp_steps(policy.agent)
-            for task, ep, _, row in probe_episodes(env, policy, _run_epoch, episodes, "mps"):
+            for task, ep, _, row in probe_episodes(env, policy, run_epoch, episodes, "mps"):
                 rows.append({"run": repo_relative(run), "seed": int(cfg["seed"]), "mode": mode, "task": task,
                              "episode": ep, "goal": row["goal"], "collision": row["collision"],
                              "steps": row["steps"], "mean_speed_mps": row["mean_speed_mps"],

@@ -23,11 +23,11 @@ import pandas as pd
 
 from hmp.env.sensed import CONFLICT_ENTRY_M
 
+from .epoch import evaluation_epochs
 from .numerics import machine_line
 from .policy_artefact import POLICY_DIR, load_policy, verify
 from .profile import Profile
 from .rundir import RunDirError, atomic_write_text, code_version, eval_env
-from .runner import _run_epoch, epoch_seed
 
 FAILURES_DIR = "failures"
 
@@ -68,7 +68,6 @@ def entry_speeds(run_dir: str | Path) -> Path:
     cfg = json.loads((run_dir / "config.json").read_text())
     prof = Profile.from_dict(cfg["profile"])
     stage = prof.stages[-1]
-    method, seed = cfg["method"], int(cfg["seed"])
     start = prof.stage_start(stage.name)
     recorded = pd.read_csv(run_dir / "metrics.csv")
     recorded = recorded[recorded["stage"] == stage.name].set_index("epoch")
@@ -76,15 +75,12 @@ def entry_speeds(run_dir: str | Path) -> Path:
     try:
         verify(run_dir / POLICY_DIR)
         policy = load_policy(run_dir / POLICY_DIR, env.unwrapped)
-        policy.set_stage(stage.name)
         names = env.unwrapped.subtask_names
         buf = io.StringIO()
         writer = csv.DictWriter(buf, fieldnames=["epoch", "goal", "collision", *[f"{n}_entry_speed_mps" for n in names]])
         writer.writeheader()
         t0, longer = time.perf_counter(), 0
-        for k in range(stage.epochs):
-            epoch = start + k
-            row = _run_epoch(env, policy, epoch_seed(seed, epoch + prof.epoch_seed_offset), False, None, method, Path())
+        for _, epoch, row, _ in evaluation_epochs(env, policy, cfg):
             want = recorded.loc[epoch]
             if (row["goal"], row["collision"]) != (want["goal"], want["collision"]):
                 raise RunDirError(f"{run_dir}: epoch {epoch} replays to goal {row['goal']}, collision {row['collision']}; "

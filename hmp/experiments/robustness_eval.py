@@ -2,7 +2,7 @@
 
 ``evaluate_run(run, "dense")`` drives the run's policy (``<run>/policy/``, exported from its latest
 checkpoint first if the run has none) greedily, without learning, through the run's evaluation epochs:
-the same epoch seeds (:func:`hmp.experiments.runner.epoch_seed`), the same stage setting, the same
+the same epoch seeds (:func:`hmp.experiments.epoch.evaluation_epochs`), the same stage setting, the same
 episode loop as the run's own evaluation, with the scenario's background density switched on. Under
 ``none`` it therefore reproduces the run's evaluation rows of ``metrics.csv`` exactly (tested); under
 ``light``/``dense`` the same episodes meet SUMO-driven traffic as well. The run's own files are never
@@ -29,11 +29,11 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Callable
 
+from .epoch import evaluation_epochs, metric_columns, new_recorder
 from .numerics import machine_line
 from .policy_artefact import POLICY_DIR, export_run, load_policy, verify
 from .profile import Profile
 from .rundir import RunDirError, atomic_write_text, code_version, eval_env
-from .runner import _recorder, _run_epoch, epoch_seed, metric_columns
 
 ROBUSTNESS_DIR = "robustness"
 EXTRA_COLUMNS = ("collided_with", "background_collision")
@@ -85,7 +85,6 @@ def evaluate_run(run_dir: str | Path, density: str, episodes: int | None = None,
             export_run(run_dir)
         manifest = verify(run_dir / POLICY_DIR)
         policy = load_policy(run_dir / POLICY_DIR, env)
-        policy.set_stage(stage.name)
         method, seed = cfg["method"], int(cfg["seed"])
         start = prof.stage_start(stage.name)
         episodes_dir = out.parent / "episodes"
@@ -93,12 +92,12 @@ def evaluate_run(run_dir: str | Path, density: str, episodes: int | None = None,
         writer = csv.DictWriter(buf, fieldnames=robustness_columns(env.subtask_names), extrasaction="raise")
         writer.writeheader()
         t0 = time.perf_counter()
-        for k in range(n):
-            epoch = start + k
-            recorder = _recorder() if k < record else None
-            last: dict = {}
-            row = _run_epoch(env, policy, epoch_seed(seed, epoch + prof.epoch_seed_offset), False, recorder, method,
-                             episodes_dir / f"{method}_seed{seed}_{density}_epoch{epoch:05d}.npz", last_info=last)
+
+        def recording(k: int, epoch: int):
+            path = episodes_dir / f"{method}_seed{seed}_{density}_epoch{epoch:05d}.npz"
+            return (new_recorder() if k < record else None), path
+
+        for k, epoch, row, last in evaluation_epochs(env, policy, cfg, n, recording):
             hit = str(last.get("collided_with", "")) if row["collision"] else ""
             row.update(background=density, epoch=epoch, stage=stage.name, stage_epoch=k, collided_with=hit,
                        background_collision=int(hit.startswith("bg")))

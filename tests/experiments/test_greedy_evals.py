@@ -15,7 +15,7 @@ from hmp.experiments import ProfileError, load_profile, run_one
 from hmp.experiments.greedy_evals import greedy_eval_columns, greedy_seed
 from hmp.experiments.probes import probe_seed, probe_tasks
 from hmp.experiments.profile import GreedyEvals
-from hmp.experiments.runner import SUBTASKS, epoch_seed
+from hmp.experiments.epoch import SUBTASKS, epoch_seed
 
 from test_probes import _same
 
