@@ -6,10 +6,13 @@
 ``run``: each named variant's runs through ``hmp reproduce --resume`` (finished runs are kept, unfinished
 ones continue from their last checkpoint), into ``experiments/results/learner_screen/<variant>/``. The
 variant ``ddpg`` is the baseline (``experiments/profiles/screen-lane-change.yaml``, hmp's default DDPG); any
-other is ``experiments/learner_screen/<variant>.yaml``. ``table``: ``screen.md``, ``screen.csv`` and
+other is ``experiments/learner_screen/<variant>.yaml``. The direct stage's variants (README, "The direct
+stage") are named ``direct-<variant>`` (``experiments/learner_screen/direct-<variant>.yaml``, into
+``.../learner_screen/direct/<variant>/``); ``direct-ddpg`` is its baseline, the direct profile's DDPG in
+``experiments/results/direct/``. ``table``: ``screen.md``, ``screen.csv`` and
 ``screen_seeds.csv`` there, from the finished runs (``hmp.analysis.screen``), and ``budget.md``/``.csv``: the
-committed full runs' test-stage goal per 200 epochs (does a learner still improve at the end?). It learns
-nothing.
+committed full runs' test-stage goal per 200 epochs (does a learner still improve at the end?), and the
+direct stage's ``direct/direct.md``. It learns nothing.
 """
 
 from __future__ import annotations
@@ -24,20 +27,31 @@ ROOT = HERE / "results" / "learner_screen"
 BASELINE = "ddpg"
 
 
-def profile_of(variant: str) -> Path:
+def profile_of(variant: str) -> str:
     """The baseline's profile, or the variant's file; ``SystemExit`` naming the file when there is none."""
+    if variant == f"direct-{BASELINE}":
+        return "direct"
     path = HERE / "profiles" / "screen-lane-change.yaml" if variant == BASELINE else HERE / "learner_screen" / f"{variant}.yaml"
     if not path.is_file():
         raise SystemExit(f"learner_screen: variant {variant!r}: no profile {path}")
-    return path
+    return str(path)
+
+
+def out_of(variant: str) -> Path:
+    """Where a variant's runs go: the direct stage's under ``direct/``, its baseline with the direct profile's."""
+    if variant == f"direct-{BASELINE}":
+        return HERE / "results" / "direct"
+    if variant.startswith("direct-"):
+        return ROOT / "direct" / variant.removeprefix("direct-")
+    return ROOT / variant
 
 
 def run(variants: list[str], seeds: int, jobs: int) -> int:
     for v in variants:
         profile_of(v)  # every name checked before the first run starts
     for v in variants:
-        cmd = [sys.executable, "-m", "hmp.cli", "reproduce", "--profile", str(profile_of(v)), "--methods", "ddpg",
-               "--seeds", str(seeds), "--jobs", str(jobs), "--resume", "--out", str(ROOT / v)]
+        cmd = [sys.executable, "-m", "hmp.cli", "reproduce", "--profile", profile_of(v), "--methods", "ddpg",
+               "--seeds", str(seeds), "--jobs", str(jobs), "--resume", "--out", str(out_of(v))]
         print(f"learner_screen: {v}: hmp {' '.join(cmd[3:])}", flush=True)
         rc = subprocess.call(cmd)
         if rc:
@@ -56,12 +70,14 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.what == "run":
         return run(args.variants, args.seeds, args.jobs)
-    from hmp.analysis.screen import write_budget, write_screen
+    from hmp.analysis.screen import write_budget, write_direct, write_screen
     from hmp.analysis.table import NoRunsError
 
     try:
         table = write_screen(ROOT, BASELINE)
         write_budget(HERE / "results" / "runs", ROOT)
+        if (ROOT / "direct").is_dir():  # the direct stage of the promising variants (README, "The direct stage")
+            write_direct(ROOT / "direct", HERE / "results" / "direct" / "runs", BASELINE)
     except (NoRunsError, ValueError, FileNotFoundError) as exc:
         print(f"learner_screen: {exc}", file=sys.stderr)
         return 2

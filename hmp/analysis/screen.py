@@ -5,44 +5,52 @@ Layout: ``ROOT/<variant>/runs/<method>/seed<N>/`` (one method per variant; the b
 named ``baseline``, default ``ddpg``). Per run:
 
 - ``goal``: the goal rate over every epoch of ``stage`` in ``metrics.csv`` (the deciding statistic);
-- ``goal_moved``: the same over the epochs where the stage's subtask vehicle moved;
-- ``probe_goal``: the greedy probe of ``probe`` after ``stage`` (``probes.csv``);
+- ``goal_moved``: the same over the epochs where the stage's subtask vehicle moved (``subtask`` None: any
+  subtask's vehicle);
+- ``probe_goal``: the greedy probe of ``probe`` after ``stage`` (``probes.csv``; None: every probe task's);
 - ``minutes``: the run's wall time (``timing.csv`` and ``probe_timing.csv``), on ``machine`` (config.json).
 
 Per variant: the means over its seeds, and on the seeds it shares with the baseline the mean gain in
 ``goal`` and P(improvement) with its 95% interval (:func:`hmp.analysis.stats.paired_improvement`), with the
 README's verdict: ``passes`` (the interval's lower end above 0.5), ``promising`` (P > 0.5 and a positive
 mean gain) or ``no gain``.
+
+The direct stage (:func:`write_direct`, the README's "The direct stage") reads the same on the direct
+profile's ``test`` stage: ``ROOT/direct/<variant>/runs/...`` against the direct profile's own DDPG runs.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import json
+
 import numpy as np
 import pandas as pd
-
-import json
 
 from hmp.analysis.durations import machine_of
 from hmp.analysis.stats import paired_improvement
 from hmp.analysis.table import NoRunsError, find_runs
 
-__all__ = ["run_scores", "screen_table", "screen_markdown", "write_screen", "budget_table", "budget_markdown",
-           "write_budget", "STAGE", "PROBE"]
+__all__ = ["run_scores", "screen_table", "screen_markdown", "write_screen", "write_direct", "budget_table",
+           "budget_markdown", "write_budget", "STAGE", "PROBE", "DIRECT_STAGE"]
 
 STAGE, PROBE, SUBTASK = "stage1_lane_change", "lane_change", "lane_change"
+DIRECT_STAGE = "test"  # the direct profile's learning stage
 
 
-def run_scores(run: Path, stage: str = STAGE, probe: str = PROBE, subtask: str = SUBTASK) -> dict:
+def run_scores(run: Path, stage: str = STAGE, probe: str | None = PROBE, subtask: str | None = SUBTASK) -> dict:
     """One finished run's readings (module docstring); ``ValueError`` naming the file if ``stage`` is absent."""
     m = pd.read_csv(run / "metrics.csv")
     st = m[m["stage"] == stage]
     if st.empty:
         raise ValueError(f"{run / 'metrics.csv'}: no epochs of stage {stage!r}")
-    moved = st[st[f"{subtask}_moved"] == 1]
+    moved_cols = [c for c in st.columns if c.endswith("_moved")] if subtask is None else [f"{subtask}_moved"]
+    moved = st[(st[moved_cols] == 1).any(axis=1)]
     p = pd.read_csv(run / "probes.csv") if (run / "probes.csv").is_file() else pd.DataFrame()
-    pr = p[(p["after_stage"] == stage) & (p["probe"] == probe)] if len(p) else p
+    if len(p):
+        p = p[p["after_stage"] == stage]
+    pr = p[p["probe"] == probe] if len(p) and probe is not None else p
     wall = pd.read_csv(run / "timing.csv")["wall_s"].sum()
     if (run / "probe_timing.csv").is_file():
         wall += pd.read_csv(run / "probe_timing.csv")["wall_s"].sum()
@@ -52,17 +60,22 @@ def run_scores(run: Path, stage: str = STAGE, probe: str = PROBE, subtask: str =
             "machine": machine_of(json.loads((run / "config.json").read_text()))}
 
 
+def _variant_rows(variant: str, runs_dir: Path, method: str | None = None, **kw) -> list[dict]:
+    """The readings of ``variant``'s finished runs under ``runs_dir`` (only ``method``'s where given)."""
+    try:
+        runs = find_runs(runs_dir, finished_only=True)
+    except NoRunsError:  # a variant whose first runs are still going
+        return []
+    return [{"variant": variant, "method": run.parent.name, **run_scores(run, **kw)}
+            for run in runs if method is None or run.parent.name == method]
+
+
 def per_seed(root: Path, **kw) -> pd.DataFrame:
     """``variant, method, seed, goal, goal_moved, probe_goal, minutes, machine`` of every finished run under ``root``
     (a variant with none finished yet is left out)."""
     rows = []
     for vdir in sorted(p for p in Path(root).iterdir() if (p / "runs").is_dir()):
-        try:
-            runs = find_runs(vdir / "runs", finished_only=True)
-        except NoRunsError:  # a variant whose first runs are still going
-            continue
-        for run in runs:
-            rows.append({"variant": vdir.name, "method": run.parent.name, **run_scores(run, **kw)})
+        rows += _variant_rows(vdir.name, vdir / "runs", **kw)
     return pd.DataFrame(rows)
 
 
@@ -127,6 +140,28 @@ def write_screen(root: Path, baseline: str = "ddpg") -> pd.DataFrame:
             "`python experiments/learner_screen.py table` from the runs under `experiments/results/learner_screen/`"
             f"; minutes are wall time on {', '.join(sorted(set(seeds['machine'])))}.\n\n")
     (root / "screen.md").write_text(head + screen_markdown(table, baseline))
+    return table
+
+
+def write_direct(root: Path, baseline_runs: Path, baseline: str = "ddpg") -> pd.DataFrame:
+    """``direct.md``, ``direct.csv`` and ``direct_seeds.csv`` in ``root`` (``ROOT/direct``): the variants under
+    ``root`` against ``baseline``'s finished runs in ``baseline_runs`` (the direct profile's), on the ``test``
+    stage, the movers of any subtask and every probe task."""
+    root = Path(root)
+    kw = {"stage": DIRECT_STAGE, "probe": None, "subtask": None}
+    seeds = pd.DataFrame(_variant_rows(baseline, Path(baseline_runs), method=baseline, **kw)
+                         + per_seed(root, **kw).to_dict("records"))
+    table = screen_table(seeds, baseline)
+    seeds.to_csv(root / "direct_seeds.csv", index=False, float_format="%.6f")
+    table.to_csv(root / "direct.csv", index=False, float_format="%.6f")
+    head = ("## Learner screen, the direct stage: the whole task from scratch, 1000 learning epochs (issue 41)\n\n"
+            "Rule (fixed before its runs, `experiments/learner_screen/README.md`, \"The direct stage\"): the test "
+            f"stage's goal rate over all its epochs, each variant against the direct profile's `{baseline}` on "
+            "paired seeds; the movers column counts epochs where any subtask's vehicle moved, the probe column "
+            "is the mean over the four probe tasks. Built by `python experiments/learner_screen.py table`; "
+            f"minutes are wall time on {', '.join(sorted(set(seeds['machine'])))}.\n\n")
+    md = screen_markdown(table, baseline).replace("| stage goal |", "| test-stage goal |")
+    (root / "direct.md").write_text(head + md)
     return table
 
 

@@ -80,3 +80,39 @@ def test_budget_reads_the_test_stage_in_blocks_and_the_change_per_seed(tmp_path)
     assert t["last_minus_first_low"] == pytest.approx(0.1) and t["last_minus_first_high"] == pytest.approx(0.2)
     md = budget_markdown(budget_table(tmp_path, block=10), block=10)
     assert "| epochs 0-9 | epochs 10-19 |" in md and "| ddpg | 2 | 55.0% | 70.0% | +15.0 pts [+10.0, +20.0] |" in md
+
+
+def _direct_run(runs, method, seed, goals, lane_moved, turn_moved, probes):
+    d = runs / method / f"seed{seed}"
+    d.mkdir(parents=True)
+    (d / "config.json").write_text(json.dumps({"method": method, "seed": seed}))
+    n = len(goals)
+    pd.DataFrame({"epoch": range(n + 1), "stage": ["test"] * n + ["eval"], "goal": list(goals) + [1],
+                  "lane_change_moved": list(lane_moved) + [1], "left_turn_moved": list(turn_moved) + [1]}
+                 ).to_csv(d / "metrics.csv", index=False)
+    pd.DataFrame({"after_stage": ["test"] * len(probes), "probe": [p for p, _ in probes],
+                  "goal": [g for _, g in probes]}).to_csv(d / "probes.csv", index=False)
+    pd.DataFrame({"epoch": [0], "wall_s": [60.0]}).to_csv(d / "timing.csv", index=False)
+    (d / "DONE").write_text("x")
+
+
+def test_the_direct_stage_reads_the_test_stage_any_mover_and_every_probe_against_the_direct_baseline(tmp_path):
+    from hmp.analysis.screen import write_direct
+
+    baseline, root = tmp_path / "direct" / "runs", tmp_path / "screen" / "direct"
+    for seed in range(2):
+        _direct_run(baseline, "ddpg", seed, [1, 0, 0, 0], [1, 0, 0, 0], [0, 1, 0, 0],
+                    [("empty", 1), ("lane_change", 0)])
+        _direct_run(baseline, "td3", seed, [1, 1, 1, 1], [0] * 4, [0] * 4, [])  # another method: not the baseline
+        _direct_run(root / "nstep5" / "runs", "ddpg", seed, [1, 1, 0, 0], [1, 0, 0, 0], [0, 1, 0, 1],
+                    [("empty", 1), ("lane_change", 1), ("left_turn", 0), ("u_turn", 1)])
+    t = write_direct(root, baseline).set_index("variant")
+    assert list(t.index) == ["ddpg", "nstep5"] and t.loc["ddpg", "seeds"] == 2  # td3's runs left out
+    assert t.loc["ddpg", "goal"] == 0.25 and t.loc["nstep5", "goal"] == 0.5  # the eval row is not read
+    assert t.loc["ddpg", "goal_moved"] == 0.5  # epochs 0 and 1: a vehicle of either subtask moved
+    assert t.loc["nstep5", "goal_moved"] == pytest.approx(2 / 3)
+    assert t.loc["ddpg", "probe_goal"] == 0.5 and t.loc["nstep5", "probe_goal"] == 0.75  # every probe task
+    assert t.loc["nstep5", "gain"] == 0.25 and t.loc["nstep5", "verdict"] == "passes"  # 2 wins of 2
+    md = (root / "direct.md").read_text()
+    assert md.startswith("## Learner screen, the direct stage") and "| test-stage goal |" in md
+    assert len(pd.read_csv(root / "direct_seeds.csv")) == 4
