@@ -45,6 +45,7 @@ from hmp.hrl.deciders import FALLBACK, Decider, DecisionView, make_decider  # FA
 from hmp.hrl.execution import EPISODE_COUNTS, end_reason, episode_summary, execution_label
 from hmp.hrl.library import MPLibrary
 from hmp.hrl.manager import MPManager
+from hmp.hrl.replay import ExecutionReplay
 from hmp.hrl.strategies import ExecutionLearning
 from hmp.options.chain import TrajectoryRecorder
 
@@ -90,7 +91,7 @@ class HierarchicalAgent(Agent):
         """A new config chooses the kept variants' strategies (:mod:`hmp.hrl.strategies`) and the decider
         (:mod:`hmp.hrl.deciders`, which takes over what the earlier one learnt where it can) once, here."""
         self._config = config
-        self.learning = ExecutionLearning(config)
+        self.learning, self.replay = ExecutionLearning(config), ExecutionReplay(config.n_step, config.manager.fallback.gamma)
         previous, self.decider = self.decider, make_decider(config, self.obs_dim, self.obs_low, self.obs_high, self.seed)
         if previous is not None:
             self.decider.adopt(previous)
@@ -193,22 +194,20 @@ class HierarchicalAgent(Agent):
         self._rec.append(obs, a, r, next_obs, terminated, goal)
         self.step += 1
         self._ep["return"] += r
-        receivers = self._store(obs, a, r, next_obs, terminated)
+        receivers = self._store(obs, a, r, next_obs, terminated, truncated)
         metrics = self._learn(obs, receivers)
         metrics["option"] = float(self._cur)
         self._advance(obs, r, next_obs, terminated, truncated, goal)
         return metrics
 
-    def _store(self, obs, a, r, next_obs, terminated) -> list[int]:
-        """The transition into the fallback's memory and every receiving MP's; returns the receivers
-        (library indices: the running MP first, then every other MP whose initiation set contains ``obs``)."""
-        self.manager.fallback_buffer.add(obs, a, r, next_obs, terminated)
+    def _store(self, obs, a, r, next_obs, terminated, truncated) -> list[int]:
+        """The transition into the fallback's memory and every receiving MP's (:mod:`hmp.hrl.replay`); returns
+        the receivers (library indices: the running MP first, then every other MP whose initiation set contains ``obs``)."""
         receivers: list[int] = [] if self._cur == FALLBACK else [self._cur]
         if len(self.library):
-            inside, _, _ = self._evaluate(obs)
-            receivers += [int(j) for j in np.flatnonzero(inside) if int(j) != self._cur]
-        for j in receivers:
-            self.library[j].buffer.add(obs, a, r, next_obs, terminated)
+            receivers += [int(j) for j in np.flatnonzero(self._evaluate(obs)[0]) if int(j) != self._cur]
+        self.replay.store(self.manager.fallback_buffer, [self.library[j] for j in receivers], obs, a, r, next_obs,
+                          terminated, truncated)
         return receivers
 
     def _learn(self, obs: np.ndarray, receivers: list[int]) -> dict[str, float]:
@@ -252,6 +251,7 @@ class HierarchicalAgent(Agent):
 
     # ------------------------------------------------------------------ 4. the episode's end
     def _finish_episode(self) -> dict:
+        self.replay.end_episode()  # n-step rows still pending (none where the episode ended in observe)
         traj = self._rec.finish()
         n_before = self.manager.n_mps
         summary = self.manager.end_episode(traj, self.epoch, self.step)

@@ -56,6 +56,9 @@ class HierarchicalConfig:
     mp_schedule: LearnSchedule = LearnSchedule()  # each learning MP (running MP first)
     ddqn_schedule: LearnSchedule = LearnSchedule()
     max_mp_updates_per_step: int = 2  # MPs that learn on one step: the running MP, then others containing s
+    # Not in the paper (one-step targets, eq. 2); issue 41: n-step returns in the fallback's and the MPs'
+    # replay memories (hmp.hrl.replay, hmp.rl.nstep); the DDQN's SMDP transitions are unchanged
+    n_step: int = 1
     # Who drives when nothing runs (hmp.hrl.deciders): a tagged mapping, {kind: ddqn} (the paper's decision
     # layer) or {kind: critic, margin: M} (critic-guided reuse, issue 30: the fallback or an available MP,
     # whichever the fallback's critic values highest, an MP only by more than M); a bare kind is the kind
@@ -100,6 +103,8 @@ class HierarchicalConfig:
                              f"got {self.mp_fit_max_weight!r}")
         if self.max_mp_updates_per_step < 0:
             raise ValueError("HierarchicalConfig.max_mp_updates_per_step must be >= 0")
+        if isinstance(self.n_step, bool) or not isinstance(self.n_step, int) or self.n_step < 1:
+            raise ValueError(f"HierarchicalConfig.n_step must be an integer >= 1, got {self.n_step!r}")
 
 
 # Fields of earlier versions whose variant left the core: the value that meant "not used"

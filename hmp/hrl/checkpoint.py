@@ -50,7 +50,11 @@ def load_counters(agent: HierarchicalAgent, c: dict) -> None:
 
 
 def save_agent(agent: HierarchicalAgent, directory: str | Path, include_buffers: bool = False) -> None:
-    """Library, fallback, DDQN, counters (and, with ``include_buffers``, every replay memory)."""
+    """Library, fallback, DDQN, counters (and, with ``include_buffers``, every replay memory). With n-step
+    returns, a checkpoint mid-episode would lose the steps held back (:mod:`hmp.hrl.replay`): refused."""
+    if include_buffers and agent.replay.pending():
+        raise ValueError(f"{directory}: {agent.replay.pending()} n-step steps are pending mid-episode; the MP agent "
+                         "checkpoints at an episode's end (as the runner does)")
     d = Path(directory)
     d.mkdir(parents=True, exist_ok=True)
     mgr = agent.manager

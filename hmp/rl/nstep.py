@@ -44,6 +44,7 @@ class NStepWriter:
             raise ValueError(f"n_step must be >= 1, got {n}")
         self.buffer, self.n, self.gamma = buffer, int(n), float(gamma)
         self._pending: deque[tuple[np.ndarray, np.ndarray, float]] = deque()
+        self._last_next_obs: np.ndarray | None = None  # where flush() bootstraps
 
     def __len__(self) -> int:
         """Steps held back (not yet in the buffer)."""
@@ -55,11 +56,19 @@ class NStepWriter:
             self.buffer.add(obs, action, reward, next_obs, terminated)
             return
         self._pending.append((np.array(obs, np.float32), np.array(action, np.float32), float(reward)))
+        self._last_next_obs = np.array(next_obs, np.float32)
         if terminated or truncated:
             while self._pending:
                 self._store_oldest(next_obs, terminated)
         elif len(self._pending) == self.n:
             self._store_oldest(next_obs, False)
+
+    def flush(self) -> None:
+        """Store every pending step now, each bootstrapping from the last ``next_obs`` added (not terminated):
+        where this writer's sequence of steps breaks off before the episode ends (an MP whose initiation set
+        the state left, :mod:`hmp.hrl.replay`), the returns are cut there."""
+        while self._pending:
+            self._store_oldest(self._last_next_obs, False)
 
     def _store_oldest(self, next_obs, terminated: bool) -> None:
         ret = 0.0
