@@ -12,6 +12,7 @@ import numpy as np
 
 from hmp.replay.recorder import EpisodeRecorder
 
+from .profile import Profile
 from .tensorboard_log import RunLog
 
 __all__ = ["SUBTASKS", "metric_columns", "epoch_seed", "new_recorder", "run_epoch"]
@@ -89,8 +90,6 @@ def evaluation_epochs(env, policy, run_config: dict, episodes: int | None = None
     of them (all where None). ``recording(k, epoch)`` gives the ``(recorder, path)`` episode ``k`` is saved
     with, or ``(None, path)``. Yields ``(k, epoch, row, last_info)``: the episode's index, its global epoch,
     :func:`run_epoch`'s row and the last step's info (``hmp robustness``, the conflict-entry speeds)."""
-    from .profile import Profile
-
     prof = Profile.from_dict(run_config["profile"])
     stage = prof.stages[-1]
     method, seed = run_config["method"], int(run_config["seed"])
