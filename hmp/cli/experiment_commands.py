@@ -190,41 +190,10 @@ def _run_phase(run: Path, phase: str, method: str | None, seed: int | None, prof
     _check_seed(seed)
     bars = None
     try:
-        cfg_file = run / "config.json"
         if phase == "train" or (phase == "eval" and method is not None):  # `hmp train`, or `hmp eval --method`
-            stored = json.loads(cfg_file.read_text()) if resume and cfg_file.is_file() else None
-            method = method or (stored["method"] if stored else "mps")
-            if method not in METHODS:
-                fail(f"unknown method {method!r}; choose one of {list(METHODS)}")
-            if phase == "train" and method in REFERENCES:
-                fail(f"{method} is a reference driver: it does not learn; run `hmp eval --method {method} --out DIR`")
-            if phase == "eval" and method in LEARNERS:
-                fail(f"{method} learns: `hmp train --method {method}` first, then `hmp eval --run DIR`")
-            if phase == "eval" and method in BOUNDS:
-                fail(f"{method} fits by DAgger before its evaluation epochs (learning): `hmp train --method {method} "
-                     "--out DIR` fits it and drives them")
-            if stored is not None and profile is None and not sets:
-                prof = Profile.from_dict(stored["profile"])  # resume what the run is
-            else:
-                prof = load_profile(profile or (stored["profile"]["name"] if stored else "full"), sets)
-            seed = seed if seed is not None else (int(stored["seed"]) if stored else 0)
-            if stored is not None and scenario is None:
-                scenario = str(resolve_stored(stored["scenario"]))
-            fresh = not resume
-            if resume and not run.is_dir():
-                fail(f"--out {run}: no run to resume here (drop --resume to start one)")
-            if stored is None and resume and run.is_dir() and any(run.iterdir()):
-                fail(f"--out {run}: not a run directory (no config.json); nothing to resume")
+            method, prof, seed, scenario, fresh = _new_run(run, phase, method, seed, profile, resume, scenario, sets)
         else:
-            if not cfg_file.is_file():
-                fail(f"{run}: not a run directory (no config.json); start one with `hmp train`")
-            if sets:
-                fail(f"--set changes a profile, and {run} has its own (config.json): `hmp train --set ...` makes a "
-                     "run with it")
-            cfg = json.loads(cfg_file.read_text())
-            prof, method, seed = Profile.from_dict(cfg["profile"]), cfg["method"], cfg["seed"]
-            scenario = str(resolve_stored(cfg["scenario"]))  # stored relative to the repository root
-            fresh = False
+            method, prof, seed, scenario, fresh = _started_run(run, sets)
         ranges = _phase_ranges(prof)
         start, end = ranges[phase]
         if method in REFERENCES:
@@ -232,23 +201,9 @@ def _run_phase(run: Path, phase: str, method: str | None, seed: int | None, prof
         elif method in BOUNDS and phase == "train":  # the imitation bound: its fit, then the evaluation epochs
             start, end = ranges["eval"]
         if not fresh:
-            from hmp.experiments.runner import check_resume, resumable_epoch
-
-            if phase == "train" or method in REFERENCES:
-                check_resume(run, method, seed, prof, None if scenario is None else repo_relative(Path(scenario)))
-            done = resumable_epoch(run, prof)
-            if done < start and method not in REFERENCES + BOUNDS:
-                before = _phase_of(ranges, done)
-                fail(f"{run}: `{before}` has not finished ({done - ranges[before][0]} of its "
-                     f"{ranges[before][1] - ranges[before][0]} epochs done); `hmp {phase}` runs only its own phase: "
-                     f"{_command(before, run)} runs `{before}` first")
-            if done >= end:
-                nxt = _phase_of(ranges, done)
-                typer.echo(f"{phase}: {method} seed {seed} in {run}: already finished (epochs {start}..{end - 1}), "
-                           f"nothing to do" + (f"; next: {_command(nxt, run)}" if done < prof.total_epochs
-                                               else "; the run is finished"))
+            start = _resume_at(run, phase, method, seed, prof, scenario, ranges, start, end)
+            if start is None:  # the phase has finished
                 return
-            start = max(start, done)
         if phase == "train" and start >= end and not fresh:
             typer.echo(f"profile {prof.name} has no offline stages: nothing to train; `hmp test --run {run}` learns")
             return
@@ -267,15 +222,8 @@ def _run_phase(run: Path, phase: str, method: str | None, seed: int | None, prof
     except typer.Exit:
         raise
     except _Interrupted:
-        from hmp.experiments.runner import resumable_epoch
-
         at = bars.last_epoch if bars is not None and bars.last_epoch is not None else start
-        kept = resumable_epoch(run, prof) if (run / "config.json").is_file() else 0
-        cont = "train" if kept < ranges["test"][0] else phase
-        console.print(f"interrupted at epoch {at} of {prof.total_epochs} ({prof.stage_at(min(at, prof.total_epochs - 1))[0].name}); "
-                      f"the last checkpoint keeps epochs 0..{kept - 1}; {_command(cont, run)} continues from epoch "
-                      f"{kept}", markup=False, highlight=False)
-        raise typer.Exit(130)
+        _say_interrupted(run, phase, prof, ranges, at)
     except _errors() as exc:
         fail(str(exc))
     typer.echo(f"{phase}: {method} seed {seed} -> {run}")
@@ -283,6 +231,92 @@ def _run_phase(run: Path, phase: str, method: str | None, seed: int | None, prof
         _print_eval(run / "metrics.csv", prof.stages[-1].name, f"{method} seed {seed}")
     if phase == "train" and end == 0:
         typer.echo(f"profile {prof.name} has no offline stages: nothing to train; `hmp test --run {run}` learns")
+
+
+def _new_run(run: Path, phase: str, method: str | None, seed: int | None, profile: str | None, resume: bool,
+             scenario: str | None, sets: list[str] | None) -> tuple[str, Profile, int, str | None, bool]:
+    """Method, profile, seed, scenario and whether it starts afresh, for `hmp train` and `hmp eval --method`:
+    from the options, and with ``resume`` from the run's config.json where an option is not given."""
+    cfg_file = run / "config.json"
+    stored = json.loads(cfg_file.read_text()) if resume and cfg_file.is_file() else None
+    method = method or (stored["method"] if stored else "mps")
+    _check_method(phase, method)
+    if stored is not None and profile is None and not sets:
+        prof = Profile.from_dict(stored["profile"])  # resume what the run is
+    else:
+        prof = load_profile(profile or (stored["profile"]["name"] if stored else "full"), sets)
+    seed = seed if seed is not None else (int(stored["seed"]) if stored else 0)
+    if stored is not None and scenario is None:
+        scenario = str(resolve_stored(stored["scenario"]))
+    fresh = not resume
+    if resume and not run.is_dir():
+        fail(f"--out {run}: no run to resume here (drop --resume to start one)")
+    if stored is None and resume and run.is_dir() and any(run.iterdir()):
+        fail(f"--out {run}: not a run directory (no config.json); nothing to resume")
+    return method, prof, seed, scenario, fresh
+
+
+def _check_method(phase: str, method: str) -> None:
+    """Refuse a method that is unknown or that ``phase`` does not run (a reference driver does not train, a
+    learner or the imitation bound is not evaluated from scratch)."""
+    if method not in METHODS:
+        fail(f"unknown method {method!r}; choose one of {list(METHODS)}")
+    if phase == "train" and method in REFERENCES:
+        fail(f"{method} is a reference driver: it does not learn; run `hmp eval --method {method} --out DIR`")
+    if phase == "eval" and method in LEARNERS:
+        fail(f"{method} learns: `hmp train --method {method}` first, then `hmp eval --run DIR`")
+    if phase == "eval" and method in BOUNDS:
+        fail(f"{method} fits by DAgger before its evaluation epochs (learning): `hmp train --method {method} "
+             "--out DIR` fits it and drives them")
+
+
+def _started_run(run: Path, sets: list[str] | None) -> tuple[str, Profile, int, str, bool]:
+    """Method, profile, seed and scenario of the run that `hmp test` and `hmp eval --run` continue (its config.json)."""
+    cfg_file = run / "config.json"
+    if not cfg_file.is_file():
+        fail(f"{run}: not a run directory (no config.json); start one with `hmp train`")
+    if sets:
+        fail(f"--set changes a profile, and {run} has its own (config.json): `hmp train --set ...` makes a "
+             "run with it")
+    cfg = json.loads(cfg_file.read_text())
+    prof, method, seed = Profile.from_dict(cfg["profile"]), cfg["method"], cfg["seed"]
+    scenario = str(resolve_stored(cfg["scenario"]))  # stored relative to the repository root
+    return method, prof, seed, scenario, False
+
+
+def _resume_at(run: Path, phase: str, method: str, seed: int, prof: Profile, scenario: str | None,
+               ranges: dict[str, tuple[int, int]], start: int, end: int) -> int | None:
+    """The epoch a started run continues ``phase`` from, once it is checked to be the same run; None (said so)
+    where the phase has finished. Refuses a run whose earlier phase has not finished."""
+    from hmp.experiments.runner import check_resume, resumable_epoch
+
+    if phase == "train" or method in REFERENCES:
+        check_resume(run, method, seed, prof, None if scenario is None else repo_relative(Path(scenario)))
+    done = resumable_epoch(run, prof)
+    if done < start and method not in REFERENCES + BOUNDS:
+        before = _phase_of(ranges, done)
+        fail(f"{run}: `{before}` has not finished ({done - ranges[before][0]} of its "
+             f"{ranges[before][1] - ranges[before][0]} epochs done); `hmp {phase}` runs only its own phase: "
+             f"{_command(before, run)} runs `{before}` first")
+    if done >= end:
+        nxt = _phase_of(ranges, done)
+        typer.echo(f"{phase}: {method} seed {seed} in {run}: already finished (epochs {start}..{end - 1}), "
+                   f"nothing to do" + (f"; next: {_command(nxt, run)}" if done < prof.total_epochs
+                                       else "; the run is finished"))
+        return None
+    return max(start, done)
+
+
+def _say_interrupted(run: Path, phase: str, prof: Profile, ranges: dict[str, tuple[int, int]], at: int) -> None:
+    """Ctrl-C during a phase: where it stopped, what the last checkpoint keeps and the command that continues."""
+    from hmp.experiments.runner import resumable_epoch
+
+    kept = resumable_epoch(run, prof) if (run / "config.json").is_file() else 0
+    cont = "train" if kept < ranges["test"][0] else phase
+    console.print(f"interrupted at epoch {at} of {prof.total_epochs} ({prof.stage_at(min(at, prof.total_epochs - 1))[0].name}); "
+                  f"the last checkpoint keeps epochs 0..{kept - 1}; {_command(cont, run)} continues from epoch "
+                  f"{kept}", markup=False, highlight=False)
+    raise typer.Exit(130)
 
 
 def _wilson(k: int, n: int) -> tuple[float, float]:
@@ -472,31 +506,10 @@ def reproduce(profile: str = typer.Option("full", help="full (the paper's schedu
             fail(f"{runs_root}: {len(existing)} run(s) already exist; use --resume to continue or --force to overwrite")
         t0 = time.time()
         todo = [s_ for s_ in specs if not (resume and (Path(s_.run_dir) / "DONE").is_file())]
-        sets = "".join(f" --set {o}" for o in prof.overrides)
-        paces = [_pace_s(s_.method, prof) for s_ in todo]
-        eval_epochs = prof.stages[-1].epochs
-        est = ("" if not todo or any(p_ is None for p_ in paces) else
-               f"; about {_duration(sum(p_[0] * (eval_epochs if s_.method in REFERENCES else prof.total_epochs) for p_, s_ in zip(paces, todo)) / min(jobs, len(todo)))} "
-               f"at the pace of the committed full runs (experiments/results/durations.csv)")
-        console.print(f"reproduce: {len(specs)} runs ({', '.join(chosen)} x {seeds or prof.seeds} seeds), profile "
-                      f"{prof.name}{sets} ({prof.total_epochs} epochs each), {executor} with {jobs} job(s) -> {root}; "
-                      f"{len(todo)} to run{est}", markup=False, highlight=False)
-
-        bars = None
-
-        def report(r):
-            if bars is not None:
-                bars.run_done((r.spec.method, r.spec.seed))
-            if not r.ok:
-                console.print(f"[red]run failed[/red] {r.spec.method} seed {r.spec.seed}: {r.error.splitlines()[0]}")
-
+        console.print(_sweep_line(prof, specs, todo, chosen, seeds or prof.seeds, executor, jobs, root), markup=False,
+                      highlight=False)
         try:
-            with _progress() as p:
-                bars = _Bars(p, len(specs), prof.total_epochs)
-                if executor == "pool":
-                    results = run_pool(specs, prof, jobs, resume, force, None, bars, report)
-                else:
-                    results = run_ray(specs, prof, address, jobs, resume, force, None, report)
+            results = _run_sweep(specs, prof, executor, jobs, address, resume, force)
         except KeyboardInterrupt:
             done = sum(1 for s_ in specs if (Path(s_.run_dir) / "DONE").is_file())
             again = " ".join(["hmp reproduce", f"--profile {profile}", *(f"--set {o}" for o in set_ or ()),
@@ -505,27 +518,68 @@ def reproduce(profile: str = typer.Option("full", help="full (the paper's schedu
             console.print(f"interrupted: {done} of {len(specs)} runs finished (under {runs_root}); `{again}` keeps them "
                           "and continues the others from their last checkpoints", markup=False, highlight=False)
             raise typer.Exit(130)
-        failed = [r for r in results if not r.ok]
-        kept = sum(r.skipped for r in results)
-        elapsed = time.time() - t0
-        if kept:
-            console.print(f"kept {kept} run(s) that had finished before (under {runs_root}); --force reruns them")
-        console.print(f"{len(results) - kept} run(s) finished in {elapsed / 60:.1f} min; {len(failed)} failed")
-        if len(failed) == len(results):
-            fail("every run failed; see the messages above", 1)
-        if prof.stages[-1].learn:  # e.g. the learner screen's profile: learning stages and probes only
-            console.print(f"profile {prof.name} has no evaluation stage: runs only, no Table II", markup=False)
-            if failed:
-                fail(f"{len(failed)} run(s) failed; rerun with --resume to retry them", 1)
-            return
-        _write_results(runs_root, root, prof.name, elapsed, jobs, executor, ran=len(results) - kept, kept=kept,
-                       variants=variants, summary_only=True)
-        if failed:
-            fail(f"{len(failed)} run(s) failed; rerun with --resume to retry them", 1)
+        _sweep_results(results, prof, runs_root, root, time.time() - t0, jobs, executor, variants)
     except typer.Exit:
         raise
     except _errors() as exc:
         fail(str(exc))
+
+
+def _sweep_line(prof: Profile, specs: list, todo: list, chosen: tuple[str, ...], n_seeds: int, executor: str,
+                jobs: int, root: Path) -> str:
+    """What `hmp reproduce` will run, with an estimate of the time where the committed runs timed every method."""
+    sets = "".join(f" --set {o}" for o in prof.overrides)
+    paces = [_pace_s(s_.method, prof) for s_ in todo]
+    eval_epochs = prof.stages[-1].epochs
+    est = ""
+    if todo and all(p_ is not None for p_ in paces):
+        total_s = sum(p_[0] * (eval_epochs if s_.method in REFERENCES else prof.total_epochs)
+                      for p_, s_ in zip(paces, todo))
+        est = (f"; about {_duration(total_s / min(jobs, len(todo)))} "
+               f"at the pace of the committed full runs (experiments/results/durations.csv)")
+    return (f"reproduce: {len(specs)} runs ({', '.join(chosen)} x {n_seeds} seeds), profile "
+            f"{prof.name}{sets} ({prof.total_epochs} epochs each), {executor} with {jobs} job(s) -> {root}; "
+            f"{len(todo)} to run{est}")
+
+
+def _run_sweep(specs: list, prof: Profile, executor: str, jobs: int, address: str | None, resume: bool,
+               force: bool) -> list:
+    """Every run of ``specs`` on the pool or on ray, under the sweep's bars; a failed run is said when it ends."""
+    bars = None
+
+    def report(r):
+        if bars is not None:
+            bars.run_done((r.spec.method, r.spec.seed))
+        if not r.ok:
+            console.print(f"[red]run failed[/red] {r.spec.method} seed {r.spec.seed}: {r.error.splitlines()[0]}")
+
+    with _progress() as p:
+        bars = _Bars(p, len(specs), prof.total_epochs)
+        if executor == "pool":
+            return run_pool(specs, prof, jobs, resume, force, None, bars, report)
+        return run_ray(specs, prof, address, jobs, resume, force, None, report)
+
+
+def _sweep_results(results: list, prof: Profile, runs_root: Path, root: Path, elapsed: float, jobs: int,
+                   executor: str, variants: dict[str, Path]) -> None:
+    """The sweep's summary, then Table II and the figures (a profile with an evaluation stage); exit code 1
+    if a run failed."""
+    failed = [r for r in results if not r.ok]
+    kept = sum(r.skipped for r in results)
+    if kept:
+        console.print(f"kept {kept} run(s) that had finished before (under {runs_root}); --force reruns them")
+    console.print(f"{len(results) - kept} run(s) finished in {elapsed / 60:.1f} min; {len(failed)} failed")
+    if len(failed) == len(results):
+        fail("every run failed; see the messages above", 1)
+    if prof.stages[-1].learn:  # e.g. the learner screen's profile: learning stages and probes only
+        console.print(f"profile {prof.name} has no evaluation stage: runs only, no Table II", markup=False)
+        if failed:
+            fail(f"{len(failed)} run(s) failed; rerun with --resume to retry them", 1)
+        return
+    _write_results(runs_root, root, prof.name, elapsed, jobs, executor, ran=len(results) - kept, kept=kept,
+                   variants=variants, summary_only=True)
+    if failed:
+        fail(f"{len(failed)} run(s) failed; rerun with --resume to retry them", 1)
 
 
 def newest_run_date(runs: list[Path]) -> str:
@@ -546,8 +600,6 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
     ``elapsed_s`` (a sweep just ran) the provenance gives its wall time and, when ``kept`` of its runs
     had finished before and were not rerun, for how many (``ran``) it stands; ``ran == 0``: the call
     only rebuilt the tables."""
-    from hmp.analysis.drivers import driver_shares, drivers_markdown
-    from hmp.analysis.durations import durations_markdown, run_durations
     import pandas as pd
 
     from hmp.analysis.comparison_report import load_variants, write_comparisons
@@ -580,14 +632,7 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
                                               for n, rs in v_runs.items()))
     (out / "table2.md").write_text(to_markdown(t, prov_v, per_seed, labels))
     decisive = write_comparisons(runs, metrics, out, prov_v, v_runs, labels)
-    d = run_durations(runs)
-    if not d.empty:
-        d.to_csv(out / "durations.csv", index=False)
-        (out / "durations.md").write_text(durations_markdown(d, provenance=prov))
-    drivers = driver_shares(runs)
-    if not drivers.empty:
-        drivers.to_csv(out / "drivers.csv", index=False)
-        (out / "drivers.md").write_text(drivers_markdown(drivers, prov))
+    _write_durations_and_drivers(runs, out, prov)
     _write_zone_usage(runs, out, prov)
     _write_retention(runs, metrics, out, prov)
     write_failures(runs + v_all, both, out, prov_v, labels, {r: n for n, rs in v_runs.items() for r in rs})
@@ -597,7 +642,29 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
     from hmp.analysis.figures import figure_captions
 
     figure_captions(out)  # figures.md: what each figure's line and band are
-    files = _written(out, t_start)
+    _say_written(out, t_start, t, decisive, summary_only)
+
+
+def _write_durations_and_drivers(runs, out: Path, prov: str) -> None:
+    """durations.md/csv (each run's wall time, env steps and probes' share) and drivers.md/csv (who drove
+    the recorded evaluation episodes' steps: an MP or the fallback), where the runs give them."""
+    from hmp.analysis.drivers import driver_shares, drivers_markdown
+    from hmp.analysis.durations import durations_markdown, run_durations
+
+    d = run_durations(runs)
+    if not d.empty:
+        d.to_csv(out / "durations.csv", index=False)
+        (out / "durations.md").write_text(durations_markdown(d, provenance=prov))
+    drivers = driver_shares(runs)
+    if not drivers.empty:
+        drivers.to_csv(out / "drivers.csv", index=False)
+        (out / "drivers.md").write_text(drivers_markdown(drivers, prov))
+
+
+def _say_written(out: Path, since: float, t, decisive: str, summary_only: bool) -> None:
+    """Name the files written into ``out``; then Table II's goal row and where the tables are (``summary_only``,
+    `hmp reproduce`), or Table II and the decisive comparisons whole (`hmp table`)."""
+    files = _written(out, since)
     typer.echo(f"wrote {len(files)} files into {out}: {', '.join(p.name for p in files)}")
     if summary_only:  # `hmp reproduce`: the goal of each column and the verdicts; the tables stay in their files
         goal = t[t["row"] == "goal"] if "row" in t.columns else t.iloc[0:0]
@@ -607,7 +674,6 @@ def _write_results(runs_root: Path, out: Path, profile: str, elapsed_s: float | 
     else:
         typer.echo((out / "table2.md").read_text())
         typer.echo(decisive)
-
 
 
 def _write_zone_usage(runs, out: Path, prov: str) -> None:

@@ -9,6 +9,7 @@ import json
 import tempfile
 import time
 from dataclasses import replace
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -45,6 +46,33 @@ def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: 
     bare, bare_td3 = ddpg_update_step(seed=seed), td3_update_step(seed=seed)
     bare_ref, bare_td3_ref = ddpg_update_step(seed=seed, lean=False), td3_update_step(seed=seed, lean=False)
     env = IntersectionEnv(presence=1.0)
+    agent, td3_agent, agent_ref, td3_ref = _bench_learners(env, warmup, seed)
+    timed = {"bare": _repeat(bare), "bare_ref": _repeat(bare_ref), "hmp": partial(_learner_steps, env, agent),
+             "hmp_ref": partial(_learner_steps, env, agent_ref), "td3_bare": _repeat(bare_td3),
+             "td3_bare_ref": _repeat(bare_td3_ref), "td3": partial(_learner_steps, env, td3_agent),
+             "td3_ref": partial(_learner_steps, env, td3_ref)}
+    tb_dir = tempfile.TemporaryDirectory(prefix="hmp-bench-tb-")
+    log = RunLog.open(Path(tb_dir.name), agent, resume=False)
+    if log is not None:  # the tensorboard package is installed
+        timed["tb"] = partial(_logged_steps, env, agent, log)
+    env.reset(seed=seed)
+    model = _sb3_ddpg(env, warmup, seed)
+    if model is not None:  # the stable-baselines3 package is installed
+        timed["sb3"] = partial(_sb3_steps, model)
+    _warm_up(timed, model, warmup)
+    per_round = _timed_rounds(timed, rounds, block)
+    env.close()
+    log_us = float("nan")
+    if log is not None:
+        log_us = _log_cost_us(log, agent.ddpg.update, agent.buffer, episode_steps=400)
+        log.close()
+    tb_dir.cleanup()
+    return _learning_step_figures(per_round, rounds, block, log_us)
+
+
+def _bench_learners(env, warmup: int, seed: int) -> tuple:
+    """The four learners of :func:`learning_step`, learning from ``warmup // 2`` with one update per env step:
+    hmp's DDPG and TD3 on the lean path, then each again on the pinned reference path."""
     every_step = LearnSchedule(train_every_steps=1, gradient_steps=1)
     cfg = FlatDDPGConfig(ddpg=replace(DDPGConfig(), learning_starts=warmup // 2), schedule=every_step)
     agent = FlatDDPG(env.observation_space.low, env.observation_space.high, cfg, seed=seed)
@@ -54,98 +82,93 @@ def learning_step(steps: int = 2000, warmup: int = 1200, seed: int = 0, rounds: 
     agent_ref.ddpg.lean = False
     td3_ref = FlatTD3(env.observation_space.low, env.observation_space.high, td3_cfg, seed=seed)
     td3_ref.td3.lean = False
+    return agent, td3_agent, agent_ref, td3_ref
 
-    def learner_steps(learner, n: int) -> None:
-        obs = env.reset()[0]  # libsumo runs one simulation per process: every learner shares this env,
-        for _ in range(n):    # and each block starts from a reset of its own
-            a = learner.act(obs, explore=True)
-            nxt, r, term, trunc, info = env.step(a)
-            learner.observe(obs, a, r, nxt, term, trunc, info)
-            obs = nxt if not (term or trunc) else env.reset()[0]
 
-    def hmp_steps(n: int) -> None:
-        learner_steps(agent, n)
+def _learner_steps(env, learner, n: int) -> None:
+    """``n`` env steps of ``learner``, each acting, stepping and observing (one update per step once it learns)."""
+    obs = env.reset()[0]  # libsumo runs one simulation per process: every learner shares this env,
+    for _ in range(n):    # and each block starts from a reset of its own
+        a = learner.act(obs, explore=True)
+        nxt, r, term, trunc, info = env.step(a)
+        learner.observe(obs, a, r, nxt, term, trunc, info)
+        obs = nxt if not (term or trunc) else env.reset()[0]
 
-    def td3_steps(n: int) -> None:
-        learner_steps(td3_agent, n)
 
-    def hmp_ref_steps(n: int) -> None:
-        learner_steps(agent_ref, n)
+def _repeat(update):
+    """A bare update as a contender: ``n`` calls of it."""
+    def run(n: int) -> None:
+        for _ in range(n):
+            update()
+    return run
 
-    def td3_ref_steps(n: int) -> None:
-        learner_steps(td3_ref, n)
 
-    def repeat(f):
-        def run(n: int) -> None:
-            for _ in range(n):
-                f()
-        return run
+def _logged_steps(env, agent, log, n: int) -> None:
+    """``n`` env steps of ``agent`` with the run's TensorBoard logging, called as the runner calls it."""
+    obs = env.reset()[0]
+    ret, ep_steps, epoch = 0.0, 0, 0
+    for _ in range(n):
+        a = agent.act(obs, explore=True)
+        log_driver = log.driver(agent)
+        nxt, r, term, trunc, info = env.step(a)
+        log.step(agent.observe(obs, a, r, nxt, term, trunc, info), log_driver)
+        ret, ep_steps = ret + r, ep_steps + 1
+        if term or trunc:
+            log.episode_end(agent.end_episode())
+            log.epoch({"return": ret, "goal": int(info["goal"]), "collision": int(info["collision"]),
+                       "timeout": int(trunc), "mean_speed_mps": info["speed_mps"], "steps": ep_steps,
+                       "epoch": epoch, "n_mps": 0}, "bench", epoch, 0, True)
+            ret, ep_steps, epoch = 0.0, 0, epoch + 1
+        obs = nxt if not (term or trunc) else env.reset()[0]
 
-    bare_steps, td3_bare_steps = repeat(bare), repeat(bare_td3)
-    timed = {"bare": bare_steps, "bare_ref": repeat(bare_ref), "hmp": hmp_steps, "hmp_ref": hmp_ref_steps,
-             "td3_bare": td3_bare_steps, "td3_bare_ref": repeat(bare_td3_ref), "td3": td3_steps,
-             "td3_ref": td3_ref_steps}
-    tb_dir = tempfile.TemporaryDirectory(prefix="hmp-bench-tb-")
-    log = RunLog.open(Path(tb_dir.name), agent, resume=False)
-    if log is not None:  # the tensorboard package is installed
-        def tb_steps(n: int) -> None:
-            obs = env.reset()[0]
-            ret, ep_steps, epoch = 0.0, 0, 0
-            for _ in range(n):
-                a = agent.act(obs, explore=True)
-                log_driver = log.driver(agent)
-                nxt, r, term, trunc, info = env.step(a)
-                log.step(agent.observe(obs, a, r, nxt, term, trunc, info), log_driver)
-                ret, ep_steps = ret + r, ep_steps + 1
-                if term or trunc:
-                    log.episode_end(agent.end_episode())
-                    log.epoch({"return": ret, "goal": int(info["goal"]), "collision": int(info["collision"]),
-                               "timeout": int(trunc), "mean_speed_mps": info["speed_mps"], "steps": ep_steps,
-                               "epoch": epoch, "n_mps": 0}, "bench", epoch, 0, True)
-                    ret, ep_steps, epoch = 0.0, 0, epoch + 1
-                obs = nxt if not (term or trunc) else env.reset()[0]
 
-        timed["tb"] = tb_steps
-    env.reset(seed=seed)
+def _sb3_ddpg(env, warmup: int, seed: int):
+    """Stable-Baselines3's DDPG with hmp's network sizes, batch size and update ratio on ``env``; None
+    without the package."""
     try:
         from stable_baselines3 import DDPG as SB3DDPG
 
-        model = SB3DDPG("MlpPolicy", env, learning_starts=warmup // 2, batch_size=64, train_freq=1,
-                        gradient_steps=1, buffer_size=100_000, policy_kwargs={"net_arch": [400, 300]}, seed=seed,
-                        device="cpu", verbose=0)
-
-        def sb3_steps(n: int) -> None:
-            model._last_obs = model.env.reset()  # the shared env was stepped by hmp in between
-            model.learn(total_timesteps=n, reset_num_timesteps=False)
-
-        timed["sb3"] = sb3_steps
+        return SB3DDPG("MlpPolicy", env, learning_starts=warmup // 2, batch_size=64, train_freq=1,
+                       gradient_steps=1, buffer_size=100_000, policy_kwargs={"net_arch": [400, 300]}, seed=seed,
+                       device="cpu", verbose=0)
     except ImportError:
-        pass
-    # warm-up: fill the replay memories past learning_starts and let every path run a while
-    bare_steps(warmup // 4)
-    hmp_steps(warmup)
-    td3_bare_steps(warmup // 4)
-    td3_steps(warmup)
-    repeat(bare_ref)(warmup // 4)
-    repeat(bare_td3_ref)(warmup // 4)
-    hmp_ref_steps(warmup)
-    td3_ref_steps(warmup)
+        return None
+
+
+def _sb3_steps(model, n: int) -> None:
+    model._last_obs = model.env.reset()  # the shared env was stepped by hmp in between
+    model.learn(total_timesteps=n, reset_num_timesteps=False)
+
+
+def _warm_up(timed: dict, model, warmup: int) -> None:
+    """Fill the replay memories past learning_starts and let every path run a while."""
+    timed["bare"](warmup // 4)
+    timed["hmp"](warmup)
+    timed["td3_bare"](warmup // 4)
+    timed["td3"](warmup)
+    timed["bare_ref"](warmup // 4)
+    timed["td3_bare_ref"](warmup // 4)
+    timed["hmp_ref"](warmup)
+    timed["td3_ref"](warmup)
     if "tb" in timed:
         timed["tb"](warmup // 4)
-    if "sb3" in timed:
+    if model is not None:
         model.learn(total_timesteps=warmup)
+
+
+def _timed_rounds(timed: dict, rounds: int, block: int) -> dict[str, list[float]]:
+    """Milliseconds per step of each contender in each of ``rounds`` rounds, a block of each in turn."""
     per_round: dict[str, list[float]] = {k: [] for k in timed}
     for _ in range(rounds):
         for name, run in timed.items():
             t0 = time.perf_counter()
             run(block)
             per_round[name].append((time.perf_counter() - t0) * 1e3 / block)
-    env.close()
-    log_us = float("nan")
-    if log is not None:
-        log_us = _log_cost_us(log, agent.ddpg.update, agent.buffer, episode_steps=400)
-        log.close()
-    tb_dir.cleanup()
+    return per_round
+
+
+def _learning_step_figures(per_round: dict[str, list[float]], rounds: int, block: int, log_us: float) -> dict:
+    """:func:`learning_step`'s figures: medians over the rounds, and ratios as medians of the per-round ratios."""
     ms = {k: np.asarray(v) for k, v in per_round.items()}
     out: dict = {"rounds": rounds, "block": block, "per_round": per_round}
     out["bare_update_ms"] = float(np.median(ms["bare"]))

@@ -269,6 +269,25 @@ def load_profile(name_or_path: str, overrides: list[str] | tuple[str, ...] | Non
 
 
 def _load_profile(name_or_path: str, sets: dict[str, Any] | None = None) -> Profile:
+    """The profile file (read, merged over the one it extends, ``sets`` put in), checked and made a Profile."""
+    path, raw = _read_profile(name_or_path)
+    merged = _extended(raw)
+    if sets:
+        merged = _apply_overrides(merged, sets)
+    scale = _check_profile(path, merged)
+    try:
+        return _make_profile(path, merged, scale)
+    except _AgentsError as exc:  # raised by Profile.__post_init__, which does not know the file
+        raise ProfileError(f"{path}: {exc}") from None
+    except (KeyError, TypeError, ValueError) as exc:
+        if isinstance(exc, ProfileError):
+            raise
+        raise ProfileError(f"{path}: malformed profile ({type(exc).__name__}: {exc})") from None
+
+
+def _read_profile(name_or_path: str) -> tuple[Path, dict]:
+    """The profile file's path and its own keys, each checked against its type (before a base profile's
+    are merged in)."""
     path = Path(name_or_path)
     if not path.suffix:
         path = PROFILE_DIR / f"{name_or_path}.yaml"
@@ -282,22 +301,30 @@ def _load_profile(name_or_path: str, sets: dict[str, Any] | None = None) -> Prof
         raise ProfileError(f"{path}: expected a mapping of profile keys ({sorted(_KEYS)}), got {type(raw).__name__}")
     if set(raw) - _KEYS:
         raise ProfileError(f"{path}: unknown key(s) {sorted(set(raw) - _KEYS)}; known: {sorted(_KEYS)}")
-    for key, kind in _TYPES.items():  # the file's own values, before a base profile's are merged in
+    for key, kind in _TYPES.items():
         if key in raw:
             _expect(f"{path}: {key}", raw[key], kind)
-    if "extends" in raw:
-        base = _load_profile(raw["extends"]).to_dict()
-        base.pop("overrides", None)
-        base["stages"] = [dict(s) for s in base["stages"]]
-        merged = {**base, **{k: v for k, v in raw.items() if k != "extends"}}
-        if isinstance(raw.get("agents"), dict):  # merged per method; anything else fails validation below
-            merged["agents"] = {**base["agents"], **raw["agents"]}
-        if isinstance(raw.get("greedy_evals"), dict) and base.get("greedy_evals"):  # merged per key
-            merged["greedy_evals"] = {**base["greedy_evals"], **raw["greedy_evals"]}
-    else:
-        merged = dict(raw)
-    if sets:
-        merged = _apply_overrides(merged, sets)
+    return path, raw
+
+
+def _extended(raw: dict) -> dict:
+    """The profile's keys over those of the profile it ``extends`` (``agents`` merged per method,
+    ``greedy_evals`` per key); a profile that extends none as it is."""
+    if "extends" not in raw:
+        return dict(raw)
+    base = _load_profile(raw["extends"]).to_dict()
+    base.pop("overrides", None)
+    base["stages"] = [dict(s) for s in base["stages"]]
+    merged = {**base, **{k: v for k, v in raw.items() if k != "extends"}}
+    if isinstance(raw.get("agents"), dict):  # merged per method; anything else fails validation below
+        merged["agents"] = {**base["agents"], **raw["agents"]}
+    if isinstance(raw.get("greedy_evals"), dict) and base.get("greedy_evals"):  # merged per key
+        merged["greedy_evals"] = {**base["greedy_evals"], **raw["greedy_evals"]}
+    return merged
+
+
+def _check_profile(path: Path, merged: dict) -> float:
+    """Check the merged profile's keys, stages and methods; takes ``epoch_scale`` (returned) and ``name`` out."""
     missing = [k for k in _REQUIRED if k not in merged]
     if missing:
         raise ProfileError(f"{path}: missing key(s) {missing}; a profile names them or extends one that does "
@@ -312,7 +339,15 @@ def _load_profile(name_or_path: str, sets: dict[str, Any] | None = None) -> Prof
             _expect(f"{path}: {key}", merged[key], int)
             if merged[key] < 1:
                 raise ProfileError(f"{path}: {key}: expected an integer >= 1, got {merged[key]!r}")
-    stages = merged["stages"]
+    _check_stages(path, merged["stages"])
+    if not isinstance(merged["methods"], (list, tuple)) or not all(isinstance(m, str) for m in merged["methods"]):
+        raise ProfileError(f"{path}: methods: expected a list of method names from {list(METHODS)}, "
+                           f"got {merged['methods']!r}")
+    return scale
+
+
+def _check_stages(path: Path, stages) -> None:
+    """Each stage a mapping with exactly the stage keys, each of its type."""
     if not isinstance(stages, list) or not stages:
         raise ProfileError(f"{path}: stages: expected a non-empty list of stages (name, epochs, learn, presence), "
                            f"got {stages!r}")
@@ -328,47 +363,48 @@ def _load_profile(name_or_path: str, sets: dict[str, Any] | None = None) -> Prof
             _expect(f"{path}: stages[{i}].{k}", st[k], kind)
         for sub, pr in st["presence"].items():
             _expect(f"{path}: stages[{i}].presence.{sub}", pr, "number")
-    if not isinstance(merged["methods"], (list, tuple)) or not all(isinstance(m, str) for m in merged["methods"]):
-        raise ProfileError(f"{path}: methods: expected a list of method names from {list(METHODS)}, "
-                           f"got {merged['methods']!r}")
-    try:
-        stages = tuple(Stage(name=str(s["name"]), epochs=max(1, math.ceil(int(s["epochs"]) * scale)),
-                             learn=bool(s["learn"]), presence={k: float(v) for k, v in s["presence"].items()})
-                       for s in merged["stages"])
-        methods = tuple(merged["methods"])
-        bad = set(methods) - set(METHODS)
-        if bad:
-            raise ProfileError(f"{path}: methods: unknown {sorted(bad)}; known: {list(METHODS)}")
-        agents = _agents(path, merged.get("agents"))
-        env = str(merged.get("env", DEFAULT_ENV))
-        if env not in ENVS:
-            raise ProfileError(f"{path}: env: unknown id {env!r}; known: {list(ENVS)}")
-        probes = {k: int(merged.get(k, 0)) for k in ("probe_episodes", "record_probe_episodes")}
-        if min(probes.values()) < 0:
-            raise ProfileError(f"{path}: probe_episodes and record_probe_episodes must be >= 0, got {probes}")
-        by_method = merged.get("probe_episodes_by_method") or {}
-        if not isinstance(by_method, dict) or set(by_method) - set(METHODS):
-            raise ProfileError(f"{path}: probe_episodes_by_method: expected a mapping of method -> episodes "
-                               f"with methods from {list(METHODS)}, got {by_method!r}")
-        probes["probe_episodes_by_method"] = {str(m): int(n) for m, n in by_method.items()}
-        if any(n < 0 for n in probes["probe_episodes_by_method"].values()):
-            raise ProfileError(f"{path}: probe_episodes_by_method: episodes must be >= 0, got {by_method!r}")
-        offset = int(merged.get("epoch_seed_offset", 0))
-        if offset < 0:
-            raise ProfileError(f"{path}: epoch_seed_offset must be >= 0, got {offset}")
-        return Profile(name=path.stem, stages=stages, seeds=int(merged["seeds"]), methods=methods,
-                       checkpoint_every=int(merged["checkpoint_every"]),
-                       record_eval_episodes=int(merged.get("record_eval_episodes", 0)),
-                       max_steps=int(merged.get("max_steps", 1000)), agents=agents, env=env,
-                       keep_stage_checkpoints=bool(merged.get("keep_stage_checkpoints", False)),
-                       greedy_evals=_greedy_evals(path, merged.get("greedy_evals")), epoch_seed_offset=offset,
-                       **probes)
-    except _AgentsError as exc:  # raised by Profile.__post_init__, which does not know the file
-        raise ProfileError(f"{path}: {exc}") from None
-    except (KeyError, TypeError, ValueError) as exc:
-        if isinstance(exc, ProfileError):
-            raise
-        raise ProfileError(f"{path}: malformed profile ({type(exc).__name__}: {exc})") from None
+
+
+def _make_profile(path: Path, merged: dict, scale: float) -> Profile:
+    """The Profile of a checked, merged profile, its stages' epochs scaled by ``scale``."""
+    stages = tuple(Stage(name=str(s["name"]), epochs=max(1, math.ceil(int(s["epochs"]) * scale)),
+                         learn=bool(s["learn"]), presence={k: float(v) for k, v in s["presence"].items()})
+                   for s in merged["stages"])
+    methods = tuple(merged["methods"])
+    bad = set(methods) - set(METHODS)
+    if bad:
+        raise ProfileError(f"{path}: methods: unknown {sorted(bad)}; known: {list(METHODS)}")
+    agents = _agents(path, merged.get("agents"))
+    env = str(merged.get("env", DEFAULT_ENV))
+    if env not in ENVS:
+        raise ProfileError(f"{path}: env: unknown id {env!r}; known: {list(ENVS)}")
+    probes = _probe_counts(path, merged)
+    offset = int(merged.get("epoch_seed_offset", 0))
+    if offset < 0:
+        raise ProfileError(f"{path}: epoch_seed_offset must be >= 0, got {offset}")
+    return Profile(name=path.stem, stages=stages, seeds=int(merged["seeds"]), methods=methods,
+                   checkpoint_every=int(merged["checkpoint_every"]),
+                   record_eval_episodes=int(merged.get("record_eval_episodes", 0)),
+                   max_steps=int(merged.get("max_steps", 1000)), agents=agents, env=env,
+                   keep_stage_checkpoints=bool(merged.get("keep_stage_checkpoints", False)),
+                   greedy_evals=_greedy_evals(path, merged.get("greedy_evals")), epoch_seed_offset=offset,
+                   **probes)
+
+
+def _probe_counts(path: Path, merged: dict) -> dict:
+    """The stage-end probes' episode counts: ``probe_episodes``, ``record_probe_episodes`` and
+    ``probe_episodes_by_method``, each checked to be >= 0."""
+    probes = {k: int(merged.get(k, 0)) for k in ("probe_episodes", "record_probe_episodes")}
+    if min(probes.values()) < 0:
+        raise ProfileError(f"{path}: probe_episodes and record_probe_episodes must be >= 0, got {probes}")
+    by_method = merged.get("probe_episodes_by_method") or {}
+    if not isinstance(by_method, dict) or set(by_method) - set(METHODS):
+        raise ProfileError(f"{path}: probe_episodes_by_method: expected a mapping of method -> episodes "
+                           f"with methods from {list(METHODS)}, got {by_method!r}")
+    probes["probe_episodes_by_method"] = {str(m): int(n) for m, n in by_method.items()}
+    if any(n < 0 for n in probes["probe_episodes_by_method"].values()):
+        raise ProfileError(f"{path}: probe_episodes_by_method: episodes must be >= 0, got {by_method!r}")
+    return probes
 
 
 class _AgentsError(ProfileError):

@@ -212,15 +212,7 @@ def replay(record: EpisodeRecord, *, episode_path: str | os.PathLike | None = No
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=errlog, start_new_session=True)
     try:
         conn = _connect(traci, port, proc, errlog)
-        try:
-            result = _play(conn, record, frames, delay_ms, follow, zoom, shot_dir)
-        except traci.FatalTraCIError as exc:
-            raise ReplayError(f"sumo-gui closed during the replay ({exc})") from None
-        finally:
-            try:
-                conn.close()
-            except Exception:  # already gone
-                pass
+        result = _play_then_close(traci, conn, record, frames, delay_ms, follow, zoom, shot_dir)
         result.warnings = warnings
         if gif is not None and result.screenshots:
             result.gif = write_gif(result.screenshots, gif, delay_ms or 1000.0 * record.step_length_s)
@@ -228,15 +220,35 @@ def replay(record: EpisodeRecord, *, episode_path: str | os.PathLike | None = No
             result.screenshots = []
         return result
     finally:
+        _stop_gui(proc, errlog, tmp, shot_dir if screenshot_dir is None else None)
+
+
+def _play_then_close(traci, conn, record: EpisodeRecord, frames: list[int], delay_ms: float, follow: bool,
+                     zoom: float | None, shot_dir: Path | None) -> ReplayResult:
+    """:func:`_play` on the connection, closed after it; sumo-gui closing mid-replay is a ReplayError."""
+    try:
+        return _play(conn, record, frames, delay_ms, follow, zoom, shot_dir)
+    except traci.FatalTraCIError as exc:
+        raise ReplayError(f"sumo-gui closed during the replay ({exc})") from None
+    finally:
         try:
-            proc.wait(timeout=20)
-        except subprocess.TimeoutExpired:  # sumo-gui (and xvfb-run's Xvfb) did not quit: end its group
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-        errlog.close()
-        tmp.cleanup()
-        if shot_dir is not None and screenshot_dir is None:
-            shutil.rmtree(shot_dir, ignore_errors=True)
+            conn.close()
+        except Exception:  # already gone
+            pass
+
+
+def _stop_gui(proc: subprocess.Popen, errlog, tmp: tempfile.TemporaryDirectory, temp_shots: Path | None) -> None:
+    """Wait for sumo-gui to quit (end its process group if it does not), then remove the replay's temporary
+    files: its settings and log, and ``temp_shots``, the screenshots taken only for a GIF."""
+    try:
+        proc.wait(timeout=20)
+    except subprocess.TimeoutExpired:  # sumo-gui (and xvfb-run's Xvfb) did not quit: end its group
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    errlog.close()
+    tmp.cleanup()
+    if temp_shots is not None:
+        shutil.rmtree(temp_shots, ignore_errors=True)
 
 
 def _connect(traci, port: int, proc: subprocess.Popen, errlog, timeout_s: float = 60.0):
@@ -259,82 +271,106 @@ def _connect(traci, port: int, proc: subprocess.Popen, errlog, timeout_s: float 
 
 def _play(conn, record: EpisodeRecord, frames: list[int], delay_ms: float, follow: bool, zoom: float | None,
           shot_dir: Path | None) -> ReplayResult:
-    poses, vids, roles = record.poses, record.vehicle_ids, record.vehicle_roles
-    edges = [e for e in conn.edge.getIDList() if not e.startswith(":")]
-    if not edges:
-        raise ReplayError("the network has no edges to put the replayed vehicles on")
-    conn.route.add("hmp_replay_route", [edges[0]])
-    in_sim: set[str] = set()
-    host_j = roles.index("host") if "host" in roles else None
-    host_color = None
-    view_box = ((0.0, 0.0), (0.0, 0.0))
-
-    def add(j: int) -> None:
-        vid = vids[j]
-        conn.vehicle.add(vid, "hmp_replay_route", typeID="DEFAULT_VEHTYPE", departSpeed="0")
-        conn.vehicle.setLength(vid, float(record.vehicle_length_m))
-        conn.vehicle.setWidth(vid, float(record.vehicle_width_m))
-        conn.vehicle.setMinGap(vid, 0.0)
-        conn.vehicle.setSpeedMode(vid, 0)
-        conn.vehicle.setLaneChangeMode(vid, 0)
-        conn.vehicle.setColor(vid, _vehicle_color(roles[j], record))
-        in_sim.add(vid)
-
-    def place(k: int) -> None:
-        nonlocal host_color, view_box
-        view_box = conn.gui.getBoundary(VIEW)
-        for j, vid in enumerate(vids):
-            p = poses[k, j]
-            if np.isnan(p[_FX]):
-                if vid in in_sim:
-                    conn.vehicle.remove(vid)
-                    in_sim.discard(vid)
-                continue
-            if vid not in in_sim:
-                add(j)
-            conn.vehicle.moveToXY(vid, "", -1, float(p[_FX]), float(p[_FY]), float(p[_ANG]), keepRoute=2)
-        if host_j is not None and not np.isnan(poses[k, host_j, _FX]):
-            m = record.mp[min(max(k - 1, 0), record.n_steps - 1)] if record.n_steps else -1
-            color = _mp_color(m.item() if hasattr(m, "item") else m, record)[1]
-            if color != host_color:
-                conn.vehicle.setColor(vids[host_j], color)
-                host_color = color
-            what = f"MP {m}" if record.hierarchical and m not in (-1, "") else (record.method or "episode")
-            conn.poi.setType(LABEL_POI, f"{what} | t {k * record.step_length_s:.1f} s | {poses[k, host_j, _V]:.1f} m/s")
-            (x0, y0), (x1, y1) = view_box  # a head-up label near the view's top-left corner (text is centred)
-            conn.poi.setPosition(LABEL_POI, x0 + 0.2 * (x1 - x0), y1 - 0.05 * (y1 - y0))
-
+    """Put the vehicles in, set the camera, then play ``frames`` on the TraCI connection ``conn``."""
+    scene = _Scene(conn, record)
     conn.gui.setSchema(VIEW, SCHEME)
     conn.poi.add(LABEL_POI, 0.0, 0.0, (0, 0, 0, 0), poiType="", layer=200, width=0.01, height=0.01)
     # prelude: put every vehicle at the first frame so that it exists before the camera is set
-    place(frames[0])
+    scene.place(frames[0])
     conn.simulationStep()
-    if follow and host_j is not None and vids[host_j] in in_sim:
-        conn.gui.trackVehicle(VIEW, vids[host_j])
+    _set_camera(conn, scene, frames, follow, zoom)
+    return _play_frames(conn, scene, frames, delay_ms, shot_dir)
+
+
+class _Scene:
+    """The recorded vehicles in sumo-gui: each added when its frames begin and removed when they end, placed
+    at every frame's recorded pose; the host in its MP's colour, with the head-up label."""
+
+    def __init__(self, conn, record: EpisodeRecord) -> None:
+        edges = [e for e in conn.edge.getIDList() if not e.startswith(":")]
+        if not edges:
+            raise ReplayError("the network has no edges to put the replayed vehicles on")
+        conn.route.add("hmp_replay_route", [edges[0]])
+        self.conn, self.record = conn, record
+        self.poses, self.vids, self.roles = record.poses, record.vehicle_ids, record.vehicle_roles
+        self.in_sim: set[str] = set()
+        self.host_j = self.roles.index("host") if "host" in self.roles else None
+        self.host_color = None
+
+    def add(self, j: int) -> None:
+        conn, vid = self.conn, self.vids[j]
+        conn.vehicle.add(vid, "hmp_replay_route", typeID="DEFAULT_VEHTYPE", departSpeed="0")
+        conn.vehicle.setLength(vid, float(self.record.vehicle_length_m))
+        conn.vehicle.setWidth(vid, float(self.record.vehicle_width_m))
+        conn.vehicle.setMinGap(vid, 0.0)
+        conn.vehicle.setSpeedMode(vid, 0)
+        conn.vehicle.setLaneChangeMode(vid, 0)
+        conn.vehicle.setColor(vid, _vehicle_color(self.roles[j], self.record))
+        self.in_sim.add(vid)
+
+    def place(self, k: int) -> None:
+        """Every vehicle at frame ``k``'s pose (``moveToXY``, as the bridge sent it); the host's colour and label."""
+        view_box = self.conn.gui.getBoundary(VIEW)
+        for j, vid in enumerate(self.vids):
+            p = self.poses[k, j]
+            if np.isnan(p[_FX]):
+                if vid in self.in_sim:
+                    self.conn.vehicle.remove(vid)
+                    self.in_sim.discard(vid)
+                continue
+            if vid not in self.in_sim:
+                self.add(j)
+            self.conn.vehicle.moveToXY(vid, "", -1, float(p[_FX]), float(p[_FY]), float(p[_ANG]), keepRoute=2)
+        if self.host_j is not None and not np.isnan(self.poses[k, self.host_j, _FX]):
+            self._show_host(k, view_box)
+
+    def _show_host(self, k: int, view_box) -> None:
+        """The host's colour for the MP that chose step k's action, and the label ``MP <id> | t | speed``."""
+        conn, record = self.conn, self.record
+        m = record.mp[min(max(k - 1, 0), record.n_steps - 1)] if record.n_steps else -1
+        color = _mp_color(m.item() if hasattr(m, "item") else m, record)[1]
+        if color != self.host_color:
+            conn.vehicle.setColor(self.vids[self.host_j], color)
+            self.host_color = color
+        what = f"MP {m}" if record.hierarchical and m not in (-1, "") else (record.method or "episode")
+        speed = self.poses[k, self.host_j, _V]
+        conn.poi.setType(LABEL_POI, f"{what} | t {k * record.step_length_s:.1f} s | {speed:.1f} m/s")
+        (x0, y0), (x1, y1) = view_box  # a head-up label near the view's top-left corner (text is centred)
+        conn.poi.setPosition(LABEL_POI, x0 + 0.2 * (x1 - x0), y1 - 0.05 * (y1 - y0))
+
+
+def _set_camera(conn, scene: _Scene, frames: list[int], follow: bool, zoom: float | None) -> None:
+    """Track the host at ``zoom`` (``follow``), else show the box around every vehicle over ``frames``."""
+    if follow and scene.host_j is not None and scene.vids[scene.host_j] in scene.in_sim:
+        conn.gui.trackVehicle(VIEW, scene.vids[scene.host_j])
         conn.gui.setZoom(VIEW, zoom if zoom is not None else 1000.0)
     else:
-        conn.gui.setBoundary(VIEW, *_view_box(record, frames))
+        conn.gui.setBoundary(VIEW, *_view_box(scene.record, frames))
         if zoom is not None:
             conn.gui.setZoom(VIEW, zoom)
 
+
+def _play_frames(conn, scene: _Scene, frames: list[int], delay_ms: float, shot_dir: Path | None) -> ReplayResult:
+    """Place and step each frame (a screenshot requested per frame into ``shot_dir``), reading every vehicle's
+    position and angle back after the step."""
     n = len(frames)
-    positions = {vid: np.full((n, 2), np.nan) for vid in vids}
-    angles = {vid: np.full(n, np.nan) for vid in vids}
+    positions = {vid: np.full((n, 2), np.nan) for vid in scene.vids}
+    angles = {vid: np.full(n, np.nan) for vid in scene.vids}
     shots: list[Path] = []
     for i, k in enumerate(frames):
         t0 = time.perf_counter()
-        place(k)
+        scene.place(k)
         if shot_dir is not None:
             shot = shot_dir / f"frame_{k:05d}.png"
             conn.gui.screenshot(VIEW, str(shot))
             shots.append(shot)
         conn.simulationStep()
-        for vid in in_sim:
+        for vid in scene.in_sim:
             positions[vid][i] = conn.vehicle.getPosition(vid)
             angles[vid][i] = conn.vehicle.getAngle(vid)
         if delay_ms > 0:
             time.sleep(max(0.0, delay_ms / 1000.0 - (time.perf_counter() - t0)))
-    sizes = {vid: (conn.vehicle.getLength(vid), conn.vehicle.getWidth(vid)) for vid in in_sim}
+    sizes = {vid: (conn.vehicle.getLength(vid), conn.vehicle.getWidth(vid)) for vid in scene.in_sim}
     if shot_dir is not None:
         conn.simulationStep()  # the last requested screenshot is written at this step
         _wait_for(shots)
