@@ -126,8 +126,10 @@ def config_replace(cfg: Any, d: dict | None, where: str = "") -> Any:
     Unlike :func:`config_from_dict`, which starts from each class's defaults, a nested mapping changes
     only the keys it names and keeps the rest of ``cfg``'s value (a field whose default is a configured
     instance, e.g. an epsilon schedule, keeps its other numbers). Lists become tuples where ``cfg``
-    holds a tuple. Raises ``ValueError`` naming the path of an unknown key, a non-mapping, or a value of
-    another type than a number, flag or string it replaces (an int may stand for a float).
+    holds a tuple. A value with a ``replaced(value, where)`` method (a tagged setting such as the MP agent's
+    ``decision``) puts the change in itself. Raises ``ValueError`` naming the path of an unknown key, a
+    non-mapping, or a value of another type than a number, flag or string it replaces (an int may stand for
+    a float).
     """
     if not d:
         return cfg
@@ -138,6 +140,8 @@ def config_replace(cfg: Any, d: dict | None, where: str = "") -> Any:
         current = getattr(cfg, name)
         if dataclasses.is_dataclass(current):
             changes[name] = config_replace(current, value, path)
+        elif callable(getattr(current, "replaced", None)):
+            changes[name] = current.replaced(value, path)
         elif isinstance(value, list) and isinstance(current, tuple):
             changes[name] = tuple(value)
         else:

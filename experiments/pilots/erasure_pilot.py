@@ -53,14 +53,15 @@ def apply(agent, variant: str) -> bool:
     if variant == "frozen_mps":
         agent.config = dataclasses.replace(c, mp_schedule=frozen(c.mp_schedule))
     elif variant == "frozen_ddqn":
-        agent.config = dataclasses.replace(c, ddqn_schedule=frozen(c.ddqn_schedule))
+        agent.config = dataclasses.replace(c, decision=c.decision.replaced({"schedule": {"gradient_steps": 0}}))
     elif variant == "frozen_fallback":
         agent.config = dataclasses.replace(c, fallback_schedule=frozen(c.fallback_schedule))
     elif variant == "no_new_mps":
         agent.manager.config = dataclasses.replace(agent.manager.config, max_mps=max(1, agent.manager.n_mps))
         agent.manager.chain.gathering = None
     elif variant == "no_eps_boost":
-        agent.config = dataclasses.replace(c, upper_epsilon_after_new_mp=EpsilonConfig("linear", 0.0, 0.0, 1))
+        no_boost = EpsilonConfig("linear", 0.0, 0.0, 1)
+        agent.config = dataclasses.replace(c, decision=c.decision.replaced({"epsilon_after_new_mp": no_boost}))
     elif variant not in ("as_run", "greedy"):
         raise SystemExit(f"unknown variant {variant!r}; known: {', '.join(VARIANTS)}")
     return variant != "greedy"

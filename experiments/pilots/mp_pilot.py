@@ -30,6 +30,7 @@ from hmp.config import config_replace
 from hmp.experiments.profile import load_profile
 from hmp.experiments.runner import run_one
 from hmp.hrl import HierarchicalAgent, HierarchicalConfig
+from hmp.hrl.agent_config import upgrade_saved_config
 
 HERE = Path(__file__).resolve().parent
 
@@ -117,6 +118,12 @@ def summary(run: Path) -> str:
     return "\n".join(lines)
 
 
+def variant_config(name: str) -> HierarchicalConfig:
+    """The variant's settings: hmp's defaults with its overrides, read as they were written (the DDQN's
+    schedule beside the others', before issue 43: ``upgrade_saved_config``)."""
+    return config_replace(HierarchicalConfig(), upgrade_saved_config(VARIANTS[name], "variant"), "variant")
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("variant", choices=sorted(VARIANTS) + sorted(LEFT_THE_CORE))
@@ -133,7 +140,7 @@ def main(argv: list[str] | None = None) -> None:
     prof = load_profile(args.profile)
     factory = None
     if args.method == "mps":
-        cfg = config_replace(HierarchicalConfig(), VARIANTS[args.variant], "variant")
+        cfg = variant_config(args.variant)
         factory = lambda env, seed: HierarchicalAgent.from_env(env, cfg, seed)  # noqa: E731
     run_one(args.method, args.seed, prof, args.out, force=True, agent_factory=factory)
     print(f"{args.method} variant {args.variant}, seed {args.seed}")

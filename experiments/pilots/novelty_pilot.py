@@ -31,6 +31,7 @@ import pandas as pd
 from hmp.experiments.profile import load_profile
 from hmp.experiments.runner import run_one
 from hmp.hrl import HierarchicalAgent, HierarchicalConfig
+from hmp.hrl.deciders import Decision
 from hmp.rl import LearnSchedule
 
 HERE = Path(__file__).resolve().parent
@@ -38,7 +39,7 @@ HERE = Path(__file__).resolve().parent
 
 def variant_config(name: str) -> HierarchicalConfig:
     every_4 = LearnSchedule(train_every_steps=4)  # the defaults these variants were run with
-    cfg = HierarchicalConfig(fallback_schedule=every_4, mp_schedule=every_4, ddqn_schedule=every_4)
+    cfg = HierarchicalConfig(fallback_schedule=every_4, mp_schedule=every_4, decision=Decision({"schedule": every_4}))
     if name == "default":
         return cfg
     if name == "fallback-always":

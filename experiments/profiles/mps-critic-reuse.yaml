@@ -2,7 +2,7 @@
 # agent (mps-shared-critic.yaml: every MP's actor ascends the fallback's critic, which learns on every step,
 # every layer every 4 env steps, the novelty rest and growth), with one change: when nothing runs, the
 # candidates are the fallback and every available MP, and the one whose greedy action the fallback's
-# critic values highest drives (HierarchicalConfig.decision = "critic"; hmp.hrl.strategies). An MP is
+# critic values highest drives (HierarchicalConfig.decision, kind critic; hmp.hrl.deciders). An MP is
 # used only where the critic values it above the fallback, never forced. Its pilots
 # (experiments/pilots/mp_pilot.py critic-reuse, 10 paired seeds) are level with flat DDPG on the test stage
 # and behind it on the greedy probes (pilots README), so the issue's rule gives it no full run yet.
@@ -14,6 +14,5 @@ agents:
     fallback_update_mode: always
     fallback_schedule: {train_every_steps: 4}
     mp_schedule: {train_every_steps: 4}
-    ddqn_schedule: {train_every_steps: 4}
     manager: {novelty_cooldown_episodes: 80, grow_radius: 2.0}
-    decision: critic
+    decision: {kind: critic, schedule: {train_every_steps: 4}}   # the decision layer's schedule is its own

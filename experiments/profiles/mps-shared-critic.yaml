@@ -14,5 +14,5 @@ agents:
     fallback_update_mode: always
     fallback_schedule: {train_every_steps: 4}   # every layer learns every 4 env steps (flat DDPG's rate)
     mp_schedule: {train_every_steps: 4}
-    ddqn_schedule: {train_every_steps: 4}
+    decision: {schedule: {train_every_steps: 4}}   # the DDQN's, the decision layer's own setting
     manager: {novelty_cooldown_episodes: 80, grow_radius: 2.0}

@@ -20,6 +20,9 @@ ADDED = {"decision": "ddqn", "interrupt_margin": None, "n_step": 1}
 # flat DDPG's and TD3's top-level fields -> their ``schedule``; the MP agent's schedules' ``every_steps``
 MOVED = {"train_every_steps": ("schedule", "train_every_steps"), "gradient_steps": ("schedule", "gradient_steps")}
 SCHEDULE_RENAMED = {"every_steps": "train_every_steps"}
+# ... and the MP agent's decision-layer fields -> its decision's own settings (issue 43)
+DECISION_MOVED = {"upper_epsilon": "epsilon", "upper_epsilon_after_new_mp": "epsilon_after_new_mp",
+                  "ddqn_schedule": "schedule"}
 PROVENANCE = {"run_code_version", "exported_by", "exported", "code_version", "files", "bytes", "run", "wall_time"}
 
 def moved(o):
@@ -30,6 +33,14 @@ def moved(o):
     if not isinstance(o, dict):
         return o
     o = {k: moved(v) for k, v in o.items()}
+    if "manager" in o and "decision" in o:  # an MP agent's config: its decision in the tagged form, with its settings
+        d = {"kind": o["decision"]} if isinstance(o["decision"], str) else dict(o["decision"])
+        for old, new in DECISION_MOVED.items():
+            if old in o:
+                d[new] = o.pop(old)
+        if isinstance(d.get("schedule"), dict):
+            d["schedule"] = {SCHEDULE_RENAMED.get(k, k): v for k, v in d["schedule"].items()}
+        o["decision"] = d
     if ("ddpg" in o or "td3" in o) and any(k in o for k in MOVED):
         for old, (parent, new) in MOVED.items():
             if old in o:
@@ -47,8 +58,9 @@ def strip(o):
 def schedules(cfg):
     """The old timing fields or the new schedules as one comparable tuple."""
     if "fallback_schedule" in cfg:
-        f, m, d = ({SCHEDULE_RENAMED.get(k, k): v for k, v in cfg[s].items()}
-                   for s in ("fallback_schedule", "mp_schedule", "ddqn_schedule"))
+        ddqn = cfg["ddqn_schedule"] if "ddqn_schedule" in cfg else cfg["decision"]["schedule"]
+        f, m, d = ({SCHEDULE_RENAMED.get(k, k): v for k, v in s.items()}
+                   for s in (cfg["fallback_schedule"], cfg["mp_schedule"], ddqn))
         return tuple(s[k] for s in (f, m, d) for k in ("train_every_steps", "gradient_steps"))
     e = cfg["update_every_steps"]
     return (e, cfg["fallback_updates_per_step"], cfg.get("mp_update_every_steps") or e, cfg["mp_updates_per_step"],

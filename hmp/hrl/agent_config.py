@@ -12,7 +12,9 @@ run's ``agent.json`` or ``mp_policy.json``, or a profile's ``agents: {mps: ...}`
 name before issue 43, is ``train_every_steps``), and a removed variant's field is dropped where it holds
 its default (the run did not use the variant) and refused where it does not, naming the commit whose code
 runs it (``experiments/results/pilots/README.md``, "Variants that left the core"). Issue 30's
-``decision_margin`` is the critic decision's ``margin`` since issue 43 (``decision: {kind: critic, margin: M}``).
+``decision_margin`` is the critic decision's ``margin`` since issue 43 (``decision: {kind: critic, margin: M}``),
+and the decision layer's ``upper_epsilon``, ``upper_epsilon_after_new_mp`` and ``ddqn_schedule`` are the
+decider's ``epsilon``, ``epsilon_after_new_mp`` and ``schedule`` (``decision: {kind: ddqn, schedule: ...}``).
 """
 
 from __future__ import annotations
@@ -37,11 +39,9 @@ class HierarchicalConfig:
 
     chain: ChainConfig = field(default_factory=ChainConfig)
     manager: ManagerConfig = field(default_factory=ManagerConfig)
-    # Exploration (hmp's schedules; the paper names none): the DDQN 1.0 -> 0.05 over 2000 decisions, and
-    # after each new MP at least 0.5 -> 0.05 over 500 decisions since it was added; each MP 0.2 -> 0.02 over
-    # 10,000 of its env steps; the fallback 0.5 -> 0.05 over 20,000 of the steps it drives
-    upper_epsilon: EpsilonConfig = EpsilonConfig("linear", 1.0, 0.05, 2_000)  # per decision
-    upper_epsilon_after_new_mp: EpsilonConfig = EpsilonConfig("linear", 0.5, 0.05, 500)  # per decision
+    # Exploration (hmp's schedules; the paper names none): each MP 0.2 -> 0.02 over 10,000 of its env steps;
+    # the fallback 0.5 -> 0.05 over 20,000 of the steps it drives (the decision layer's: its own settings,
+    # decision below)
     mp_epsilon: EpsilonConfig = EpsilonConfig("linear", 0.2, 0.02, 10_000)  # per env step of that MP
     fallback_epsilon: EpsilonConfig = EpsilonConfig("linear", 0.5, 0.05, 20_000)  # per fallback step
     # Where the fallback learns: "uncovered" (steps it drives, or whose state no MP covers) or "always"
@@ -54,15 +54,14 @@ class HierarchicalConfig:
     # evaluation goal 78% -> 75% over 5 seeds (experiments/results/)
     fallback_schedule: LearnSchedule = LearnSchedule()
     mp_schedule: LearnSchedule = LearnSchedule()  # each learning MP (running MP first)
-    ddqn_schedule: LearnSchedule = LearnSchedule()
     max_mp_updates_per_step: int = 2  # MPs that learn on one step: the running MP, then others containing s
     # Not in the paper (one-step targets, eq. 2); issue 41: n-step returns in the fallback's and the MPs'
     # replay memories (hmp.hrl.replay, hmp.rl.nstep); the DDQN's SMDP transitions are unchanged
     n_step: int = 1
     # Who drives when nothing runs (hmp.hrl.deciders): a tagged mapping, {kind: ddqn} (the paper's decision
-    # layer) or {kind: critic, margin: M} (critic-guided reuse, issue 30: the fallback or an available MP,
-    # whichever the fallback's critic values highest, an MP only by more than M); a bare kind is the kind
-    # with its defaults. And the margin by which another candidate must beat a running MP for it to yield
+    # layer, with its epsilon, epsilon_after_new_mp and learn schedule) or {kind: critic, margin: M}
+    # (critic-guided reuse, issue 30: the fallback or an available MP, whichever the fallback's critic values
+    # highest, an MP only by more than M); a bare kind is the kind with its defaults. And the margin by which another candidate must beat a running MP for it to yield
     # (None: never)
     decision: Decision = field(default_factory=Decision)
     interrupt_margin: float | None = None
@@ -115,6 +114,9 @@ _RETIRED = {
 }
 # Timing fields of earlier versions -> (schedule, its field)
 _SCHEDULES = ("fallback_schedule", "mp_schedule", "ddqn_schedule")
+# The decision layer's settings before issue 43 (the agent's fields) -> the decider's (decision: {...})
+_DECISION_MOVED = {"upper_epsilon": "epsilon", "upper_epsilon_after_new_mp": "epsilon_after_new_mp",
+                   "ddqn_schedule": "schedule"}
 _TIMING = {"update_every_steps": (_SCHEDULES, "train_every_steps"),
            "fallback_updates_per_step": (("fallback_schedule",), "gradient_steps"),
            "mp_updates_per_step": (("mp_schedule",), "gradient_steps"),
@@ -124,10 +126,6 @@ _TIMING = {"update_every_steps": (_SCHEDULES, "train_every_steps"),
 def upgrade_saved_config(d: dict, where: str = "config") -> dict:
     """A saved :class:`HierarchicalConfig` dict of any hmp version in this version's form (module docstring)."""
     out = drop_retired(d, _RETIRED, where)
-    if "decision_margin" in out:  # issue 43: the margin is the critic decision's own setting
-        margin = out.pop("decision_margin")
-        if margin:  # a margin under the DDQN decision is refused there, as it was
-            out["decision"] = {**Decision(out.get("decision", "ddqn")), "margin": margin}
     for old, (schedules, key) in _TIMING.items():
         if old in out:
             value = out.pop(old)
@@ -136,6 +134,19 @@ def upgrade_saved_config(d: dict, where: str = "config") -> dict:
     for s in _SCHEDULES:  # issue 43: every learner's LearnSchedule spells it train_every_steps
         if isinstance(out.get(s), dict):
             out[s] = move_setting(out[s], "every_steps", ("train_every_steps",), f"{where}.{s}")
+    moved = {new: out.pop(old) for old, new in _DECISION_MOVED.items() if old in out}
+    if moved:  # issue 43: the decision layer's exploration and schedule are the decider's settings
+        decision = out.get("decision")
+        decision = {"kind": decision} if isinstance(decision, str) else dict(decision or {})
+        for key, value in moved.items():
+            if key in decision and decision[key] != value:
+                raise ValueError(f"{where}: decision.{key} = {decision[key]!r} and its old spelling = {value!r}: "
+                                 f"one setting under its old and its new name; keep decision.{key}")
+        out["decision"] = {**decision, **moved}
+    if "decision_margin" in out:  # issue 43: the margin is the critic decision's own setting
+        margin = out.pop("decision_margin")
+        if margin:  # a margin under the DDQN decision is refused there, as it was
+            out["decision"] = {**Decision(out.get("decision", "ddqn")), "margin": margin}
     if isinstance(out.get("manager"), dict):
         out["manager"] = drop_retired(out["manager"], MANAGER_RETIRED, f"{where}.manager")
     if isinstance(out.get("chain"), dict):

@@ -10,6 +10,7 @@ after 2 of 5 episodes with >= 10 uncovered states, and no rest after an MP is ad
 from __future__ import annotations
 
 from hmp.hrl.agent import HierarchicalConfig
+from hmp.hrl.deciders import Decision
 from hmp.hrl.manager import ManagerConfig
 from hmp.options.chain import ChainConfig
 from hmp.options.features import FeatureConfig
@@ -32,6 +33,6 @@ def toy_config(**chain_overrides) -> HierarchicalConfig:
                               novelty_min_steps=10, novelty_min_episodes=2, novelty_window=5, max_mps=10,
                               novelty_cooldown_episodes=0),
         fallback_epsilon=EpsilonConfig("linear", 0.3, 0.05, 3_000),
-        upper_epsilon=EpsilonConfig("linear", 0.5, 0.05, 200),
+        decision=Decision({"kind": "ddqn", "epsilon": EpsilonConfig("linear", 0.5, 0.05, 200)}),
         max_mp_updates_per_step=1,
     )

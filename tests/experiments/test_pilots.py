@@ -26,7 +26,7 @@ def _variants() -> dict:
 @pytest.mark.parametrize("name", sorted(_variants()))
 def test_each_variant_builds_a_config(name):
     overrides = _variants()[name]
-    cfg = config_replace(HierarchicalConfig(), overrides, "variant")
+    cfg = _script("mp_pilot").variant_config(name)
     assert (cfg != HierarchicalConfig()) == bool(overrides)  # a variant changes something; the baseline nothing
     if "mp_schedule" in overrides:
         assert cfg.mp_schedule.train_every_steps == overrides["mp_schedule"]["train_every_steps"]
@@ -45,7 +45,9 @@ def test_a_variant_that_left_the_core_names_the_commit_that_runs_it():
 def test_the_mps_shared_critic_profile_runs_the_best_pilot_variant():
     from hmp.experiments import load_profile
 
-    assert load_profile("mps-shared-critic").agents["mps"] == _variants()["rest-grow-shared-critic-4"]
+    profile = load_profile("mps-shared-critic")  # the same settings, the profile in this version's spelling
+    assert profile.agent_config("mps") == _script("mp_pilot").variant_config("rest-grow-shared-critic-4")
+    assert profile.agent_config("mps") != HierarchicalConfig()
 
 
 def test_a_misspelt_key_is_caught():

@@ -24,13 +24,13 @@ def test_config_replace_changes_only_the_named_keys():
     from hmp.hrl import HierarchicalConfig
 
     base = HierarchicalConfig()
-    cfg = config_replace(base, {"mp_schedule": {"train_every_steps": 5}, "upper_epsilon": {"end": 0.1},
+    cfg = config_replace(base, {"mp_schedule": {"train_every_steps": 5}, "mp_epsilon": {"end": 0.1},
                                 "manager": {"max_mps": 7}})
     assert cfg.mp_schedule.train_every_steps == 5 and cfg.manager.max_mps == 7
     assert cfg.mp_schedule.gradient_steps == base.mp_schedule.gradient_steps
     assert cfg.fallback_schedule == base.fallback_schedule
     # the nested instance keeps its other values (not EpsilonConfig's class defaults)
-    assert cfg.upper_epsilon == dataclasses.replace(base.upper_epsilon, end=0.1)
+    assert cfg.mp_epsilon == dataclasses.replace(base.mp_epsilon, end=0.1)
     assert cfg.manager.novelty_window == base.manager.novelty_window
     assert cfg.chain == base.chain
     with pytest.raises(ValueError, match=r"manager: unknown key\(s\) \['max_mp'\]"):

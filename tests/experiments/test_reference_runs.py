@@ -58,7 +58,7 @@ def test_profiles_name_their_env(tmp_path):
     assert sc.env == "hmp/Intersection-v1" and sc.methods == ("mps",)
     assert len(sc.stages) == len(load_profile("full").stages)
     assert (cfg.mp_critic, cfg.mp_schedule.train_every_steps, cfg.manager.grow_radius) == ("fallback", 4, 2.0)
-    assert cfg.fallback_schedule.train_every_steps == cfg.ddqn_schedule.train_every_steps == 4
+    assert cfg.fallback_schedule.train_every_steps == cfg.decision.settings.schedule.train_every_steps == 4
     bad = tmp_path / "bad.yaml"
     bad.write_text("extends: full\nenv: hmp/Intersection-v9\n")
     with pytest.raises(ProfileError, match=r"bad\.yaml: env: unknown id 'hmp/Intersection-v9'"):

@@ -108,7 +108,7 @@ def test_each_learner_learns_on_its_own_schedule(plain_agent_dir):
     def update_steps(fallback, mps, ddqn):
         agent = HierarchicalAgent.load(plain_agent_dir)
         agent.config = dataclasses.replace(agent.config, fallback_update_mode="always", fallback_schedule=fallback,
-                                           mp_schedule=mps, ddqn_schedule=ddqn)
+                                           mp_schedule=mps, decision=agent.config.decision.replaced({"schedule": ddqn}))
         agent.ddqn.config = dataclasses.replace(agent.ddqn.config, learning_starts=1)  # the toy has few decisions
         steps = {"fallback": [], "mps": [], "ddqn": []}
 
@@ -151,13 +151,14 @@ def test_a_saved_config_of_an_earlier_version_loads_and_a_removed_variant_is_ref
     from hmp.rl import LearnSchedule
 
     old = config_to_dict(HierarchicalConfig())
-    for name in ("fallback_schedule", "mp_schedule", "ddqn_schedule"):
+    for name in ("fallback_schedule", "mp_schedule"):
         del old[name]
+    old["decision"] = "ddqn"  # the spelling before issue 43
     old.update(update_every_steps=4, mp_updates_per_step=2, interrupt_outside_own=False, mp_learning="always",
                critic_next_action="fallback", mp_update_every_steps=None, share_transitions=True)
     old["chain"]["initiation"] = "one_class"
     cfg = config_from_dict(HierarchicalConfig, upgrade_saved_config(old), "config")
-    assert cfg.fallback_schedule == LearnSchedule(4, 1) and cfg.ddqn_schedule == LearnSchedule(4, 1)
+    assert cfg.fallback_schedule == LearnSchedule(4, 1) and cfg.decision.settings.schedule == LearnSchedule(4, 1)
     assert cfg.mp_schedule == LearnSchedule(4, 2)
     for key, value, where in [("interrupt_outside_own", True, "config"), ("mp_learning", "own_stage", "config"),
                               ("initiation", "two_class", "config.chain")]:
@@ -179,16 +180,49 @@ def test_a_schedule_in_the_spelling_before_issue_43_loads():
     from hmp.rl import LearnSchedule
 
     old = config_to_dict(HierarchicalConfig())
+    old["decision"] = "ddqn"
     for name in ("fallback_schedule", "mp_schedule", "ddqn_schedule"):
         old[name] = {"every_steps": 4, "gradient_steps": 2 if name == "mp_schedule" else 1}
     cfg = config_from_dict(HierarchicalConfig, upgrade_saved_config(old), "config")
-    assert cfg.fallback_schedule == cfg.ddqn_schedule == LearnSchedule(train_every_steps=4, gradient_steps=1)
+    assert cfg.fallback_schedule == cfg.decision.settings.schedule == LearnSchedule(train_every_steps=4, gradient_steps=1)
     assert cfg.mp_schedule == LearnSchedule(train_every_steps=4, gradient_steps=2)
     assert old["mp_schedule"] == {"every_steps": 4, "gradient_steps": 2}  # the saved dict is not changed
     assert upgrade_saved_config({"mp_schedule": {"every_steps": 3}}, "mps") == {"mp_schedule": {"train_every_steps": 3}}
     with pytest.raises(ValueError, match=r"^mps\.mp_schedule: every_steps = 3 and train_every_steps = 5: one setting "
                                          r"under its old and its new name; keep train_every_steps$"):
         upgrade_saved_config({"mp_schedule": {"every_steps": 3, "train_every_steps": 5}}, "mps")
+
+
+def test_the_decision_layers_exploration_and_schedule_before_issue_43_are_the_deciders_settings():
+    """``upper_epsilon``, ``upper_epsilon_after_new_mp`` and ``ddqn_schedule`` (the agent's fields before issue 43)
+    are the decision's ``epsilon``, ``epsilon_after_new_mp`` and ``schedule``, whatever its kind; the decider
+    runs on them; both spellings with different values are refused."""
+    from hmp.config import config_from_dict, config_replace, config_to_dict
+    from hmp.hrl.agent_config import upgrade_saved_config
+    from hmp.rl import EpsilonConfig, LearnSchedule
+
+    old = config_to_dict(HierarchicalConfig())
+    old["decision"] = "critic"
+    old.update(upper_epsilon={"kind": "linear", "start": 0.7, "end": 0.1, "duration": 300},
+               upper_epsilon_after_new_mp={"kind": "linear", "start": 0.0, "end": 0.0, "duration": 1},
+               ddqn_schedule={"every_steps": 2, "gradient_steps": 3})
+    cfg = config_from_dict(HierarchicalConfig, upgrade_saved_config(old), "config")
+    settings = cfg.decision.settings
+    assert cfg.decision.kind == "critic" and settings.margin == 0.0
+    assert settings.epsilon == EpsilonConfig("linear", 0.7, 0.1, 300) and settings.schedule == LearnSchedule(2, 3)
+    agent = HierarchicalAgent(8, config=cfg)
+    assert agent.decider.schedule == LearnSchedule(2, 3) and agent.decider.epsilon() == 0.7
+    # a profile's override in the old spelling changes only what it names, in the decision of its kind
+    profile_cfg = config_replace(cfg, upgrade_saved_config({"ddqn_schedule": {"gradient_steps": 1}}, "mps"), "mps")
+    assert profile_cfg.decision.kind == "critic" and profile_cfg.decision.settings.schedule == LearnSchedule(2, 1)
+    assert profile_cfg.decision.settings.epsilon == settings.epsilon
+    other = config_replace(cfg, {"decision": {"kind": "ddqn"}}, "mps")  # another kind: that kind's defaults
+    assert other.decision.kind == "ddqn" and other.decision.settings.schedule == LearnSchedule()
+    with pytest.raises(ValueError, match=r"^mps: decision.schedule = \{'train_every_steps': 4\} and its old spelling"):
+        upgrade_saved_config({"ddqn_schedule": {"train_every_steps": 2},
+                              "decision": {"schedule": {"train_every_steps": 4}}}, "mps")
+    with pytest.raises(ValueError, match=r"unknown key\(s\) \['epsilons'\]"):
+        config_replace(cfg, {"decision": {"epsilons": {}}}, "mps")
 
 
 def test_a_deep_copy_tells_its_own_decider_of_the_mps_its_manager_adds(plain_agent_dir):

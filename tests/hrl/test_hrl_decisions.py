@@ -70,7 +70,9 @@ def test_with_a_decision_margin_an_mp_drives_only_where_it_beats_the_fallback_by
     ({"decision": {"kind": "critic", "margin": float("nan")}}, "decision.margin must be"),
     ({"decision": {"kind": "critic", "margin": float("inf")}}, "decision.margin must be"),
     ({"decision": {"kind": "ddqn", "margin": 1.0}}, r"unknown key\(s\) \['margin'\]"),
-    ({"decision": "vote"}, "decision.kind must be one of"), ({"decision": {"margin": 1.0}}, "decision.kind")])
+    ({"decision": "vote"}, "decision.kind must be one of"),
+    # a mapping without kind is the DDQN decision's (issue 43), which has no margin
+    ({"decision": {"margin": 1.0}}, r"decision \(ddqn\): unknown key\(s\) \['margin'\]")])
 def test_decision_settings_are_validated(bad, match):
     with pytest.raises(ValueError, match=match):
         HierarchicalConfig(**bad)
@@ -80,12 +82,13 @@ def test_the_decision_is_a_tagged_mapping_and_the_earlier_spellings_still_load()
     """``decision: {kind: critic, margin: M}``; issue 30's ``decision: critic`` with ``decision_margin`` (a
     profile, a committed run's config) is the same setting, and a margin under the DDQN is refused as before."""
     tagged = HierarchicalConfig(decision={"kind": "critic", "margin": 0.5})
-    assert tagged.decision == {"kind": "critic", "margin": 0.5} and tagged.decision.settings.margin == 0.5
+    defaults = {k: v for k, v in Decision("ddqn").items() if k != "kind"}  # the DDQN's epsilon and schedule
+    assert tagged.decision == {"kind": "critic", **defaults, "margin": 0.5} and tagged.decision.settings.margin == 0.5
     assert HierarchicalConfig(**upgrade_saved_config({"decision": "critic", "decision_margin": 0.5})) == tagged
     assert HierarchicalConfig(**upgrade_saved_config({"decision": "critic", "decision_margin": 0.0})).decision == {
-        "kind": "critic", "margin": 0.0}
+        "kind": "critic", **defaults, "margin": 0.0}
     assert HierarchicalConfig(**upgrade_saved_config({"decision": "ddqn", "decision_margin": 0.0})).decision == {
-        "kind": "ddqn"}
+        "kind": "ddqn", **defaults}
     with pytest.raises(ValueError, match="margin"):
         HierarchicalConfig(**upgrade_saved_config({"decision": "ddqn", "decision_margin": 1.0}))
     with pytest.raises(TypeError, match="read-only"):

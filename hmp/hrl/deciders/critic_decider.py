@@ -16,13 +16,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from hmp.hrl.deciders.decider import FALLBACK, DecisionView
-from hmp.hrl.deciders.ddqn_decider import DDQNDecider
+from hmp.hrl.deciders.ddqn_decider import DDQNDecider, DDQNSettings
 
 __all__ = ["CriticDecider", "CriticSettings"]
 
 
 @dataclass(frozen=True)
-class CriticSettings:
+class CriticSettings(DDQNSettings):
+    """The DDQN decision's exploration and schedule (the DDQN it keeps beside it), and the margin."""
+
     # How much an MP's greedy action must beat the fallback's own in the fallback's critic before the MP
     # drives (0: the plain argmax; screened on trained critic-reuse agents up to 1.0: no probe moved,
     # experiments/results/pilots/README.md)

@@ -1,12 +1,15 @@
 """The paper's decision layer (II.E, eqs. 6-8): a DDQN over the library picks, epsilon-greedily, one of the
 MPs available in the state (the others masked out of its argmax); where none is available the fallback
 drives. It owns the DDQN (created with the first MP, then grown by one output node per new MP, old weights
-kept), its SMDP replay memory (one transition per finished MP run, masks widened as it grows), its schedule
-(``ddqn_schedule``) and its epsilon (``upper_epsilon``, raised again to ``upper_epsilon_after_new_mp`` after
-each new MP, so the new node gets tried), and their save format."""
+kept), its SMDP replay memory (one transition per finished MP run, masks widened as it grows), its learn
+schedule and its epsilon (raised again after each new MP, so the new node gets tried), and their save
+format. Its settings are :class:`DDQNSettings`, beside ``kind`` in ``decision: {kind: ddqn, ...}``; before
+issue 43 they were the agent's ``upper_epsilon``, ``upper_epsilon_after_new_mp`` and ``ddqn_schedule``
+(:func:`hmp.hrl.agent_config.upgrade_saved_config` moves them)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -15,23 +18,35 @@ import torch
 
 from hmp.files import load_arrays, load_tensors
 from hmp.hrl.deciders.decider import Decider, DecisionView
-from hmp.rl import DDQN, ReplayBuffer
+from hmp.rl import DDQN, EpsilonConfig, LearnSchedule, ReplayBuffer
 from hmp.rl.weights import acting_state, load_acting_state
 
-__all__ = ["DDQNDecider"]
+__all__ = ["DDQNDecider", "DDQNSettings"]
+
+
+@dataclass(frozen=True)
+class DDQNSettings:
+    """The decision layer's exploration and learning (hmp's; the paper names no schedule): epsilon 1.0 ->
+    0.05 over 2000 decisions, and after each new MP at least 0.5 -> 0.05 over the 500 decisions since it was
+    added; one gradient step every 8 env steps (the agent's other learners' rate)."""
+
+    epsilon: EpsilonConfig = EpsilonConfig("linear", 1.0, 0.05, 2_000)  # per exploring decision
+    epsilon_after_new_mp: EpsilonConfig = EpsilonConfig("linear", 0.5, 0.05, 500)  # per decision since the MP
+    schedule: LearnSchedule = LearnSchedule()
 
 
 class DDQNDecider(Decider):
     """The DDQN decision (module docstring)."""
 
     kind = "ddqn"
+    Settings = DDQNSettings
 
     def __init__(self, settings: Any, layer: Any, obs_dim: int, obs_low: np.ndarray | None,
                  obs_high: np.ndarray | None, seed: int) -> None:
         super().__init__(settings, layer, obs_dim, obs_low, obs_high, seed)
-        self.net_config, self.schedule = layer.manager.ddqn, layer.ddqn_schedule
+        self.net_config, self.schedule = layer.manager.ddqn, settings.schedule
         self.obs_dim, self.obs_low, self.obs_high, self.seed = obs_dim, obs_low, obs_high, seed
-        self._eps, self._eps_new = layer.upper_epsilon.make(), layer.upper_epsilon_after_new_mp.make()
+        self._eps, self._eps_new = settings.epsilon.make(), settings.epsilon_after_new_mp.make()
         self.ddqn: DDQN | None = None
         self.buffer: ReplayBuffer | None = None
         self.n_decisions = 0  # exploring decisions (the epsilon counter)

@@ -67,8 +67,8 @@ class DecisionView:
 
 class Decider(ABC):
     """One decision strategy (module docstring). ``settings``: its ``Settings`` instance; ``layer``: the
-    agent's :class:`~hmp.hrl.agent_config.HierarchicalConfig` (the decision layer's shared settings:
-    ``interrupt_margin``, ``upper_epsilon``, ...); the rest as for the agent."""
+    agent's :class:`~hmp.hrl.agent_config.HierarchicalConfig` (``interrupt_margin``, the settings every
+    decider shares); the rest as for the agent."""
 
     kind: ClassVar[str]
     Settings: ClassVar[type] = NoSettings
