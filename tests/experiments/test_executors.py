@@ -20,12 +20,13 @@ def _metrics(spec):
     return pd.read_csv(f"{spec.run_dir}/metrics.csv")
 
 
-def test_pool_and_ray_give_the_same_results(tmp_path, tiny):
+def test_pool_and_ray_give_the_same_results(tmp_path):
     pytest.importorskip("ray", reason="Ray is the optional [ray] extra; `make test` installs it")
-    pool_specs = plan(tiny, tmp_path / "pool", ["qlearning"], [0, 1])
-    ray_specs = plan(tiny, tmp_path / "ray", ["qlearning"], [0, 1])
-    assert all(r.ok for r in run_pool(pool_specs, tiny, jobs=2))
-    assert all(r.ok for r in run_ray(ray_specs, tiny, num_cpus=2))
+    short = load_profile("tiny", ["max_steps=60"])  # the executors are the question, not the episodes (issue 42)
+    pool_specs = plan(short, tmp_path / "pool", ["qlearning"], [0, 1])
+    ray_specs = plan(short, tmp_path / "ray", ["qlearning"], [0, 1])
+    assert all(r.ok for r in run_pool(pool_specs, short, jobs=2))
+    assert all(r.ok for r in run_ray(ray_specs, short, num_cpus=2))
     for a, b in zip(pool_specs, ray_specs):
         pd.testing.assert_frame_equal(_metrics(a), _metrics(b))
     assert not _metrics(pool_specs[0]).equals(_metrics(pool_specs[1]))  # the seeds really differ
