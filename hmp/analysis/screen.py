@@ -113,8 +113,8 @@ def _pct(x: float) -> str:
     return "-" if np.isnan(x) else f"{100 * x:.1f}%"
 
 
-def screen_markdown(table: pd.DataFrame, baseline: str = "ddpg") -> str:
-    lines = ["| variant | seeds | stage goal | goal where the vehicle moved | greedy probe | min per run | gain vs "
+def screen_markdown(table: pd.DataFrame, baseline: str = "ddpg", goal_label: str = "stage goal") -> str:
+    lines = [f"| variant | seeds | {goal_label} | goal where the vehicle moved | greedy probe | min per run | gain vs "
              f"{baseline} | P(improvement) [95% CI] | verdict |", "|---|---|---|---|---|---|---|---|---|"]
     for r in table.itertuples():
         if r.variant == baseline:
@@ -132,15 +132,24 @@ def write_screen(root: Path, baseline: str = "ddpg") -> pd.DataFrame:
     root = Path(root)
     seeds = per_seed(root)
     table = screen_table(seeds, baseline)
-    seeds.to_csv(root / "screen_seeds.csv", index=False, float_format="%.6f")
-    table.to_csv(root / "screen.csv", index=False, float_format="%.6f")
     head = ("## Learner screen: the lane-change stage alone, 400 learning epochs from scratch (issue 41)\n\n"
             "Rule (fixed before the variants ran, `experiments/learner_screen/README.md`): the stage's goal rate over "
             f"all its epochs, each variant against `{baseline}` on paired seeds. Built by "
             "`python experiments/learner_screen.py table` from the runs under `experiments/results/learner_screen/`"
-            f"; minutes are wall time on {', '.join(sorted(set(seeds['machine'])))}.\n\n")
-    (root / "screen.md").write_text(head + screen_markdown(table, baseline))
+            f"; minutes are wall time on {_machines(seeds)}.\n\n")
+    _write(root, "screen", seeds, table, head + screen_markdown(table, baseline))
     return table
+
+
+def _machines(seeds: pd.DataFrame) -> str:
+    return ", ".join(sorted(set(seeds["machine"])))
+
+
+def _write(root: Path, name: str, seeds: pd.DataFrame, table: pd.DataFrame, markdown: str) -> None:
+    """``<name>_seeds.csv``, ``<name>.csv`` and ``<name>.md`` in ``root``."""
+    seeds.to_csv(root / f"{name}_seeds.csv", index=False, float_format="%.6f")
+    table.to_csv(root / f"{name}.csv", index=False, float_format="%.6f")
+    (root / f"{name}.md").write_text(markdown)
 
 
 def write_direct(root: Path, baseline_runs: Path, baseline: str = "ddpg") -> pd.DataFrame:
@@ -152,16 +161,13 @@ def write_direct(root: Path, baseline_runs: Path, baseline: str = "ddpg") -> pd.
     seeds = pd.DataFrame(_variant_rows(baseline, Path(baseline_runs), method=baseline, **kw)
                          + per_seed(root, **kw).to_dict("records"))
     table = screen_table(seeds, baseline)
-    seeds.to_csv(root / "direct_seeds.csv", index=False, float_format="%.6f")
-    table.to_csv(root / "direct.csv", index=False, float_format="%.6f")
     head = ("## Learner screen, the direct stage: the whole task from scratch, 1000 learning epochs (issue 41)\n\n"
             "Rule (fixed before its runs, `experiments/learner_screen/README.md`, \"The direct stage\"): the test "
             f"stage's goal rate over all its epochs, each variant against the direct profile's `{baseline}` on "
             "paired seeds; the movers column counts epochs where any subtask's vehicle moved, the probe column "
             "is the mean over the four probe tasks. Built by `python experiments/learner_screen.py table`; "
-            f"minutes are wall time on {', '.join(sorted(set(seeds['machine'])))}.\n\n")
-    md = screen_markdown(table, baseline).replace("| stage goal |", "| test-stage goal |")
-    (root / "direct.md").write_text(head + md)
+            f"minutes are wall time on {_machines(seeds)}.\n\n")
+    _write(root, "direct", seeds, table, head + screen_markdown(table, baseline, goal_label="test-stage goal"))
     return table
 
 
