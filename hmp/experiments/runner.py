@@ -203,7 +203,8 @@ def _start(method: str, seed: int, profile: Profile, run_dir: Path, env, resume:
     reference = bool(getattr(cls, "stateless", False))
     start = profile.stage_start(profile.stages[-1].name) if reference else 0
     if not resume:
-        agent = agent or make_agent(method, env, seed, profile.agent_config(method))
+        if agent is None:
+            agent = make_agent(method, env, seed, profile.agent_config(method))
         config = {"method": method, "seed": seed, "profile": profile.to_dict(), "env": profile.env,
                   "overrides": list(profile.overrides),  # the command line's --set items (also in profile)
                   "scenario": repo_relative(env.scenario.file),
@@ -223,7 +224,8 @@ def _start(method: str, seed: int, profile: Profile, run_dir: Path, env, resume:
         agent, start = load_checkpoint(cls, latest)
     elif latest is not None:
         start = checkpoint_next_epoch(latest)
-    agent = agent or make_agent(method, env, seed, profile.agent_config(method))
+    if agent is None:
+        agent = make_agent(method, env, seed, profile.agent_config(method))
     for f in ("metrics.csv", "probes.csv", "probe_timing.csv", "greedy_evals.csv", "greedy_eval_timing.csv"):
         truncate_metrics(run_dir / f, start)
     _warn_if_numerics_changed(run_dir)
