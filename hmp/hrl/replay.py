@@ -36,6 +36,11 @@ class ExecutionReplay:
               truncated: bool) -> None:
         """One env step into the fallback's memory and each of ``receivers``' (options); the pending rows of
         an MP that does not receive this step are stored now."""
+        if self.n == 1:  # the paper's one-step rows: straight in, no writers to keep
+            fallback_buffer.add(obs, action, reward, next_obs, terminated)
+            for option in receivers:
+                option.buffer.add(obs, action, reward, next_obs, terminated)
+            return
         self._writer("fallback", fallback_buffer).add(obs, action, reward, next_obs, terminated, truncated)
         received = {"fallback"}
         for option in receivers:
