@@ -134,15 +134,11 @@ def upgrade_saved_config(d: dict, where: str = "config") -> dict:
     for s in _SCHEDULES:  # issue 43: every learner's LearnSchedule spells it train_every_steps
         if isinstance(out.get(s), dict):
             out[s] = move_setting(out[s], "every_steps", ("train_every_steps",), f"{where}.{s}")
-    moved = {new: out.pop(old) for old, new in _DECISION_MOVED.items() if old in out}
-    if moved:  # issue 43: the decision layer's exploration and schedule are the decider's settings
+    if any(old in out for old in _DECISION_MOVED):  # issue 43: the decision layer's settings are the decider's
         decision = out.get("decision")
-        decision = {"kind": decision} if isinstance(decision, str) else dict(decision or {})
-        for key, value in moved.items():
-            if key in decision and decision[key] != value:
-                raise ValueError(f"{where}: decision.{key} = {decision[key]!r} and its old spelling = {value!r}: "
-                                 f"one setting under its old and its new name; keep decision.{key}")
-        out["decision"] = {**decision, **moved}
+        out = {**out, "decision": {"kind": decision} if isinstance(decision, str) else dict(decision or {})}
+        for old, new in _DECISION_MOVED.items():
+            out = move_setting(out, old, ("decision", new), where)
     if "decision_margin" in out:  # issue 43: the margin is the critic decision's own setting
         margin = out.pop("decision_margin")
         if margin:  # a margin under the DDQN decision is refused there, as it was

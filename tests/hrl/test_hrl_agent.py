@@ -218,7 +218,9 @@ def test_the_decision_layers_exploration_and_schedule_before_issue_43_are_the_de
     assert profile_cfg.decision.settings.epsilon == settings.epsilon
     other = config_replace(cfg, {"decision": {"kind": "ddqn"}}, "mps")  # another kind: that kind's defaults
     assert other.decision.kind == "ddqn" and other.decision.settings.schedule == LearnSchedule()
-    with pytest.raises(ValueError, match=r"^mps: decision.schedule = \{'train_every_steps': 4\} and its old spelling"):
+    with pytest.raises(ValueError, match=r"^mps: ddqn_schedule = \{'train_every_steps': 2\} and decision.schedule = "
+                                         r"\{'train_every_steps': 4\}: one setting under its old and its new name; "
+                                         r"keep decision.schedule$"):
         upgrade_saved_config({"ddqn_schedule": {"train_every_steps": 2},
                               "decision": {"schedule": {"train_every_steps": 4}}}, "mps")
     with pytest.raises(ValueError, match=r"unknown key\(s\) \['epsilons'\]"):
