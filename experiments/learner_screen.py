@@ -11,8 +11,9 @@ stage") are named ``direct-<variant>`` (``experiments/learner_screen/direct-<var
 ``.../learner_screen/direct/<variant>/``); ``direct-ddpg`` is its baseline, the direct profile's DDPG in
 ``experiments/results/direct/``. ``table``: ``screen.md``, ``screen.csv`` and
 ``screen_seeds.csv`` there, from the finished runs (``hmp.analysis.screen``), and ``budget.md``/``.csv``: the
-committed full runs' test-stage goal per 200 epochs (does a learner still improve at the end?), and the
-direct stage's ``direct/direct.md``. It learns nothing.
+committed full runs' test-stage goal per 200 epochs (does a learner still improve at the end?), the
+direct stage's ``direct/direct.md`` and each combination's ``combination.md`` (against the baseline and each
+of its parts). It learns nothing.
 """
 
 from __future__ import annotations
@@ -25,6 +26,8 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 ROOT = HERE / "results" / "learner_screen"
 BASELINE = "ddpg"
+# Combinations of variants (README, "The combination") -> their parts, each judged inside the combination
+COMBINATIONS = {"layernorm-nstep5": ("layernorm", "nstep5")}
 
 
 def profile_of(variant: str) -> str:
@@ -70,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.what == "run":
         return run(args.variants, args.seeds, args.jobs)
-    from hmp.analysis.screen import write_budget, write_direct, write_screen
+    from hmp.analysis.screen import write_budget, write_combination, write_direct, write_screen
     from hmp.analysis.table import NoRunsError
 
     try:
@@ -78,6 +81,9 @@ def main(argv: list[str] | None = None) -> int:
         write_budget(HERE / "results" / "runs", ROOT)
         if (ROOT / "direct").is_dir():  # the direct stage of the promising variants (README, "The direct stage")
             write_direct(ROOT / "direct", HERE / "results" / "direct" / "runs", BASELINE)
+        for combination, parts in COMBINATIONS.items():  # each part inside it (README, "The combination")
+            if (ROOT / combination / "runs").is_dir():
+                write_combination(ROOT, combination, parts, BASELINE)
     except (NoRunsError, ValueError, FileNotFoundError) as exc:
         print(f"learner_screen: {exc}", file=sys.stderr)
         return 2

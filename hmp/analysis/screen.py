@@ -15,6 +15,11 @@ Per variant: the means over its seeds, and on the seeds it shares with the basel
 README's verdict: ``passes`` (the interval's lower end above 0.5), ``promising`` (P > 0.5 and a positive
 mean gain) or ``no gain``.
 
+The combination (:func:`write_combination`, the README's "The combination"): a variant made of several
+against the baseline and against each part alone, on the same statistic; a part *adds* where the combination
+beats the variant without it (P > 0.5 and a positive mean gain), *decisively* where the interval's lower end
+is above 0.5.
+
 The direct stage (:func:`write_direct`, the README's "The direct stage") reads the same on the direct
 profile's ``test`` stage: ``ROOT/direct/<variant>/runs/...`` against the direct profile's own DDPG runs.
 """
@@ -32,8 +37,9 @@ from hmp.analysis.durations import machine_of
 from hmp.analysis.stats import paired_improvement
 from hmp.analysis.table import NoRunsError, find_runs
 
-__all__ = ["run_scores", "screen_table", "screen_markdown", "write_screen", "write_direct", "budget_table",
-           "budget_markdown", "write_budget", "STAGE", "PROBE", "DIRECT_STAGE"]
+__all__ = ["run_scores", "screen_table", "screen_markdown", "write_screen", "write_direct", "combination_table",
+           "combination_markdown", "write_combination", "budget_table", "budget_markdown", "write_budget", "STAGE",
+           "PROBE", "DIRECT_STAGE"]
 
 STAGE, PROBE, SUBTASK = "stage1_lane_change", "lane_change", "lane_change"
 DIRECT_STAGE = "test"  # the direct profile's learning stage
@@ -168,6 +174,59 @@ def write_direct(root: Path, baseline_runs: Path, baseline: str = "ddpg") -> pd.
             "is the mean over the four probe tasks. Built by `python experiments/learner_screen.py table`; "
             f"minutes are wall time on {_machines(seeds)}.\n\n")
     _write(root, "direct", seeds, table, head + screen_markdown(table, baseline, goal_label="test-stage goal"))
+    return table
+
+
+def _adds(p: float, low: float, gain: float) -> str:
+    if np.isnan(p):
+        return "no paired seeds"
+    if low > 0.5:
+        return "adds decisively"
+    return "adds" if p > 0.5 and gain > 0 else "does not add"
+
+
+def combination_table(seeds: pd.DataFrame, combination: str, parts: tuple[str, ...], baseline: str = "ddpg"
+                      ) -> pd.DataFrame:
+    """``combination`` against ``baseline`` (the screen's verdict) and against each of ``parts`` alone (does
+    the rest of the combination add on top of it?), paired on the seeds each pair shares: ``against, adds,
+    paired_seeds, goal, against_goal, gain, p_improvement, p_low, p_high, verdict``."""
+    rows = []
+    for against in (baseline, *parts):
+        pair = seeds[seeds["variant"].isin([combination, against])]
+        if combination not in set(pair["variant"]) or against not in set(pair["variant"]):
+            continue
+        r = screen_table(pair, against).set_index("variant").loc[combination]
+        shared = sorted(set(pair[pair["variant"] == combination]["seed"]) & set(pair[pair["variant"] == against]["seed"]))
+        on = pair[pair["seed"].isin(shared)].groupby("variant")["goal"].mean()
+        rest = "+".join(p for p in parts if p != against) if against != baseline else combination
+        rows.append({"against": against, "adds": rest, "paired_seeds": int(r["paired_seeds"]),
+                     "goal": float(on[combination]), "against_goal": float(on[against]), "gain": float(r["gain"]),
+                     "p_improvement": float(r["p_improvement"]), "p_low": float(r["p_low"]), "p_high": float(r["p_high"]),
+                     "verdict": r["verdict"] if against == baseline else _adds(r["p_improvement"], r["p_low"], r["gain"])})
+    return pd.DataFrame(rows)
+
+
+def combination_markdown(table: pd.DataFrame, combination: str) -> str:
+    lines = [f"| {combination} against | what it measures | paired seeds | {combination} | against | gain | "
+             "P(improvement) [95% CI] | verdict |", "|---|---|---|---|---|---|---|---|"]
+    for r in table.itertuples():
+        what = "the combination" if r.adds == combination else f"{r.adds} on top of {r.against}"
+        lines.append(f"| {r.against} | {what} | {r.paired_seeds} | {_pct(r.goal)} | {_pct(r.against_goal)} | "
+                     f"{100 * r.gain:+.1f} pts | {r.p_improvement:.2f} [{r.p_low:.2f}, {r.p_high:.2f}] | {r.verdict} |")
+    return "\n".join(lines) + "\n"
+
+
+def write_combination(root: Path, combination: str, parts: tuple[str, ...], baseline: str = "ddpg") -> pd.DataFrame:
+    """``combination.md`` and ``combination.csv`` in ``root`` (the screen's) from its finished runs."""
+    root = Path(root)
+    seeds = per_seed(root)
+    table = combination_table(seeds, combination, parts, baseline)
+    head = (f"## Learner screen, the combination `{combination}` (issue 41)\n\n"
+            "Rule (fixed before its runs, `experiments/learner_screen/README.md`, \"The combination\"): the stage goal "
+            f"over all 400 epochs, paired; against `{baseline}` the screen's verdict, against each part alone whether "
+            "the rest adds on top of it. Built by `python experiments/learner_screen.py table`.\n\n")
+    table.to_csv(root / "combination.csv", index=False, float_format="%.6f")
+    (root / "combination.md").write_text(head + combination_markdown(table, combination))
     return table
 
 

@@ -116,3 +116,24 @@ def test_the_direct_stage_reads_the_test_stage_any_mover_and_every_probe_against
     md = (root / "direct.md").read_text()
     assert md.startswith("## Learner screen, the direct stage") and "| test-stage goal |" in md
     assert len(pd.read_csv(root / "direct_seeds.csv")) == 4
+
+
+def test_a_combination_is_judged_against_the_baseline_and_against_each_part_alone(tmp_path):
+    """Hand-made goals (10 epochs a run): the combination beats ddpg on every seed (passes), beats ``a`` on
+    4 seeds of 6 (``b`` adds on top of ``a``), and loses to ``b`` on every seed (``a`` does not add)."""
+    from hmp.analysis.screen import combination_table, write_combination
+
+    goals = {"ddpg": [3, 3, 3, 3, 3, 3], "a": [5, 5, 5, 5, 7, 7], "b": [8, 8, 8, 8, 8, 8], "a-b": [6, 6, 6, 6, 6, 6]}
+    for variant, per_seed_goals in goals.items():
+        for seed, n in enumerate(per_seed_goals):
+            _run(tmp_path, variant, seed, [1] * n + [0] * (10 - n), [0] * 10, [1])
+    t = combination_table(per_seed(tmp_path), "a-b", ("a", "b")).set_index("against")
+    assert list(t.index) == ["ddpg", "a", "b"] and list(t["adds"]) == ["a-b", "b", "a"]
+    assert t.loc["ddpg", "verdict"] == "passes" and t.loc["ddpg", "gain"] == pytest.approx(0.3)
+    assert t.loc["a", "p_improvement"] == pytest.approx(4 / 6) and t.loc["a", "verdict"] == "adds"
+    assert t.loc["a", "gain"] == pytest.approx((4 * 0.1 - 2 * 0.1) / 6)
+    assert (t.loc["a", "goal"], t.loc["a", "against_goal"]) == (pytest.approx(0.6), pytest.approx(34 / 60))
+    assert t.loc["b", "p_improvement"] == 0.0 and t.loc["b", "verdict"] == "does not add"
+    write_combination(tmp_path, "a-b", ("a", "b"))
+    md = (tmp_path / "combination.md").read_text()
+    assert "| b | a on top of b | 6 | 60.0% | 80.0% | -20.0 pts | 0.00 [0.00, 0.00] | does not add |" in md
