@@ -10,6 +10,16 @@ import torch
 torch.set_num_threads(1)
 
 
+def pytest_collection_modifyitems(config, items):
+    """Under pytest-xdist (`make test`), the tests marked ``long`` go first, so that the run ends on short
+    tests: a long one handed out last keeps one worker busy while the others idle (the README's first block,
+    33 s on an idle machine, was the last test collected). The scheduler (``--dist loadgroup``) hands out
+    groups first, largest first, then single tests in this order; every worker sorts the same way, so their
+    collections agree. Run in one process (TEST_JOBS=0), the order is the collection's."""
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        items.sort(key=lambda item: item.get_closest_marker("long") is None)  # stable: otherwise as collected
+
+
 @pytest.fixture(scope="session", autouse=True)
 def sb3_folders_in_the_runs_temp(tmp_path_factory):
     """Stable-Baselines3's default logger makes a folder ``SB3-<time>`` in /tmp at every ``learn``: under

@@ -51,6 +51,7 @@ def _run(command: str, tmp) -> subprocess.CompletedProcess:
     return subprocess.run(argv, cwd=REPO_ROOT, capture_output=True, text=True, env=env, timeout=600)
 
 
+@pytest.mark.long
 @pytest.mark.parametrize("k", range(len(runnable_blocks())))
 def test_a_runnable_readme_block(k, tmp_path):
     before = subprocess.run(["git", "status", "--porcelain"], cwd=REPO_ROOT, capture_output=True, text=True).stdout

@@ -51,6 +51,7 @@ def test_no_background_adds_nothing_to_sumo(make_env):
     assert {p["role"] for p in env.vehicle_poses()} <= {"host", *env.subtask_names}
 
 
+@pytest.mark.long
 def test_background_env_passes_the_checker(make_env):
     env = make_env(presence=1.0, background="dense")
     # 20 fixed seeds: before the vTypes' maxSpeed, seed 19's reset saw a background car above the box's 12 m/s

@@ -31,6 +31,7 @@ def _speeds(env) -> dict[str, float]:
     return {n: d["speed_mps"] for n, d in env.episode_spec["subtasks"].items()}
 
 
+@pytest.mark.long
 @pytest.mark.parametrize("background", ["none", "dense"])
 def test_an_episode_after_hundreds_of_others_equals_it_in_a_fresh_process(make_env, tmp_path, background):
     env = make_env(presence=1.0, move_probability=1.0, background=background)

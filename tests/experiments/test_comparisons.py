@@ -146,6 +146,7 @@ def test_a_variant_without_finished_runs_is_an_error(tmp_path):
         load_variants({"v": tmp_path / "variant"})
 
 
+@pytest.mark.long
 def test_hmp_table_rebuilds_the_committed_comparisons_and_prints_them(tmp_path):
     """From the committed runs, `hmp table --variant ...` writes comparisons.md as committed (but for the
     provenance's date) and prints the verdicts beneath Table II."""

@@ -46,6 +46,7 @@ def test_its_epochs_reset_with_full_s_seeds(tmp_path, tiny_direct):
     pd.testing.assert_frame_equal(staged.drop(columns="epoch"), direct.drop(columns="epoch"))
 
 
+@pytest.mark.long
 def test_reproduce_direct_runs_and_the_tables_cope_without_offline_stages(tmp_path, tiny_direct):
     out = tmp_path / "results"
     r = subprocess.run([sys.executable, "-m", "hmp.cli", "reproduce", "--profile", str(tiny_direct), "--out", str(out),
@@ -68,6 +69,7 @@ def test_reproduce_direct_runs_and_the_tables_cope_without_offline_stages(tmp_pa
     assert "<fcd-export" in fcd.read_text()
 
 
+@pytest.mark.long
 def test_train_test_eval_of_td3_on_direct_from_the_command_line(tmp_path, tiny_direct):
     run = tmp_path / "td3"
 

@@ -20,6 +20,7 @@ def _metrics(spec):
     return pd.read_csv(f"{spec.run_dir}/metrics.csv")
 
 
+@pytest.mark.long
 def test_pool_and_ray_give_the_same_results(tmp_path):
     pytest.importorskip("ray", reason="Ray is the optional [ray] extra; `make test` installs it")
     short = load_profile("tiny", ["max_steps=60"])  # the executors are the question, not the episodes (issue 42)
@@ -40,6 +41,7 @@ def test_a_failed_run_does_not_sink_the_sweep(tmp_path, tiny):
     assert not results["no_such_method"].ok and "unknown method" in results["no_such_method"].error
 
 
+@pytest.mark.long
 def test_cli_reproduce_end_to_end_writes_table_and_figures(tmp_path):
     out = tmp_path / "results"
     r = subprocess.run([sys.executable, "-m", "hmp.cli", "reproduce", "--profile", "tiny", "--out", str(out),

@@ -43,6 +43,7 @@ def _files(run):
             if p.is_file() and "events.out.tfevents" not in p.name}
 
 
+@pytest.mark.long
 @pytest.mark.parametrize("method", ["mps", "ddpg", "qlearning"])
 def test_a_run_with_greedy_evals_equals_the_run_without_them(tmp_path, profiles, method):
     plain, greedy = profiles
@@ -81,6 +82,7 @@ def test_a_run_with_greedy_evals_equals_the_run_without_them(tmp_path, profiles,
         data = (b / f).read_bytes()
         assert data.count(b"\r\n") == data.count(b"\n") == len(pd.read_csv(b / f)) + 1, f
 
+@pytest.mark.long
 def test_greedy_evals_survive_a_kill_and_a_split_run_byte_for_byte(tmp_path, profiles):
     _, greedy = profiles
     whole = run_one("ddpg", 1, greedy, tmp_path / "whole")

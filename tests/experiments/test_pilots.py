@@ -88,6 +88,7 @@ def _critic_decision_run(tmp_path: Path) -> Path:
     return critic_run
 
 
+@pytest.mark.long
 def test_fallback_only_margins_lie_between_as_trained_and_fallback_only(tmp_path):
     """A margin of 0 is the critic decision as trained, one no value difference reaches is fallback only
     (the probes are greedy, so no MP drives), and an agent with the DDQN decision is refused."""
@@ -104,6 +105,7 @@ def test_fallback_only_margins_lie_between_as_trained_and_fallback_only(tmp_path
     assert (by_mode["as_trained"]["mp_steps"] > 0).any()  # the critic lets some MP drive at margin 0
 
 
+@pytest.mark.long
 def test_fallback_only_yield_margins_an_unreachable_one_is_as_trained(tmp_path):
     """An interruption margin no value difference reaches never makes a running MP yield, so the agent
     drives as trained (it was trained without interruption); a margin of 0 lets the MPs yield and drives

@@ -25,6 +25,7 @@ def _agent_state(run):
     return {f.relative_to(ckpt).as_posix(): f.read_bytes() for f in sorted((ckpt / "agent").rglob("*")) if f.is_file()}
 
 
+@pytest.mark.long
 @pytest.mark.parametrize("method", ["mps", "ddpg", "qlearning"])
 def test_a_run_with_probes_equals_the_run_without_them(tmp_path, profiles, method):
     plain, probed = profiles
@@ -72,6 +73,7 @@ def _same(x, y) -> bool:
     return x == y
 
 
+@pytest.mark.long
 def test_probes_are_the_same_episodes_in_every_run_and_survive_a_resume(tmp_path, profiles):
     _, probed = profiles
     whole = run_one("qlearning", 1, probed, tmp_path / "whole")
@@ -91,6 +93,7 @@ def test_probes_are_the_same_episodes_in_every_run_and_survive_a_resume(tmp_path
     assert list(t["episodes"]) == [len(a[a["after_stage"] == s.name]) for s in learned]  # every probe episode timed
 
 
+@pytest.mark.long
 def test_hmp_table_writes_retention_forgetting_and_reuse(tmp_path, profiles):
     import subprocess
     import sys

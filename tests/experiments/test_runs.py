@@ -24,6 +24,7 @@ def tiny():
     return load_profile("tiny")
 
 
+@pytest.mark.long
 @pytest.mark.parametrize("method", ["ddpg", "qlearning", "td3"])
 def test_killed_mid_stage_and_resumed_matches_an_uninterrupted_run(tmp_path, tiny, method):
     whole = run_one(method, 3, tiny, tmp_path / "whole")
@@ -43,6 +44,7 @@ def test_killed_mid_stage_and_resumed_matches_an_uninterrupted_run(tmp_path, tin
         assert scalars(read_events(part), "epoch/return") == scalars(read_events(whole), "epoch/return")
 
 
+@pytest.mark.long
 def test_sigkill_then_resume_gives_contiguous_epochs(tmp_path):
     run = tmp_path / "run"
     proc = subprocess.Popen([*HMP, "train", "--method", "ddpg", "--profile", "tiny", "--out", str(run)],

@@ -47,6 +47,7 @@ def setup(tmp_path_factory):
     return d
 
 
+@pytest.mark.long
 @pytest.mark.parametrize("method", ["mps", "ddpg", "qlearning"])
 def test_train_test_eval_in_three_processes_equals_one_run(setup, tmp_path, method):
     profile, scenario = str(setup / "profile.yaml"), str(setup / "scenario.yaml")
