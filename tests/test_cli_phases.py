@@ -172,17 +172,8 @@ def test_set_overrides_are_typed_and_recorded(tmp_path):
     one_error_line(cli.invoke(app, ["test", "--run", str(out), "--set", "seeds=3"]), "--set changes a profile")
 
 
-def test_reproduce_shows_run_k_of_n_with_an_eta_and_a_short_summary(tmp_path):
-    r = cli.invoke(app, ["reproduce", "--profile", "tiny", "--methods", "blind,qlearning", "--seeds", "1", "--jobs", "1",
-                         "--out", str(tmp_path)])
-    assert r.exit_code == 0, r.output
-    assert "profile tiny (14 epochs each)" in r.stderr and "2 to run; about " in r.stderr, r.stderr
-    overall = [ln for ln in r.stderr.splitlines() if ln.startswith("run ") and " of 2 started" in ln]
-    assert overall and "ETA" in overall[-1] and overall[-1].startswith("run 2 of 2"), r.stderr
-    out = r.stdout.splitlines()
-    assert len(out) <= 4, r.stdout  # no 200 lines of tables: they stay in their files
-    assert out[0].startswith(f"wrote ") and f"files into {tmp_path}: " in out[0] and "table2.md" in out[0]
-    assert "Table II goal (mean [95% CI] over seeds): blind 0.00" in r.stdout
+# `hmp reproduce` showing run k of n with an ETA and a short summary: in the end-to-end reproduce of
+# tests/experiments/test_executors.py, whose run prints the same lines (one reproduce instead of two).
 
 
 def test_ctrl_c_in_reproduce_says_how_to_continue(tmp_path, monkeypatch):

@@ -43,21 +43,37 @@ def test_a_failed_run_does_not_sink_the_sweep(tmp_path, tiny):
 
 @pytest.mark.long
 def test_cli_reproduce_end_to_end_writes_table_and_figures(tmp_path):
+    """Two learners and a reference driver (which drives the evaluation epochs only) in a pool of 2: what it
+    prints while it runs and at the end, the tables, figures and durations; then a refusal and a resume."""
     out = tmp_path / "results"
     r = subprocess.run([sys.executable, "-m", "hmp.cli", "reproduce", "--profile", "tiny", "--out", str(out),
-                        "--jobs", "2", "--methods", "ddpg,qlearning", "--seeds", "1"],  # tiny's 2 seeds: twice the time
+                        "--jobs", "2", "--methods", "blind,ddpg,qlearning", "--seeds", "1"],  # tiny's 2 seeds: twice the time
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
+    # run k of n with an ETA, and a short summary on stdout (no 200 lines of tables: they stay in their files)
+    assert "profile tiny (14 epochs each)" in r.stderr and "3 to run; about " in r.stderr, r.stderr
+    overall = [ln for ln in r.stderr.splitlines() if ln.startswith("run ") and " of 3 started" in ln]
+    assert overall and "ETA" in overall[-1] and overall[-1].startswith("run 3 of 3"), r.stderr
+    lines = r.stdout.splitlines()
+    assert len(lines) <= 4, r.stdout
+    assert lines[0].startswith("wrote ") and f"files into {out}: " in lines[0] and "table2.md" in lines[0]
+    assert "Table II goal (mean [95% CI] over seeds): blind 0.00" in r.stdout
     md = (out / "table2.md").read_text()
     assert "Table II" in md and "Unprotected left turn" in md and "(paper 49%)" in md
     t = pd.read_csv(out / "table2.csv")
-    assert set(t["method"]) == {"ddpg", "qlearning"}
+    assert set(t["method"]) == {"blind", "ddpg", "qlearning"}
     assert {"lane_change", "left_turn", "u_turn", "goal", "collision", "timeout"} <= set(t["row"])
+    goal = t[t["row"] == "goal"].set_index("method")
+    for m in ("ddpg", "qlearning"):  # the summary line is the table's goal row
+        g = goal.loc[m]
+        assert f"{m} {g['mean']:.2f} [{g['ci_low']:.2f}, {g['ci_high']:.2f}]" in r.stdout, r.stdout
     for fig in ("fig4_offline.png", "fig5_test.png"):
         assert (out / fig).stat().st_size > 10_000
     d = pd.read_csv(out / "durations.csv")
-    assert sorted(d["method"]) == ["ddpg", "qlearning"]
-    assert (d["epochs"] == load_profile("tiny").total_epochs).all()  # every epoch of every run timed
+    assert sorted(d["method"]) == ["blind", "ddpg", "qlearning"]
+    tiny = load_profile("tiny")
+    epochs = d.set_index("method")["epochs"]  # every epoch of every run timed; the driver runs the evaluation only
+    assert epochs["ddpg"] == epochs["qlearning"] == tiny.total_epochs and epochs["blind"] == tiny.stages[-1].epochs
     runs = [out / "runs" / m / f"seed{s}" for m, s in zip(d["method"], d["seed"])]
     assert d["env_steps"].tolist() == [pd.read_csv(r / "metrics.csv")["steps"].sum() for r in runs]
     assert "run-minutes per seed" in (out / "durations.md").read_text()
@@ -68,9 +84,9 @@ def test_cli_reproduce_end_to_end_writes_table_and_figures(tmp_path):
     # with --resume the finished runs are kept, not rerun, and the tables say this call ran none
     before = (out / "runs" / "ddpg" / "seed0" / "metrics.csv").read_text()
     r3 = subprocess.run([sys.executable, "-m", "hmp.cli", "reproduce", "--profile", "tiny", "--out", str(out),
-                         "--methods", "ddpg,qlearning", "--seeds", "1", "--resume"], capture_output=True, text=True,
-                        timeout=300)
+                         "--methods", "blind,ddpg,qlearning", "--seeds", "1", "--resume"], capture_output=True,
+                        text=True, timeout=300)
     assert r3.returncode == 0, r3.stderr[-2000:]
-    assert "kept 2 run(s) that had finished before" in " ".join((r3.stdout + r3.stderr).split())
-    assert "this call ran no run (2 had finished before) and only rebuilt the tables" in (out / "table2.md").read_text()
+    assert "kept 3 run(s) that had finished before" in " ".join((r3.stdout + r3.stderr).split())
+    assert "this call ran no run (3 had finished before) and only rebuilt the tables" in (out / "table2.md").read_text()
     assert (out / "runs" / "ddpg" / "seed0" / "metrics.csv").read_text() == before
