@@ -44,11 +44,12 @@ def _files(run):
 
 
 @pytest.mark.long
+@pytest.mark.xdist_group("probe_and_greedy_runs")  # their runs: tests/experiments/conftest.py
 @pytest.mark.parametrize("method", ["mps", "ddpg", "qlearning"])
-def test_a_run_with_greedy_evals_equals_the_run_without_them(tmp_path, profiles, method):
-    plain, greedy = profiles
-    a = run_one(method, 5, plain, tmp_path / "plain")
-    b = run_one(method, 5, greedy, tmp_path / "greedy")
+def test_a_run_with_greedy_evals_equals_the_run_without_them(probe_and_greedy_runs, method):
+    """The run without them is test_probes.py's run with probes (conftest.py): computed once for both."""
+    greedy = probe_and_greedy_runs.profiles["greedy"]
+    a, b = probe_and_greedy_runs(method, "probed"), probe_and_greedy_runs(method, "greedy")
     fa, fb = _files(a), _files(b)
     assert set(fb) - set(fa) == GREEDY_FILES and set(fa) <= set(fb)
     compared = 0

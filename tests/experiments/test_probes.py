@@ -26,11 +26,11 @@ def _agent_state(run):
 
 
 @pytest.mark.long
+@pytest.mark.xdist_group("probe_and_greedy_runs")  # their runs: tests/experiments/conftest.py
 @pytest.mark.parametrize("method", ["mps", "ddpg", "qlearning"])
-def test_a_run_with_probes_equals_the_run_without_them(tmp_path, profiles, method):
-    plain, probed = profiles
-    a = run_one(method, 5, plain, tmp_path / "plain")
-    b = run_one(method, 5, probed, tmp_path / "probed")
+def test_a_run_with_probes_equals_the_run_without_them(probe_and_greedy_runs, method):
+    probed = probe_and_greedy_runs.profiles["probed"]
+    a, b = probe_and_greedy_runs(method, "plain"), probe_and_greedy_runs(method, "probed")
     assert (a / "metrics.csv").read_bytes() == (b / "metrics.csv").read_bytes()
     sa, sb = _agent_state(a), _agent_state(b)
     assert sa.keys() == sb.keys()
