@@ -43,11 +43,13 @@ def _files(run):
             if p.is_file() and "events.out.tfevents" not in p.name}
 
 
+@pytest.mark.long
+@pytest.mark.xdist_group("probe_and_greedy_runs")  # their runs: tests/experiments/conftest.py
 @pytest.mark.parametrize("method", ["mps", "ddpg", "qlearning"])
-def test_a_run_with_greedy_evals_equals_the_run_without_them(tmp_path, profiles, method):
-    plain, greedy = profiles
-    a = run_one(method, 5, plain, tmp_path / "plain")
-    b = run_one(method, 5, greedy, tmp_path / "greedy")
+def test_a_run_with_greedy_evals_equals_the_run_without_them(probe_and_greedy_runs, method):
+    """The run without them is test_probes.py's run with probes (conftest.py): computed once for both."""
+    greedy = probe_and_greedy_runs.profiles["greedy"]
+    a, b = probe_and_greedy_runs(method, "probed"), probe_and_greedy_runs(method, "greedy")
     fa, fb = _files(a), _files(b)
     assert set(fb) - set(fa) == GREEDY_FILES and set(fa) <= set(fb)
     compared = 0
@@ -81,6 +83,7 @@ def test_a_run_with_greedy_evals_equals_the_run_without_them(tmp_path, profiles,
         data = (b / f).read_bytes()
         assert data.count(b"\r\n") == data.count(b"\n") == len(pd.read_csv(b / f)) + 1, f
 
+@pytest.mark.long
 def test_greedy_evals_survive_a_kill_and_a_split_run_byte_for_byte(tmp_path, profiles):
     _, greedy = profiles
     whole = run_one("ddpg", 1, greedy, tmp_path / "whole")

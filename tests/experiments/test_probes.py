@@ -25,11 +25,12 @@ def _agent_state(run):
     return {f.relative_to(ckpt).as_posix(): f.read_bytes() for f in sorted((ckpt / "agent").rglob("*")) if f.is_file()}
 
 
+@pytest.mark.long
+@pytest.mark.xdist_group("probe_and_greedy_runs")  # their runs: tests/experiments/conftest.py
 @pytest.mark.parametrize("method", ["mps", "ddpg", "qlearning"])
-def test_a_run_with_probes_equals_the_run_without_them(tmp_path, profiles, method):
-    plain, probed = profiles
-    a = run_one(method, 5, plain, tmp_path / "plain")
-    b = run_one(method, 5, probed, tmp_path / "probed")
+def test_a_run_with_probes_equals_the_run_without_them(probe_and_greedy_runs, method):
+    probed = probe_and_greedy_runs.profiles["probed"]
+    a, b = probe_and_greedy_runs(method, "plain"), probe_and_greedy_runs(method, "probed")
     assert (a / "metrics.csv").read_bytes() == (b / "metrics.csv").read_bytes()
     sa, sb = _agent_state(a), _agent_state(b)
     assert sa.keys() == sb.keys()
@@ -72,6 +73,7 @@ def _same(x, y) -> bool:
     return x == y
 
 
+@pytest.mark.long
 def test_probes_are_the_same_episodes_in_every_run_and_survive_a_resume(tmp_path, profiles):
     _, probed = profiles
     whole = run_one("qlearning", 1, probed, tmp_path / "whole")
@@ -91,6 +93,7 @@ def test_probes_are_the_same_episodes_in_every_run_and_survive_a_resume(tmp_path
     assert list(t["episodes"]) == [len(a[a["after_stage"] == s.name]) for s in learned]  # every probe episode timed
 
 
+@pytest.mark.long
 def test_hmp_table_writes_retention_forgetting_and_reuse(tmp_path, profiles):
     import subprocess
     import sys
