@@ -44,10 +44,22 @@ def plan(profile: Profile, root: Path, methods: Iterable[str] | None = None, see
     return [RunSpec(m, s, str(run_dir_for(root, m, s))) for s in seeds for m in methods]
 
 
+def _split_finished(specs: list[RunSpec], resume: bool) -> tuple[list[RunResult], list[RunSpec]]:
+    """With ``resume``, the runs that finished before this sweep (their ``DONE`` marker), kept as skipped
+    results here, in this process, and the runs left to execute (a worker process each)."""
+    skipped = [RunResult(s, True, skipped=True) for s in specs if resume and (Path(s.run_dir) / "DONE").exists()]
+    finished = {r.spec for r in skipped}
+    return skipped, [s for s in specs if s not in finished]
+
+
+def _report(results: list[RunResult], on_result: Callable[[RunResult], None] | None) -> list[RunResult]:
+    for r in results:
+        if on_result:
+            on_result(r)
+    return results
+
+
 def _execute(spec: RunSpec, profile: Profile, resume: bool, force: bool, scenario: str | None, progress_queue=None) -> RunResult:
-    done = Path(spec.run_dir) / "DONE"
-    if resume and done.exists():
-        return RunResult(spec, True, skipped=True)
     cont = resume and Path(spec.run_dir, "config.json").exists()
     cb = None
     if progress_queue is not None:
@@ -63,10 +75,13 @@ def _execute(spec: RunSpec, profile: Profile, resume: bool, force: bool, scenari
 def run_pool(specs: list[RunSpec], profile: Profile, jobs: int, resume: bool = False, force: bool = False,
              scenario: str | None = None, on_progress: Callable | None = None,
              on_result: Callable[[RunResult], None] | None = None) -> list[RunResult]:
+    results, specs = _split_finished(specs, resume)  # a finished run starts no interpreter
+    _report(results, on_result)
+    if not specs:
+        return results
     ctx = mp.get_context("spawn")  # a fresh interpreter per worker: no inherited libsumo/torch state
     manager = ctx.Manager() if on_progress else None
     queue = manager.Queue() if manager else None
-    results: list[RunResult] = []
     with ProcessPoolExecutor(max_workers=max(1, jobs), mp_context=ctx, max_tasks_per_child=1) as pool:
         futures = [pool.submit(_execute, s, profile, resume, force, scenario, queue) for s in specs]
         pending = set(futures)
@@ -97,6 +112,10 @@ def run_ray(specs: list[RunSpec], profile: Profile, address: str | None = None, 
         import ray
     except ImportError:
         raise RuntimeError("the Ray executor needs Ray: pip install -e '.[ray]'") from None
+    skipped, specs = _split_finished(specs, resume)
+    _report(skipped, on_result)
+    if not specs:
+        return skipped
     started = False
     if not ray.is_initialized():
         ray.init(address=address, num_cpus=None if address else num_cpus, include_dashboard=False,
@@ -105,7 +124,7 @@ def run_ray(specs: list[RunSpec], profile: Profile, address: str | None = None, 
     try:
         remote = ray.remote(num_cpus=1, max_calls=1)(_execute)  # max_calls=1: one libsumo per worker process
         refs = {remote.remote(s, profile, resume, force, scenario): s for s in specs}
-        results = []
+        results = skipped
         pending = list(refs)
         while pending:
             ready, pending = ray.wait(pending, num_returns=1)

@@ -42,6 +42,29 @@ def test_a_failed_run_does_not_sink_the_sweep(tmp_path, tiny):
 
 
 @pytest.mark.long
+def test_with_resume_a_finished_run_is_kept_without_starting_a_process(tmp_path, tiny, monkeypatch):
+    """A run with its DONE marker is a skipped result made in this process (issue 42: a resume over 45
+    finished runs started 45 interpreters); only the others go to the pool, and without resume every run does."""
+    import hmp.experiments.executors as ex
+
+    done, todo = plan(tiny, tmp_path, ["qlearning"], [0, 1])
+    (tmp_path / "qlearning" / "seed0").mkdir(parents=True)
+    (tmp_path / "qlearning" / "seed0" / "DONE").write_text("2026-12-22T10:00:00\n")
+    skipped, left = ex._split_finished([done, todo], resume=True)
+    assert [r.spec for r in skipped] == [done] and skipped[0].skipped and skipped[0].ok and left == [todo]
+    assert ex._split_finished([done, todo], resume=False) == ([], [done, todo])
+
+    def no_pool(*args, **kwargs):
+        raise AssertionError("a process pool was started")
+
+    monkeypatch.setattr(ex, "ProcessPoolExecutor", no_pool)
+    seen = []
+    results = run_pool([done], tiny, jobs=2, resume=True, on_result=seen.append)
+    assert [r.spec for r in results] == [done] == [r.spec for r in seen] and results[0].skipped
+    with pytest.raises(AssertionError, match="a process pool was started"):
+        run_pool([done, todo], tiny, jobs=2, resume=True)
+
+
 def test_cli_reproduce_end_to_end_writes_table_and_figures(tmp_path):
     """Two learners and a reference driver (which drives the evaluation epochs only) in a pool of 2: what it
     prints while it runs and at the end, the tables, figures and durations; then a refusal and a resume."""
