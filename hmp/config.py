@@ -8,6 +8,7 @@ save and load theirs with them; ``hmp.experiments`` applies a profile's ``agents
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import typing
 from typing import Any
@@ -15,7 +16,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["check_choice", "config_to_dict", "config_from_dict", "config_replace", "drop_retired", "move_setting",
-           "json_default", "yaml_problem", "ANY", "RETIRED_VARIANTS_COMMIT"]
+           "json_default", "yaml_problem", "Tagged", "ANY", "RETIRED_VARIANTS_COMMIT"]
 
 # The last commit whose code runs every pilot variant that left the core (issue 29;
 # experiments/results/pilots/README.md, "Variants that left the core")
@@ -177,3 +178,71 @@ def yaml_problem(exc: Exception) -> str:
     problem = getattr(exc, "problem", None) or " ".join(str(exc).split())
     where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
     return f"{where}{problem}"
+
+
+class Tagged(dict):
+    """A tagged setting, ``{"kind": ..., **that kind's settings}`` (the MP agent's ``decision``, its execution
+    layer's ``learner``): read-only, and a plain mapping in a saved config. Built from a kind's name, a mapping
+    or another of its class; a mapping without ``kind`` is the default kind's. An unknown kind or key, or a
+    value the kind's settings dataclass refuses, is a ``ValueError`` naming ``where`` (default :attr:`where`).
+
+    A subclass sets :attr:`where` (its field's name in messages), :attr:`default` (the kind a mapping without
+    one is) and :meth:`settings_class` (``{kind: settings dataclass}``); ``.settings`` is the built dataclass.
+    """
+
+    where: typing.ClassVar[str] = "setting"
+    default: typing.ClassVar[str] = ""
+
+    @classmethod
+    def settings_classes(cls) -> dict[str, type]:
+        raise NotImplementedError
+
+    def __init__(self, value: Any = None, where: str = "") -> None:
+        d = {"kind": value} if isinstance(value, str) else dict(value or {})
+        kind = d.pop("kind", self.default)
+        classes, where = self.settings_classes(), where or self.where
+        if kind not in classes:
+            raise ValueError(f"{where}.kind must be one of {sorted(classes)}, got {kind!r}")
+        settings = config_from_dict(classes[kind], d, f"{where} ({kind})")
+        super().__init__({"kind": kind, **config_to_dict(settings)})
+        object.__setattr__(self, "settings", settings)
+
+    @property
+    def kind(self) -> str:
+        return self["kind"]
+
+    def replaced(self, value: Any, where: str = "") -> Tagged:
+        """This setting with a profile's ``value`` put in (:func:`config_replace`): a kind's name, or a mapping
+        of another kind, is that kind with its defaults; a mapping of this kind, or without one, changes only
+        the keys it names (nested mappings too)."""
+        cls, where = type(self), where or self.where
+        if isinstance(value, str) or (isinstance(value, dict) and value.get("kind", self.kind) != self.kind):
+            return cls(value, where=where)
+        if not isinstance(value, dict):
+            raise ValueError(f"{where}: expected a kind's name or a mapping, got {type(value).__name__}")
+        return cls(_merged(dict(self), value), where=where)
+
+    def _read_only(self, *args, **kwargs):
+        raise TypeError(f"a {type(self).__name__} is read-only: build another")
+
+    __setitem__ = __delitem__ = clear = pop = popitem = setdefault = update = __ior__ = _read_only  # type: ignore
+
+    def __setattr__(self, name, value):
+        self._read_only()
+
+    def __hash__(self) -> int:  # type: ignore[override]
+        return hash(json.dumps(self, sort_keys=True))
+
+    def __reduce__(self):
+        return type(self), (dict(self),)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({dict(self)!r})"
+
+
+def _merged(base: dict, changes: dict) -> dict:
+    """``base`` with ``changes``, mapping into mapping."""
+    out = dict(base)
+    for k, v in changes.items():
+        out[k] = _merged(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out

@@ -14,8 +14,9 @@ REMOVED = {"interrupt_outside_own", "mp_learning", "critic_next_action", "mp_upd
            "update_every_steps", "fallback_updates_per_step", "mp_updates_per_step", "ddqn_updates_per_step",
            "fallback_schedule", "mp_schedule", "ddqn_schedule"}
 # Settings a change added, with the value that keeps the earlier behaviour: dropped where they hold it
-# (issue 30's decision strategies: the paper's DDQN decision, no yielding; issue 41's one-step rows)
-ADDED = {"decision": "ddqn", "interrupt_margin": None, "n_step": 1}
+# (issue 30's decision strategies: the paper's DDQN decision, no yielding; issue 41's one-step rows; issue 43's
+# base learner of the MP agent's execution layer, a tagged setting: the fallback's and each MP's kind, DDPG's)
+ADDED = {"decision": "ddqn", "interrupt_margin": None, "n_step": 1, "kind": "ddpg"}
 # Settings a change moved, read in the new form on both sides (issue 43: one LearnSchedule for every learner):
 # flat DDPG's and TD3's top-level fields -> their ``schedule``; the MP agent's schedules' ``every_steps``
 MOVED = {"train_every_steps": ("schedule", "train_every_steps"), "gradient_steps": ("schedule", "gradient_steps")}

@@ -34,7 +34,7 @@ import numpy as np
 import pandas as pd
 
 from hmp.analysis.durations import machine_of
-from hmp.analysis.stats import paired_improvement
+from hmp.analysis.stats import interval, paired_improvement
 from hmp.analysis.table import NoRunsError, find_runs
 
 __all__ = ["run_scores", "screen_table", "screen_markdown", "write_screen", "write_direct", "combination_table",
@@ -235,8 +235,6 @@ def budget_table(runs_root: Path, stage: str = "test", block: int = 200) -> pd.D
     each ``block`` epochs of the stage (mean over seeds) and the per-seed change from the first block to the
     last. ``method, seeds, block_<k>...`` (``k``: the block's first stage epoch), ``last_minus_first``,
     ``last_minus_first_low``/``_high`` (95% bootstrap interval over seeds), ``last_minus_previous``."""
-    from hmp.analysis.stats import interval
-
     per_method: dict[str, list[np.ndarray]] = {}
     for run in find_runs(runs_root, finished_only=True):
         m = pd.read_csv(run / "metrics.csv")

@@ -7,7 +7,7 @@ The paper's loop, one env step at a time (:meth:`HierarchicalAgent.act`, then :m
    in beta``; the others masked out of its argmax); where none is available the manager's *fallback* (the
    global DDPG) drives until one is. (With ``decision: {kind: critic}``, issue 30, the fallback is a
    candidate too, and the fallback's critic chooses.)
-2. **Execute**: the running MP's DDPG (or the fallback) chooses throttle/brake.
+2. **Execute**: the running MP's policy or the fallback (a base learner, :mod:`hmp.rl.learners`) acts.
 3. **Store, learn, advance** (:meth:`observe`, split as SB3 splits collection from training):
    * :meth:`_store`: the transition goes to the fallback's replay memory and to that of the running MP and
      of every MP whose initiation set contains ``s`` (an MP learns off-policy from what happens inside it);
@@ -25,10 +25,9 @@ The paper's loop, one env step at a time (:meth:`HierarchicalAgent.act`, then :m
    reward is the env reward (eqs. 9-13); ``terminated`` is the env's (collision, goal).
 5. At a stage's end (:meth:`set_stage`) ``mp_fit`` acts on its MPs (``"awr"``: fitted, then frozen; issue 30).
 
-Exploration is epsilon-greedy in both layers (the fallback's is the "random walk" of paper II.D; the
-schedules are hmp's, :class:`~hmp.hrl.agent_config.HierarchicalConfig`); ``act(obs, explore=False)`` is
-greedy in both. Evaluation calls ``act`` only: MPs still end at their termination set / timeout, nothing is
-stored or learnt.
+Exploration is epsilon-greedy in both layers, whatever the learner (the fallback's is the "random walk" of paper
+II.D; the schedules are hmp's, :class:`~hmp.hrl.agent_config.HierarchicalConfig`); ``act(obs, explore=False)`` is
+greedy in both. Evaluation calls ``act`` only: MPs end at their termination set / timeout, nothing is learnt.
 """
 
 from __future__ import annotations
@@ -48,6 +47,7 @@ from hmp.hrl.manager import MPManager
 from hmp.hrl.replay import ExecutionReplay
 from hmp.hrl.strategies import ExecutionLearning
 from hmp.options.chain import TrajectoryRecorder
+from hmp.rl.exploration import epsilon_greedy
 
 __all__ = ["HierarchicalConfig", "HierarchicalAgent", "FALLBACK"]
 
@@ -91,7 +91,7 @@ class HierarchicalAgent(Agent):
         """A new config chooses the kept variants' strategies (:mod:`hmp.hrl.strategies`) and the decider
         (:mod:`hmp.hrl.deciders`, which takes over what the earlier one learnt where it can) once, here."""
         self._config = config
-        self.learning, self.replay = ExecutionLearning(config), ExecutionReplay(config.n_step, config.manager.fallback.gamma)
+        self.learning, self.replay = ExecutionLearning(config), ExecutionReplay(config.n_step, config.manager.fallback.settings.gamma)
         previous, self.decider = self.decider, make_decider(config, self.obs_dim, self.obs_low, self.obs_high, self.seed)
         if previous is not None:
             self.decider.adopt(previous)
@@ -151,7 +151,7 @@ class HierarchicalAgent(Agent):
             option = self.library[self._cur]
             policy, eps = option.policy, self._mp_eps(option.n_policy_steps) if explore else 0.0
             option.n_policy_steps += int(explore)
-        action = policy.act(obs, eps, self.rng)
+        action = epsilon_greedy(policy, obs, eps, self.rng)
         self._pending = True
         return np.asarray(action, dtype=np.float32).reshape(1)
 

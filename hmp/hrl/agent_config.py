@@ -104,6 +104,13 @@ class HierarchicalConfig:
             raise ValueError("HierarchicalConfig.max_mp_updates_per_step must be >= 0")
         if isinstance(self.n_step, bool) or not isinstance(self.n_step, int) or self.n_step < 1:
             raise ValueError(f"HierarchicalConfig.n_step must be an integer >= 1, got {self.n_step!r}")
+        learner = self.manager.fallback.kind
+        ddpg_only = [name for name, used in (("mp_critic 'fallback'", self.mp_critic == "fallback"),
+                                             ("cloning_margin", self.cloning_margin is not None),
+                                             ("mp_fit 'awr'", self.mp_fit == "awr")) if used]
+        if learner != "ddpg" and ddpg_only:  # each changes a DDPG actor's step
+            raise ValueError(f"HierarchicalConfig: {', '.join(ddpg_only)} needs manager.fallback.kind 'ddpg', "
+                             f"got {learner!r}")
 
 
 # Fields of earlier versions whose variant left the core: the value that meant "not used"

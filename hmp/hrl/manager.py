@@ -51,7 +51,8 @@ import numpy as np
 from hmp.hrl.library import MPLibrary
 from hmp.options.chain import ChainConfig, SkillChain, Trajectory, label_trajectory
 from hmp.options.option import CreationInfo, Option, TerminationKind, initiation_matrix
-from hmp.rl import DDPG, DDPGConfig, DDQNConfig, ReplayBuffer
+from hmp.rl import DDQNConfig, ReplayBuffer
+from hmp.rl.learners import BaseLearner, Learner, make_learner
 
 __all__ = ["ManagerConfig", "MPManager", "RETIRED", "LIBRARY_DESCRIPTION_FORMAT"]
 
@@ -77,9 +78,13 @@ class ManagerConfig:
     grow_radius: float | None = None
     grow_min_new: int = 20
     ddqn: DDQNConfig = field(default_factory=DDQNConfig)  # the DDQN decider's network (Table I)
-    fallback: DDPGConfig = field(default_factory=DDPGConfig)  # global option / explorer (Table I nets)
+    # The global option / explorer, and through it every MP's policy (each starts as its copy): a base learner
+    # (hmp.rl.learners), {kind: ddpg, ...} (the paper's, Table I nets; a mapping without kind) or {kind: td3, ...}
+    fallback: Learner = field(default_factory=Learner)
 
     def __post_init__(self) -> None:
+        if not isinstance(self.fallback, Learner):  # a config, a kind's name or a mapping (a saved config)
+            object.__setattr__(self, "fallback", Learner(self.fallback))
         if self.max_mps < 1:
             raise ValueError("ManagerConfig.max_mps must be >= 1")
         if not 1 <= self.novelty_min_episodes <= self.novelty_window:
@@ -120,7 +125,7 @@ class MPManager:
         self.seed = int(seed)
         self.chain = SkillChain(chain_config, obs_dim, seed=seed)
         self.library = MPLibrary(self.chain.feature_map, chain_config.classifier)
-        self.fallback = DDPG(obs_dim, 1, config.fallback, self.obs_low, self.obs_high, seed=seed + 1)
+        self.fallback: BaseLearner = make_learner(config.fallback, obs_dim, 1, self.obs_low, self.obs_high, seed=seed + 1)
         self.fallback_buffer: ReplayBuffer = self.fallback.make_buffer(seed=seed + 2)
         self.on_mp_added: Callable[[int], None] | None = None  # told the library's size after each MP added
         self.window: deque[bool] = deque(maxlen=config.novelty_window)

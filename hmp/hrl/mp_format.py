@@ -20,12 +20,13 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from hmp.config import RETIRED_VARIANTS_COMMIT, config_from_dict, config_to_dict
+from hmp.config import RETIRED_VARIANTS_COMMIT
 from hmp.files import load_arrays, load_tensors
 from hmp.options.classifier import ClassifierConfig, InitiationClassifier
 from hmp.options.features import FeatureMap
 from hmp.options.option import CreationInfo, Option, OptionStats, Phase, TerminationKind
-from hmp.rl import DDPG, DDPGConfig, ReplayBuffer
+from hmp.rl import ReplayBuffer
+from hmp.rl.learners import BaseLearner, Learner, learner_setting, make_learner
 from hmp.rl.weights import acting_state, load_acting_state
 
 __all__ = ["ACTING_FIELDS", "acting_arrays", "acting_entry", "check_entry", "load_acting_option", "load_option",
@@ -36,9 +37,10 @@ ACTING_FIELDS = ("id", "name", "phase", "termination", "parent_id", "timeout_ste
                  "n_policy_steps", "max_samples", "ddpg_updates")
 
 
-def _policy_init(policy: DDPG, bounds: bool) -> dict:
-    """The DDPG's constructor arguments (with its scaler's observation bounds where ``bounds``)."""
-    out = {"obs_dim": policy.obs_dim, "act_dim": policy.act_dim, "config": config_to_dict(policy.config),
+def _policy_init(policy: BaseLearner, bounds: bool) -> dict:
+    """The learner's constructor arguments, its config as the tagged setting (with its scaler's observation
+    bounds where ``bounds``)."""
+    out = {"obs_dim": policy.obs_dim, "act_dim": policy.act_dim, "config": dict(learner_setting(policy)),
            "seed": policy.seed}
     if bounds:
         out["obs_low"] = None if policy.scaler is None else policy.scaler.low.tolist()
@@ -76,9 +78,9 @@ def acting_arrays(o: Option) -> tuple[dict, dict[str, np.ndarray]]:
     return acting_state(o.policy), {k: np.asarray(v) for k, v in o.classifier.state_dict().items()}
 
 
-def _new_policy(pi: dict, low: np.ndarray | None, high: np.ndarray | None) -> DDPG:
-    return DDPG(int(pi["obs_dim"]), int(pi["act_dim"]), config_from_dict(DDPGConfig, pi["config"], "ddpg"), low, high,
-                seed=int(pi["seed"]))
+def _new_policy(pi: dict, low: np.ndarray | None, high: np.ndarray | None) -> BaseLearner:
+    """The entry's learner (its config without ``kind``, every entry before issue 43: a DDPG)."""
+    return make_learner(Learner(pi["config"]), int(pi["obs_dim"]), int(pi["act_dim"]), low, high, seed=int(pi["seed"]))
 
 
 def _classifier(state: dict, fmap: FeatureMap, ccfg: ClassifierConfig) -> InitiationClassifier:
@@ -87,7 +89,7 @@ def _classifier(state: dict, fmap: FeatureMap, ccfg: ClassifierConfig) -> Initia
     return clf
 
 
-def _rebuild(entry: dict, policy: DDPG, clf: InitiationClassifier, buffer: ReplayBuffer, by_id: dict[int, Option],
+def _rebuild(entry: dict, policy: BaseLearner, clf: InitiationClassifier, buffer: ReplayBuffer, by_id: dict[int, Option],
              where: Path) -> Option:
     """The option of ``entry`` around its loaded parts (``by_id``: the options loaded before it, its parent)."""
     parent_id = entry.get("parent_id")

@@ -37,7 +37,7 @@ from hmp.hrl.library import MPLibrary
 from hmp.hrl.mp_format import acting_arrays, acting_entry, check_entry, load_acting_option
 from hmp.hrl.checkpoint import counters, load_counters
 from hmp.options.option import Option
-from hmp.rl import DDPG
+from hmp.rl.learners import BaseLearner
 from hmp.rl.weights import WeightsError, acting_state, load_acting_state, load_weights, save_weights
 
 FORMAT = "hmp.mp-policy/1"
@@ -133,7 +133,7 @@ def load_mp_policy(directory: str | Path) -> HierarchicalAgent:
     return agent
 
 
-def _load_critic(fallback: DDPG, weights: dict, d: Path) -> None:
+def _load_critic(fallback: BaseLearner, weights: dict, d: Path) -> None:
     where = d / "actors.pt"
     if "fallback_critic" not in weights:
         raise WeightsError(f"{where}: no fallback critic, which this agent acts on (its decision is the critic's or "

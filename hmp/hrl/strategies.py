@@ -34,6 +34,7 @@ import numpy as np
 from hmp.hrl.library import MPLibrary
 from hmp.options.option import Option
 from hmp.rl import DDPG, Batch
+from hmp.rl.learners import BaseLearner
 from hmp.rl.ddpg import CloningTargets
 
 __all__ = ["FALLBACK_UPDATE_RULES", "MP_UPDATES", "STAGE_END_FITS", "MP_LEARNERS", "ExecutionLearning", "cloning_source",
@@ -48,7 +49,7 @@ def _fallback_learns_where_uncovered(fallback_drives: bool, covered: bool) -> bo
     return fallback_drives or not covered
 
 
-def _mp_update_own_critic(option: Option, batch: Batch, fallback: DDPG) -> None:
+def _mp_update_own_critic(option: Option, batch: Batch, fallback: BaseLearner) -> None:
     option.policy.update(batch)
 
 
@@ -59,13 +60,13 @@ def _mp_update_fallback_critic(option: Option, batch: Batch, fallback: DDPG) -> 
 # Whether the fallback learns on a step (from: it drives; some MP covers the state), by fallback_update_mode
 FALLBACK_UPDATE_RULES: dict[str, Callable[[bool, bool], bool]] = {
     "always": _fallback_learns_always, "uncovered": _fallback_learns_where_uncovered}
-MP_UPDATES: dict[str, Callable[[Option, Batch, DDPG], None]] = {
+MP_UPDATES: dict[str, Callable[[Option, Batch, BaseLearner], None]] = {
     "own": _mp_update_own_critic, "fallback": _mp_update_fallback_critic}
 
-CloningSource = Callable[[MPLibrary, DDPG, list[int]], "CloningTargets | None"]
+CloningSource = Callable[[MPLibrary, BaseLearner, list[int]], "CloningTargets | None"]
 
 
-def _no_cloning(library: MPLibrary, fallback: DDPG, receivers: list[int]) -> CloningTargets | None:
+def _no_cloning(library: MPLibrary, fallback: BaseLearner, receivers: list[int]) -> CloningTargets | None:
     return None
 
 

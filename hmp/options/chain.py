@@ -58,7 +58,8 @@ from hmp.options.classifier import ClassifierConfig, InitiationClassifier
 from hmp.options.features import RETIRED as FEATURES_RETIRED
 from hmp.options.features import FeatureConfig, FeatureMap
 from hmp.options.option import CreationInfo, Option, Phase, TerminationKind, initiation_matrix
-from hmp.rl import DDPG, ReplayBuffer
+from hmp.rl import ReplayBuffer
+from hmp.rl.learners import BaseLearner
 
 __all__ = ["ChainConfig", "Trajectory", "TrajectoryRecorder", "label_trajectory", "SkillChain",
            "upgrade_saved_chain_config"]
@@ -232,7 +233,7 @@ class SkillChain:
         termination: TerminationKind,
         parent: Option | None,
         created: CreationInfo,
-        donor: DDPG,
+        donor: BaseLearner,
     ) -> Option:
         """A new GATHERING option (becomes :attr:`gathering`) whose policy is a copy of ``donor`` (the
         fallback; :meth:`initialise` copies it again as it is then)."""
@@ -308,7 +309,7 @@ class SkillChain:
         return option
 
     # ------------------------------------------------------------------ initialisation
-    def initialise(self, option: Option, donor: DDPG | None, epoch: int) -> dict:
+    def initialise(self, option: Option, donor: BaseLearner | None, epoch: int) -> dict:
         """Fit the classifier, copy the donor policy, train at most ``init_gradient_steps`` steps.
 
         GATHERING -> TRAINING. Returns ``{"fitted", "init_gradient_steps"}``; if the fit fails (no

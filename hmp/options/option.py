@@ -30,7 +30,9 @@ from enum import Enum
 import numpy as np
 
 from hmp.options.classifier import InitiationClassifier
-from hmp.rl import DDPG, ReplayBuffer
+from hmp.rl import ReplayBuffer
+from hmp.rl.exploration import epsilon_greedy
+from hmp.rl.learners import BaseLearner
 
 __all__ = ["Phase", "TerminationKind", "CreationInfo", "OptionStats", "SampleStore", "Option", "initiation_matrix"]
 
@@ -144,7 +146,7 @@ class Option:
         self,
         id: int,
         classifier: InitiationClassifier,
-        policy: DDPG,
+        policy: BaseLearner,
         buffer: ReplayBuffer,
         termination: TerminationKind,
         parent: Option | None,
@@ -198,7 +200,7 @@ class Option:
 
     # ------------------------------------------------------------------ acting
     def act(self, obs: np.ndarray, epsilon: float = 0.0, rng: np.random.Generator | None = None) -> np.ndarray:
-        return self.policy.act(obs, epsilon, rng)
+        return epsilon_greedy(self.policy, obs, epsilon, self.policy.rng if rng is None else rng)
 
     # ------------------------------------------------------------------ inspection
     def metadata(self) -> dict:

@@ -6,6 +6,8 @@
 * :mod:`hmp.rl.ddpg`         - :class:`DDPG` (execution layer / flat baseline), :func:`soft_update`
 * :mod:`hmp.rl.td3`          - :class:`TD3` (twin delayed DDPG: a reference flat learner, not the paper's)
 * :mod:`hmp.rl.ddqn`         - :class:`DDQN` (decision layer: double DQN over options, growable)
+* :mod:`hmp.rl.learners`     - the base-learner interface and setting (:class:`~hmp.rl.learners.Learner`: DDPG or TD3)
+* :mod:`hmp.rl.exploration`  - epsilon-greedy exploration over a continuous action, whatever the learner
 * :mod:`hmp.rl.schedules`    - :class:`LearnSchedule` (when a learner learns), epsilon schedules and
   their proposed defaults
 * :mod:`hmp.rl.update_timing` - update-time micro-benchmarks

@@ -32,6 +32,7 @@ from torch import nn
 
 from hmp.rl import lean
 from hmp.rl.buffer import Batch, ReplayBuffer, TensorBatch, as_tensors
+from hmp.rl.exploration import epsilon_greedy
 from hmp.rl.networks import DDPG_FINAL_INIT, Actor, Critic
 from hmp.rl.torch_scaling import BoxScaler, make_scaler
 
@@ -235,10 +236,7 @@ class DDPG:
         action ``pi(s)`` (eval mode). Randomness comes from ``rng`` or, if ``None``, ``self.rng``: one
         ``random()`` draw per call, plus ``act_dim`` uniforms when exploring.
         """
-        rng = self.rng if rng is None else rng
-        if epsilon > 0.0 and rng.random() < epsilon:
-            return rng.uniform(-1.0, 1.0, size=self.act_dim).astype(np.float32)
-        return self.act_batch(obs)[0]
+        return epsilon_greedy(self, obs, epsilon, self.rng if rng is None else rng)
 
     @torch.inference_mode()
     def q_values(self, obs: np.ndarray, actions: np.ndarray) -> np.ndarray:

@@ -217,11 +217,19 @@ class TD3(DDPG):
             self._soft_actor(cfg.tau)
         return out
 
+    # The MP agent's DDPG-only variants (HierarchicalConfig refuses them with a TD3 execution layer)
     def update_actor_against(self, batch, other) -> dict[str, float]:
-        raise NotImplementedError("TD3 has no MP-agent experiments: its actor follows its own Q1")
+        raise NotImplementedError("TD3's actor follows its own Q1 (the MP agent's mp_critic 'fallback' is DDPG's)")
 
     def update_with_cloning(self, batch, cloning, cloning_weight) -> dict[str, float]:
-        raise NotImplementedError("TD3 has no MP-agent experiments: no cloning term in its actor's loss")
+        """:meth:`update` where ``cloning`` is None (the MP agent's fallback without ``cloning_margin``); TD3's
+        actor loss has no cloning term."""
+        if cloning is None:
+            return self.update(batch)
+        raise NotImplementedError("TD3's actor loss has no cloning term (the MP agent's cloning_margin is DDPG's)")
+
+    def fit_advantage_weighted(self, *args, **kwargs):
+        raise NotImplementedError("TD3 has no advantage-weighted fit (the MP agent's mp_fit 'awr' is DDPG's)")
 
     # ------------------------------------------------------------------ checkpoints
     def state_dict(self) -> dict:

@@ -175,6 +175,27 @@ def test_cli_reports_a_bad_agents_entry_without_a_traceback(tmp_path):
     assert not (tmp_path / "r").exists()
 
 
+@pytest.mark.parametrize("entry, message", [
+    ("{manager: {fallback: {kind: sac}}}", "mps.manager.fallback.kind must be one of ['ddpg', 'td3'], got 'sac'"),
+    ("{manager: {fallback: td3}, cloning_margin: 0.1}",
+     "HierarchicalConfig: cloning_margin needs manager.fallback.kind 'ddpg', got 'td3'"),
+])
+def test_a_bad_base_learner_of_the_mp_agent_is_one_line_naming_it(tmp_path, entry, message):
+    bad = _write(tmp_path, f"extends: tiny\nagents: {{mps: {entry}}}\n")
+    with pytest.raises(ProfileError) as exc:
+        load_profile(bad)
+    assert str(exc.value).endswith(message) and "\n" not in str(exc.value)
+
+
+def test_the_mp_agent_on_td3_is_a_profile_setting_that_keeps_the_rest(tmp_path):
+    from hmp.rl import TD3Config
+
+    p = load_profile(_write(tmp_path, "extends: tiny\nagents: {mps: {manager: {fallback: {kind: td3, policy_delay: 3}}}}\n"))
+    cfg = p.agent_config("mps")
+    assert cfg.manager.fallback.settings == TD3Config(policy_delay=3)
+    assert cfg.manager == dataclasses.replace(load_profile("tiny").agent_config("mps").manager, fallback=cfg.manager.fallback)
+
+
 def test_probe_episodes_by_method_is_validated_and_inherited(tmp_path):
     p = load_profile(_write(tmp_path, "extends: tiny\nprobe_episodes: 4\nprobe_episodes_by_method: {qlearning: 1}\n"))
     assert (p.probes_for("qlearning"), p.probes_for("ddpg"), p.probes_for("mps")) == (1, 4, 4)

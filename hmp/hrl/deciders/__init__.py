@@ -16,10 +16,9 @@ A new decider is a file with a :class:`Decider` subclass and a line in :data:`DE
 
 from __future__ import annotations
 
-import json
 from typing import Any
 
-from hmp.config import config_from_dict, config_to_dict
+from hmp.config import Tagged
 from hmp.hrl.deciders.decider import FALLBACK, Decider, DecisionView
 from hmp.hrl.deciders.critic_decider import CriticDecider
 from hmp.hrl.deciders.ddqn_decider import DDQNDecider
@@ -29,58 +28,18 @@ __all__ = ["DECIDERS", "FALLBACK", "Decider", "Decision", "DecisionView", "make_
 DECIDERS: dict[str, type[Decider]] = {"ddqn": DDQNDecider, "critic": CriticDecider}
 
 
-class Decision(dict):
-    """A decision layer's tagged settings, ``{"kind": ..., **its Settings' fields}``: read-only, and a plain
-    mapping in a saved config. Built from a kind's name, a mapping or another :class:`Decision`; an unknown
-    kind or key, or a value its ``Settings`` refuses, is a ``ValueError``."""
+class Decision(Tagged):
+    """A decision layer's tagged settings, ``{"kind": ..., **its Settings' fields}`` (:class:`hmp.config.Tagged`):
+    read-only, and a plain mapping in a saved config; a mapping without ``kind`` is the DDQN's."""
 
-    def __init__(self, value: Any = "ddqn") -> None:
-        d = {"kind": value} if isinstance(value, str) else dict(value)
-        kind = d.pop("kind", "ddqn")
-        if kind not in DECIDERS:
-            raise ValueError(f"decision.kind must be one of {sorted(DECIDERS)}, got {kind!r}")
-        settings = config_from_dict(DECIDERS[kind].Settings, d, f"decision ({kind})")
-        super().__init__({"kind": kind, **config_to_dict(settings)})
-        object.__setattr__(self, "settings", settings)
+    where, default = "decision", "ddqn"
 
-    @property
-    def kind(self) -> str:
-        return self["kind"]
+    def __init__(self, value: Any = "ddqn", where: str = "") -> None:
+        super().__init__(value, where)
 
-    def replaced(self, value: Any, where: str = "decision") -> Decision:
-        """This decision with a profile's ``value`` put in (:func:`hmp.config.config_replace`): a kind's name,
-        or a mapping of another kind, is that decision; a mapping of this kind, or without one, changes only
-        the keys it names (nested mappings too)."""
-        if isinstance(value, str) or (isinstance(value, dict) and value.get("kind", self.kind) != self.kind):
-            return Decision(value)
-        if not isinstance(value, dict):
-            raise ValueError(f"{where}: expected a kind's name or a mapping, got {type(value).__name__}")
-        return Decision(_merged(dict(self), value))
-
-    def _read_only(self, *args, **kwargs):
-        raise TypeError("a Decision is read-only: build another")
-
-    __setitem__ = __delitem__ = clear = pop = popitem = setdefault = update = __ior__ = _read_only  # type: ignore
-
-    def __setattr__(self, name, value):
-        self._read_only()
-
-    def __hash__(self) -> int:  # type: ignore[override]
-        return hash(json.dumps(self, sort_keys=True))
-
-    def __reduce__(self):
-        return Decision, (dict(self),)
-
-    def __repr__(self) -> str:
-        return f"Decision({dict(self)!r})"
-
-
-def _merged(base: dict, changes: dict) -> dict:
-    """``base`` with ``changes``, mapping into mapping."""
-    out = dict(base)
-    for k, v in changes.items():
-        out[k] = _merged(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
-    return out
+    @classmethod
+    def settings_classes(cls) -> dict[str, type]:
+        return {kind: decider.Settings for kind, decider in DECIDERS.items()}
 
 
 def make_decider(layer: Any, obs_dim: int, obs_low, obs_high, seed: int) -> Decider:
