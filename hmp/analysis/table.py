@@ -12,6 +12,8 @@ import numpy as np
 import pandas as pd
 from scipy.stats import bootstrap
 
+from hmp.input_errors import NoRunsError
+
 SUBTASKS = ("lane_change", "left_turn", "u_turn")
 ROW_LABELS = {"lane_change": "Other vehicles change lane", "left_turn": "Unprotected left turn",
               "u_turn": "Other vehicles turn around", "goal": "Goal", "return": "Mean return (eqs. 9-13)"}
@@ -45,10 +47,6 @@ REFERENCE_NOTE = (
 def seeds_label(n: int) -> str:
     """``"1 seed"``, ``"5 seeds"``: the count in a column head."""
     return f"{n} seed{'' if n == 1 else 's'}"
-
-
-class NoRunsError(FileNotFoundError):
-    pass
 
 
 def find_runs(root: str | Path, finished_only: bool = False) -> list[Path]:

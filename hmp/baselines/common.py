@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from hmp.config import config_from_dict, config_to_dict, move_setting
+from hmp.input_errors import CheckpointError
 from hmp.files import UnsafeOrCorruptFile, load_arrays, load_tensors, unsafe_globals
 from hmp.rl.weights import acting_state, load_acting_state, load_weights, save_weights
 
@@ -27,10 +28,6 @@ def upgrade_flat_config(d: dict | None, where: str = "config") -> dict | None:
     for old, new in _MOVED.items():
         d = move_setting(d, old, new, where)
     return d
-
-
-class CheckpointError(RuntimeError):
-    """A checkpoint that is missing, truncated, not what it claims to be, or holds pickled objects."""
 
 
 # What a flat-DDPG checkpoint written before 2026-12-18 pickled besides tensors: its NumPy arrays

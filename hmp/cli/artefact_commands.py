@@ -13,6 +13,7 @@ from typing import Optional
 
 import typer
 
+from hmp.input_errors import CheckpointError, NetworkError, NoRunsError, ScenarioError, SumoError
 from hmp.experiments.numerics import machine_line
 from hmp.experiments.policy_artefact import POLICY_DIR, PolicyError, export_run, verify
 from hmp.experiments.robustness_eval import evaluate_all, evaluate_run
@@ -25,11 +26,6 @@ policy_app = typer.Typer(no_args_is_help=True, help="Trained agents as artefacts
 
 
 def _errors():
-    from hmp.analysis.table import NoRunsError
-    from hmp.baselines import CheckpointError
-    from hmp.env import ScenarioError
-    from hmp.sumo import NetworkError, SumoError
-
     return (PolicyError, RunDirError, CheckpointError, ScenarioError, NetworkError, SumoError, NoRunsError,
             FileNotFoundError, ValueError, KeyError)
 

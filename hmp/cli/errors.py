@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import typer
 
+from hmp.input_errors import NetworkError, ScenarioError, SumoError
+
 
 def fail(msg: str, code: int = 2) -> None:
     """Print ``error: msg`` on stderr and end the command with exit code ``code`` (2: bad input)."""
@@ -16,10 +18,7 @@ def fail(msg: str, code: int = 2) -> None:
 
 def user_errors() -> tuple[type[BaseException], ...]:
     """The exceptions that mean bad input to a command that builds an env (a bad scenario or network
-    file, SUMO failing to start), reported with :func:`fail`; imported when a command runs (libsumo)."""
-    from hmp.env import ScenarioError
-    from hmp.sumo import NetworkError, SumoError
-
+    file, SUMO failing to start), reported with :func:`fail` (:mod:`hmp.input_errors`: no libsumo imported)."""
     return (ScenarioError, NetworkError, SumoError, FileNotFoundError, ValueError)
 
 

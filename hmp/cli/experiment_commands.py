@@ -18,12 +18,13 @@ from rich.console import Console
 from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
                            TimeRemainingColumn)
 
+from hmp.input_errors import CheckpointError, NetworkError, NoRunsError, ScenarioError, SumoError
 from hmp.experiments.executors import plan, run_pool, run_ray
 from hmp.experiments.methods import BOUNDS, LEARNERS, METHODS, REFERENCES
 from hmp.experiments.numerics import machine_line
 from hmp.experiments.profile import Profile, ProfileError, load_profile
 from hmp.experiments.rundir import RunDirError
-from hmp.experiments.runner import run_one
+from hmp.experiments.runner import check_resume, resumable_epoch, run_one
 from hmp.paths import repo_relative, resolve_stored
 from hmp.replay.run_episodes import eval_episode_files
 
@@ -35,11 +36,6 @@ RESULTS_DIR = Path(__file__).resolve().parents[2] / "experiments" / "results"
 
 
 def _errors():
-    from hmp.analysis.table import NoRunsError
-    from hmp.baselines import CheckpointError
-    from hmp.env import ScenarioError
-    from hmp.sumo import NetworkError, SumoError
-
     return (ProfileError, RunDirError, CheckpointError, ScenarioError, NetworkError, SumoError, NoRunsError,
             FileNotFoundError, ValueError, KeyError, RuntimeError)
 
@@ -288,8 +284,6 @@ def _resume_at(run: Path, phase: str, method: str, seed: int, prof: Profile, sce
                ranges: dict[str, tuple[int, int]], start: int, end: int) -> int | None:
     """The epoch a started run continues ``phase`` from, once it is checked to be the same run; None (said so)
     where the phase has finished. Refuses a run whose earlier phase has not finished."""
-    from hmp.experiments.runner import check_resume, resumable_epoch
-
     if phase == "train" or method in REFERENCES:
         check_resume(run, method, seed, prof, None if scenario is None else repo_relative(Path(scenario)))
     done = resumable_epoch(run, prof)
@@ -309,8 +303,6 @@ def _resume_at(run: Path, phase: str, method: str, seed: int, prof: Profile, sce
 
 def _say_interrupted(run: Path, phase: str, prof: Profile, ranges: dict[str, tuple[int, int]], at: int) -> None:
     """Ctrl-C during a phase: where it stopped, what the last checkpoint keeps and the command that continues."""
-    from hmp.experiments.runner import resumable_epoch
-
     kept = resumable_epoch(run, prof) if (run / "config.json").is_file() else 0
     cont = "train" if kept < ranges["test"][0] else phase
     console.print(f"interrupted at epoch {at} of {prof.total_epochs} ({prof.stage_at(min(at, prof.total_epochs - 1))[0].name}); "

@@ -30,13 +30,10 @@ from typing import Any
 import yaml
 
 from hmp.config import yaml_problem
+from hmp.input_errors import ScenarioError
 from hmp.sumo.background_traffic import BackgroundSpec
 
 from .background_section import DEFAULT_DENSITY, parse_background
-
-
-class ScenarioError(ValueError):
-    """A scenario file that cannot be used; the message names the file and the field."""
 
 
 @dataclass(frozen=True)

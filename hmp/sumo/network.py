@@ -8,11 +8,9 @@ from pathlib import Path as FsPath
 
 import numpy as np
 
+from hmp.input_errors import NetworkError
+
 from .collision import DrivableArea, polyline_to_polygon
-
-
-class NetworkError(ValueError):
-    """A network file that is missing or unreadable, or a lane/connection it does not have."""
 
 
 @dataclass(frozen=True)

@@ -17,11 +17,9 @@ from typing import ClassVar, Sequence
 
 import libsumo
 
+from hmp.input_errors import SumoError
+
 from .backend import DEFAULT_BACKEND, TRACI_ERRORS, TraciLink, TraciStartError, check_backend, warn_fallback
-
-
-class SumoError(RuntimeError):
-    """SUMO refused a command or could not start; the message says which and why."""
 
 
 class SumoSession:
