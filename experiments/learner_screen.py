@@ -10,7 +10,8 @@ other is ``experiments/learner_screen/<variant>.yaml``. The direct stage's varia
 stage") are named ``direct-<variant>`` (``experiments/learner_screen/direct-<variant>.yaml``, into
 ``.../learner_screen/direct/<variant>/``); ``direct-ddpg`` is its baseline, the direct profile's DDPG in
 ``experiments/results/direct/``. ``table``: ``screen.md``, ``screen.csv`` and
-``screen_seeds.csv`` there, from the finished runs (``hmp.analysis.screen``), and ``budget.md``/``.csv``: the
+``screen_seeds.csv`` there, from the finished runs (``hmp.analysis.screen``), ``screen_failures.md`` (where
+each variant fails: the vehicle moved or stayed), and ``budget.md``/``.csv``: the
 committed full runs' test-stage goal per 200 epochs (does a learner still improve at the end?), the
 direct stage's ``direct/direct.md`` and each combination's ``combination.md`` (against the baseline and each
 of its parts). It learns nothing.
@@ -73,11 +74,12 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.what == "run":
         return run(args.variants, args.seeds, args.jobs)
-    from hmp.analysis.screen import write_budget, write_combination, write_direct, write_screen
+    from hmp.analysis.screen import write_budget, write_combination, write_direct, write_failures, write_screen
     from hmp.analysis.table import NoRunsError
 
     try:
         table = write_screen(ROOT, BASELINE)
+        write_failures(ROOT, BASELINE)  # where each variant fails: the vehicle moved or stayed
         write_budget(HERE / "results" / "runs", ROOT)
         if (ROOT / "direct").is_dir():  # the direct stage of the promising variants (README, "The direct stage")
             write_direct(ROOT / "direct", HERE / "results" / "direct" / "runs", BASELINE)

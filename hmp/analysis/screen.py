@@ -20,6 +20,10 @@ against the baseline and against each part alone, on the same statistic; a part 
 beats the variant without it (P > 0.5 and a positive mean gain), *decisively* where the interval's lower end
 is above 0.5.
 
+The failure decomposition (:func:`write_failures`, issue 41's "which situations the variant fixes"): per
+variant, the stage's epochs split by whether the subtask's vehicle moved, with the goal, collision and
+time-out rate of each part (each seed's rate, then the mean over seeds), and the share of epochs where it moved.
+
 The direct stage (:func:`write_direct`, the README's "The direct stage") reads the same on the direct
 profile's ``test`` stage: ``ROOT/direct/<variant>/runs/...`` against the direct profile's own DDPG runs.
 """
@@ -37,7 +41,8 @@ from hmp.analysis.durations import machine_of
 from hmp.analysis.stats import interval, paired_improvement
 from hmp.analysis.table import NoRunsError, find_runs
 
-__all__ = ["run_scores", "screen_table", "screen_markdown", "write_screen", "write_direct", "combination_table",
+__all__ = ["run_scores", "screen_table", "screen_markdown", "write_screen", "write_direct", "failure_table",
+           "failure_markdown", "write_failures", "combination_table",
            "combination_markdown", "write_combination", "budget_table", "budget_markdown", "write_budget", "STAGE",
            "PROBE", "DIRECT_STAGE"]
 
@@ -174,6 +179,55 @@ def write_direct(root: Path, baseline_runs: Path, baseline: str = "ddpg") -> pd.
             "is the mean over the four probe tasks. Built by `python experiments/learner_screen.py table`; "
             f"minutes are wall time on {_machines(seeds)}.\n\n")
     _write(root, "direct", seeds, table, head + screen_markdown(table, baseline, goal_label="test-stage goal"))
+    return table
+
+
+def _outcomes(run: Path, stage: str, subtask: str) -> dict:
+    """One run's stage epochs split by ``<subtask>_moved``: each part's goal, collision and time-out rate."""
+    m = pd.read_csv(run / "metrics.csv")
+    st = m[m["stage"] == stage]
+    out = {"seed": int(run.name.removeprefix("seed")), "moved_share": float((st[f"{subtask}_moved"] == 1).mean())}
+    for part, rows in (("moved", st[st[f"{subtask}_moved"] == 1]), ("stayed", st[st[f"{subtask}_moved"] != 1])):
+        for outcome in ("goal", "collision", "timeout"):
+            out[f"{part}_{outcome}"] = float(rows[outcome].mean()) if len(rows) else np.nan
+    return out
+
+
+def failure_table(root: Path, stage: str = STAGE, subtask: str = SUBTASK) -> pd.DataFrame:
+    """Per variant under ``root`` (finished runs): ``seeds``, ``moved_share`` and the ``moved_``/``stayed_``
+    goal, collision and time-out rates, each the mean over seeds of each seed's rate."""
+    rows = []
+    for vdir in sorted(p for p in Path(root).iterdir() if (p / "runs").is_dir()):
+        try:
+            runs = find_runs(vdir / "runs", finished_only=True)
+        except NoRunsError:
+            continue
+        per = pd.DataFrame([_outcomes(r, stage, subtask) for r in runs])
+        rows.append({"variant": vdir.name, "seeds": len(per), **per.drop(columns="seed").mean().to_dict()})
+    return pd.DataFrame(rows)
+
+
+def failure_markdown(table: pd.DataFrame, baseline: str = "ddpg") -> str:
+    lines = ["| variant | seeds | epochs where it moved | moved: goal | moved: collision | moved: time-out | "
+             "stayed: goal | stayed: collision | stayed: time-out |", "|---|---|---|---|---|---|---|---|---|"]
+    order = [baseline] + sorted(set(table["variant"]) - {baseline})
+    for r in table.set_index("variant").loc[[v for v in order if v in set(table["variant"])]].reset_index().itertuples():
+        lines.append(f"| {r.variant} | {r.seeds} | {_pct(r.moved_share)} | {_pct(r.moved_goal)} | "
+                     f"{_pct(r.moved_collision)} | {_pct(r.moved_timeout)} | {_pct(r.stayed_goal)} | "
+                     f"{_pct(r.stayed_collision)} | {_pct(r.stayed_timeout)} |")
+    return "\n".join(lines) + "\n"
+
+
+def write_failures(root: Path, baseline: str = "ddpg") -> pd.DataFrame:
+    """``screen_failures.md`` and ``screen_failures.csv`` in ``root`` (the screen's) from its finished runs."""
+    root = Path(root)
+    table = failure_table(root)
+    head = ("## Learner screen, where each variant fails (issue 41)\n\n"
+            "The lane-change stage's epochs of every finished run, split by whether the cut-in vehicle moved: the "
+            "goal, collision and time-out rate of each part (each seed's rate, then the mean over seeds). Built by "
+            "`python experiments/learner_screen.py table`.\n\n")
+    table.to_csv(root / "screen_failures.csv", index=False, float_format="%.6f")
+    (root / "screen_failures.md").write_text(head + failure_markdown(table, baseline))
     return table
 
 

@@ -137,3 +137,22 @@ def test_a_combination_is_judged_against_the_baseline_and_against_each_part_alon
     write_combination(tmp_path, "a-b", ("a", "b"))
     md = (tmp_path / "combination.md").read_text()
     assert "| b | a on top of b | 6 | 60.0% | 80.0% | -20.0 pts | 0.00 [0.00, 0.00] | does not add |" in md
+
+
+def test_the_failure_decomposition_splits_each_seed_by_the_mover_then_averages_seeds(tmp_path):
+    """Hand-made outcomes: seed 0 moved 2 of 4 epochs (1 goal, 1 collision), stayed 2 (1 goal, 1 time-out);
+    seed 1 moved 1 of 4 (a collision), stayed 3 (all goals). Rates per seed, then the mean over seeds."""
+    from hmp.analysis.screen import failure_markdown, failure_table
+
+    for seed, (moved, goal, coll, tout) in enumerate([([1, 1, 0, 0], [1, 0, 1, 0], [0, 1, 0, 0], [0, 0, 0, 1]),
+                                                       ([1, 0, 0, 0], [0, 1, 1, 1], [1, 0, 0, 0], [0, 0, 0, 0])]):
+        _run(tmp_path, "ddpg", seed, goal, moved, [1])
+        path = tmp_path / "ddpg" / "runs" / "ddpg" / f"seed{seed}" / "metrics.csv"
+        m = pd.read_csv(path)
+        m["collision"], m["timeout"] = [0] + coll, [0] + tout
+        m.to_csv(path, index=False)
+    r = failure_table(tmp_path).iloc[0]
+    assert r["seeds"] == 2 and r["moved_share"] == pytest.approx((0.5 + 0.25) / 2)
+    assert (r["moved_goal"], r["moved_collision"]) == (pytest.approx(0.25), pytest.approx(0.75))  # (0.5 + 0) / 2
+    assert (r["stayed_goal"], r["stayed_timeout"], r["stayed_collision"]) == (pytest.approx(0.75), pytest.approx(0.25), 0.0)
+    assert "| ddpg | 2 | 37.5% | 25.0% | 75.0% | 0.0% | 75.0% | 0.0% | 25.0% |" in failure_markdown(failure_table(tmp_path))
