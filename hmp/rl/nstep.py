@@ -80,18 +80,25 @@ class NStepWriter:
 
     # ------------------------------------------------------------------ checkpoints
     def state_dict(self) -> dict:
-        """The pending steps as arrays (keys ``nstep_obs``, ``nstep_action``, ``nstep_reward``), to save beside
-        the buffer's."""
+        """The pending steps as arrays (keys ``nstep_obs``, ``nstep_action``, ``nstep_reward``) and, while any
+        are pending, the last ``next_obs`` that :meth:`flush` bootstraps from (``nstep_last_next_obs``, one row
+        or none), to save beside the buffer's."""
         obs_dim, act_dim = self.buffer.obs_dim, self.buffer.action_dim
         rows = list(self._pending)
+        last = [self._last_next_obs] if rows and self._last_next_obs is not None else []
         return {"nstep_obs": np.array([r[0] for r in rows], np.float32).reshape(len(rows), obs_dim),
                 "nstep_action": np.array([r[1] for r in rows], np.float32).reshape(len(rows), act_dim),
-                "nstep_reward": np.array([r[2] for r in rows], np.float64)}
+                "nstep_reward": np.array([r[2] for r in rows], np.float64),
+                "nstep_last_next_obs": np.array(last, np.float32).reshape(len(last), obs_dim)}
 
     def load_state_dict(self, d) -> None:
         """Restore :meth:`state_dict`; a checkpoint without the keys (written before n-step returns) holds none."""
         self._pending.clear()
+        self._last_next_obs = None
         if "nstep_reward" not in d:
             return
         for o, a, r in zip(np.asarray(d["nstep_obs"]), np.asarray(d["nstep_action"]), np.asarray(d["nstep_reward"])):
             self._pending.append((np.array(o, np.float32), np.array(a, np.float32), float(r)))
+        last = np.asarray(d.get("nstep_last_next_obs", np.zeros((0, self.buffer.obs_dim))))
+        if len(last):  # a checkpoint before 2026-12-22's second session kept none: only the MP agent flushes
+            self._last_next_obs = np.array(last[0], np.float32)

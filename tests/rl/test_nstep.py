@@ -98,3 +98,24 @@ def test_flat_learner_resumed_mid_episode_stores_the_same_rows(cls, config, tmp_
     for a, b in zip(whole.buffer.ordered(), resumed.buffer.ordered()):
         np.testing.assert_array_equal(a, b)
     assert sorted(set(whole.buffer.ordered().k.tolist())) == [1, 2, 3]
+
+
+def test_a_writer_restored_mid_stretch_flushes_the_rows_the_original_flushes():
+    """flush() bootstraps from the last next_obs added; it is part of the state, so a restored writer cuts
+    the same returns (hand-worked: gamma 0.5, rewards 1 and 2 pending, cut at s_2)."""
+    original, restored = ReplayBuffer(8, 2, 1, seed=0), ReplayBuffer(8, 2, 1, seed=0)
+    w = NStepWriter(original, 3, gamma=0.5)
+    for i in range(2):
+        w.add(_obs(i), [i / 10], REWARDS[i], _obs(i + 1), False, False)
+    state = w.state_dict()
+    assert state["nstep_last_next_obs"].tolist() == [[2.0, 2.0]]
+    again = NStepWriter(restored, 3, gamma=0.5)
+    again.load_state_dict(state)
+    w.flush()
+    again.flush()
+    for a, b in zip(original.ordered(), restored.ordered()):
+        np.testing.assert_array_equal(a, b)
+    rows = restored.ordered()
+    assert rows.reward.tolist() == [1.0 + 0.5 * 2.0, 2.0] and rows.next_obs.tolist() == [[2.0, 2.0]] * 2
+    assert rows.k.tolist() == [2, 1] and not rows.terminated.any()
+    assert NStepWriter(original, 3, 0.5).state_dict()["nstep_last_next_obs"].shape == (0, 2)  # nothing pending
