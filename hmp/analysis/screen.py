@@ -90,12 +90,18 @@ def per_seed(root: Path, **kw) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _verdict(p: float, low: float, gain: float) -> str:
+VERDICTS = ("passes", "promising", "no gain")  # the screen's rule, a variant against the baseline
+ADDS = ("adds decisively", "adds", "does not add")  # the same rule, a part inside a combination
+
+
+def _verdict(p: float, low: float, gain: float, words: tuple[str, str, str] = VERDICTS) -> str:
+    """The README's rule: the interval's lower end above 0.5, else P > 0.5 with a positive mean gain, else
+    neither (``words`` names the three)."""
     if np.isnan(p):
         return "no paired seeds"
     if low > 0.5:
-        return "passes"
-    return "promising" if p > 0.5 and gain > 0 else "no gain"
+        return words[0]
+    return words[1] if p > 0.5 and gain > 0 else words[2]
 
 
 def screen_table(seeds: pd.DataFrame, baseline: str = "ddpg") -> pd.DataFrame:
@@ -231,14 +237,6 @@ def write_failures(root: Path, baseline: str = "ddpg") -> pd.DataFrame:
     return table
 
 
-def _adds(p: float, low: float, gain: float) -> str:
-    if np.isnan(p):
-        return "no paired seeds"
-    if low > 0.5:
-        return "adds decisively"
-    return "adds" if p > 0.5 and gain > 0 else "does not add"
-
-
 def combination_table(seeds: pd.DataFrame, combination: str, parts: tuple[str, ...], baseline: str = "ddpg"
                       ) -> pd.DataFrame:
     """``combination`` against ``baseline`` (the screen's verdict) and against each of ``parts`` alone (does
@@ -256,7 +254,7 @@ def combination_table(seeds: pd.DataFrame, combination: str, parts: tuple[str, .
         rows.append({"against": against, "adds": rest, "paired_seeds": int(r["paired_seeds"]),
                      "goal": float(on[combination]), "against_goal": float(on[against]), "gain": float(r["gain"]),
                      "p_improvement": float(r["p_improvement"]), "p_low": float(r["p_low"]), "p_high": float(r["p_high"]),
-                     "verdict": r["verdict"] if against == baseline else _adds(r["p_improvement"], r["p_low"], r["gain"])})
+                     "verdict": r["verdict"] if against == baseline else _verdict(r["p_improvement"], r["p_low"], r["gain"], ADDS)})
     return pd.DataFrame(rows)
 
 
