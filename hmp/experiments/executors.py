@@ -105,6 +105,30 @@ def run_pool(specs: list[RunSpec], profile: Profile, jobs: int, resume: bool = F
     return results
 
 
+# Ray's own default (15) for its worker processes. A local instance's workers are the sweep's runs: at 15, any
+# other job on the machine starves them (two tiny runs took 56 s instead of 3.5 s beside two busy processes).
+RAY_WORKER_NICENESS = "RAY_worker_niceness"
+
+
+def start_ray(address: str | None = None, num_cpus: int | None = None) -> None:
+    """Start Ray for a sweep: a local instance (``address`` None) whose workers run at the driver's priority,
+    as the pool's do (``RAY_worker_niceness`` in the environment, if set, is kept), or join ``address``'s
+    cluster as it is configured."""
+    import os
+
+    import ray
+
+    env_before = os.environ.get(RAY_WORKER_NICENESS)
+    if address is None and env_before is None:
+        os.environ[RAY_WORKER_NICENESS] = "0"  # read by the raylet this starts, which inherits the environment
+    try:
+        ray.init(address=address, num_cpus=None if address else num_cpus, include_dashboard=False,
+                 log_to_driver=False, ignore_reinit_error=True)
+    finally:
+        if env_before is None:
+            os.environ.pop(RAY_WORKER_NICENESS, None)
+
+
 def run_ray(specs: list[RunSpec], profile: Profile, address: str | None = None, num_cpus: int | None = None,
             resume: bool = False, force: bool = False, scenario: str | None = None,
             on_result: Callable[[RunResult], None] | None = None) -> list[RunResult]:
@@ -118,8 +142,7 @@ def run_ray(specs: list[RunSpec], profile: Profile, address: str | None = None, 
         return skipped
     started = False
     if not ray.is_initialized():
-        ray.init(address=address, num_cpus=None if address else num_cpus, include_dashboard=False,
-                 log_to_driver=False, ignore_reinit_error=True)
+        start_ray(address, num_cpus)
         started = True
     try:
         remote = ray.remote(num_cpus=1, max_calls=1)(_execute)  # max_calls=1: one libsumo per worker process
@@ -141,4 +164,4 @@ def run_ray(specs: list[RunSpec], profile: Profile, address: str | None = None, 
             ray.shutdown()
 
 
-__all__ = ["RunResult", "RunSpec", "plan", "run_dir_for", "run_pool", "run_ray"]
+__all__ = ["RunResult", "RunSpec", "plan", "run_dir_for", "run_pool", "run_ray", "start_ray"]

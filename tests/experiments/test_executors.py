@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from hmp.experiments import load_profile
-from hmp.experiments.executors import RunSpec, plan, run_pool, run_ray
+from hmp.experiments.executors import RunSpec, plan, run_pool, run_ray, start_ray
 
 
 @pytest.fixture(scope="module")
@@ -21,13 +21,23 @@ def _metrics(spec):
 
 
 @pytest.mark.long
-def test_pool_and_ray_give_the_same_results(tmp_path):
-    pytest.importorskip("ray", reason="Ray is the optional [ray] extra; `make test` installs it")
+def test_pool_and_ray_give_the_same_results(tmp_path, monkeypatch):
+    ray = pytest.importorskip("ray", reason="Ray is the optional [ray] extra; `make test` installs it")
     short = load_profile("tiny", ["max_steps=60"])  # the executors are the question, not the episodes (issue 42)
     pool_specs = plan(short, tmp_path / "pool", ["qlearning"], [0, 1])
     ray_specs = plan(short, tmp_path / "ray", ["qlearning"], [0, 1])
     assert all(r.ok for r in run_pool(pool_specs, short, jobs=2))
-    assert all(r.ok for r in run_ray(ray_specs, short, num_cpus=2))
+    monkeypatch.delenv("RAY_worker_niceness", raising=False)
+    start_ray(num_cpus=2)
+    try:
+        # a local instance's workers run at the driver's priority, not Ray's 15 (beside the other xdist worker
+        # this test took 60-95 s at 15, 8 s idle)
+        niceness = lambda: __import__("os").nice(0)  # noqa: E731 (a lambda travels by value, not by module)
+        assert ray.get(ray.remote(niceness).remote()) == niceness()
+        assert "RAY_worker_niceness" not in __import__("os").environ  # the driver's environment is as it was
+        assert all(r.ok for r in run_ray(ray_specs, short, num_cpus=2))  # joins the running instance
+    finally:
+        ray.shutdown()
     for a, b in zip(pool_specs, ray_specs):
         pd.testing.assert_frame_equal(_metrics(a), _metrics(b))
     assert not _metrics(pool_specs[0]).equals(_metrics(pool_specs[1]))  # the seeds really differ
