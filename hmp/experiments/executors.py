@@ -106,7 +106,7 @@ def run_pool(specs: list[RunSpec], profile: Profile, jobs: int, resume: bool = F
 
 
 # Ray's own default (15) for its worker processes. A local instance's workers are the sweep's runs: at 15, any
-# other job on the machine starves them (two tiny runs took 56 s instead of 3.5 s beside two busy processes).
+# other job on the machine starves them (docs/experiments.md, "Executors").
 RAY_WORKER_NICENESS = "RAY_worker_niceness"
 
 
