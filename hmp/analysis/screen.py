@@ -85,9 +85,14 @@ def per_seed(root: Path, **kw) -> pd.DataFrame:
     """``variant, method, seed, goal, goal_moved, probe_goal, minutes, machine`` of every finished run under ``root``
     (a variant with none finished yet is left out)."""
     rows = []
-    for vdir in sorted(p for p in Path(root).iterdir() if (p / "runs").is_dir()):
+    for vdir in _variant_dirs(root):
         rows += _variant_rows(vdir.name, vdir / "runs", **kw)
     return pd.DataFrame(rows)
+
+
+def _variant_dirs(root: Path) -> list[Path]:
+    """The variants' folders under ``root``: each one holding a ``runs/`` folder, by name."""
+    return sorted(p for p in Path(root).iterdir() if (p / "runs").is_dir())
 
 
 VERDICTS = ("passes", "promising", "no gain")  # the screen's rule, a variant against the baseline
@@ -203,7 +208,7 @@ def failure_table(root: Path, stage: str = STAGE, subtask: str = SUBTASK) -> pd.
     """Per variant under ``root`` (finished runs): ``seeds``, ``moved_share`` and the ``moved_``/``stayed_``
     goal, collision and time-out rates, each the mean over seeds of each seed's rate."""
     rows = []
-    for vdir in sorted(p for p in Path(root).iterdir() if (p / "runs").is_dir()):
+    for vdir in _variant_dirs(root):
         try:
             runs = find_runs(vdir / "runs", finished_only=True)
         except NoRunsError:
