@@ -13,7 +13,7 @@ stage") are named ``direct-<variant>`` (``experiments/learner_screen/direct-<var
 ``screen_seeds.csv`` there, from the finished runs (``hmp.analysis.screen``), ``screen_failures.md`` (where
 each variant fails: the vehicle moved or stayed), and ``budget.md``/``.csv``: the
 committed full runs' test-stage goal per 200 epochs (does a learner still improve at the end?), the
-direct stage's ``direct/direct.md`` and each combination's ``combination.md`` (against the baseline and each
+direct stage's ``direct/direct.md`` and each combination's ``combination_<name>.md`` (against the baseline and each
 of its parts). It learns nothing.
 """
 
@@ -28,7 +28,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE / "results" / "learner_screen"
 BASELINE = "ddpg"
 # Combinations of variants (README, "The combination") -> their parts, each judged inside the combination
-COMBINATIONS = {"layernorm-nstep5": ("layernorm", "nstep5")}
+COMBINATIONS = {"layernorm-nstep5": ("layernorm", "nstep5"), "layernorm-utd1": ("layernorm", "utd1")}
 
 
 def profile_of(variant: str) -> str:

@@ -274,7 +274,7 @@ def combination_markdown(table: pd.DataFrame, combination: str) -> str:
 
 
 def write_combination(root: Path, combination: str, parts: tuple[str, ...], baseline: str = "ddpg") -> pd.DataFrame:
-    """``combination.md`` and ``combination.csv`` in ``root`` (the screen's) from its finished runs."""
+    """``combination_<combination>.md`` and ``.csv`` in ``root`` (the screen's) from its finished runs."""
     root = Path(root)
     seeds = per_seed(root)
     table = combination_table(seeds, combination, parts, baseline)
@@ -282,8 +282,8 @@ def write_combination(root: Path, combination: str, parts: tuple[str, ...], base
             "Rule (fixed before its runs, `experiments/learner_screen/README.md`, \"The combination\"): the stage goal "
             f"over all 400 epochs, paired; against `{baseline}` the screen's verdict, against each part alone whether "
             "the rest adds on top of it. Built by `python experiments/learner_screen.py table`.\n\n")
-    table.to_csv(root / "combination.csv", index=False, float_format="%.6f")
-    (root / "combination.md").write_text(head + combination_markdown(table, combination))
+    table.to_csv(root / f"combination_{combination}.csv", index=False, float_format="%.6f")
+    (root / f"combination_{combination}.md").write_text(head + combination_markdown(table, combination))
     return table
 
 

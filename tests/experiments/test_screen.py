@@ -135,7 +135,7 @@ def test_a_combination_is_judged_against_the_baseline_and_against_each_part_alon
     assert (t.loc["a", "goal"], t.loc["a", "against_goal"]) == (pytest.approx(0.6), pytest.approx(34 / 60))
     assert t.loc["b", "p_improvement"] == 0.0 and t.loc["b", "verdict"] == "does not add"
     write_combination(tmp_path, "a-b", ("a", "b"))
-    md = (tmp_path / "combination.md").read_text()
+    md = (tmp_path / "combination_a-b.md").read_text()  # one file per combination, named for it
     assert "| b | a on top of b | 6 | 60.0% | 80.0% | -20.0 pts | 0.00 [0.00, 0.00] | does not add |" in md
 
 
