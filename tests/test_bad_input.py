@@ -128,7 +128,7 @@ def test_a_corrupt_checkpoint(trained_run, damaged):
 def test_an_unknown_method_or_profile(tmp_path):
     out = tmp_path / "out"
     one_error_line(cli.invoke(app, ["train", "--method", "sarsa", "--out", str(out)]),
-                   "unknown method 'sarsa'; choose one of ['mps', 'ddpg', 'qlearning', 'td3', 'blind', 'privileged', 'causal', "
+                   "unknown method 'sarsa'; choose one of ['mps', 'ddpg', 'qlearning', 'td3', 'sac', 'blind', 'privileged', 'causal', "
                    "'causal-nearest', 'imitation']")
     one_error_line(cli.invoke(app, ["train", "--profile", "huge", "--out", str(out)]),
                    "unknown profile 'huge'", "quick")

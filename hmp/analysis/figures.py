@@ -15,7 +15,7 @@ from hmp.replay.episode import EpisodeRecord  # noqa: E402
 
 from .table import METHOD_LABELS, seeds_label  # noqa: E402
 
-COLORS = {"mps": "tab:red", "ddpg": "tab:blue", "qlearning": "tab:green", "td3": "tab:purple"}
+COLORS = {"mps": "tab:red", "ddpg": "tab:blue", "qlearning": "tab:green", "td3": "tab:purple", "sac": "tab:brown"}
 OFFLINE_TITLES = {"stage0_empty": "(a) constant speed, empty road", "stage1_lane_change": "(b) other vehicles change lanes",
                   "stage2_left_turn": "(c) left turn, oncoming vehicles", "stage3_u_turn": "(d) other vehicles turn around"}
 

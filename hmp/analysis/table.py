@@ -18,13 +18,14 @@ SUBTASKS = ("lane_change", "left_turn", "u_turn")
 ROW_LABELS = {"lane_change": "Other vehicles change lane", "left_turn": "Unprotected left turn",
               "u_turn": "Other vehicles turn around", "goal": "Goal", "return": "Mean return (eqs. 9-13)"}
 METHOD_LABELS = {"mps": "MPs", "ddpg": "DDPG", "qlearning": "Q Learning", "td3": "TD3 (reference learner)",
+                 "sac": "SAC (reference learner)",
                  "blind": "Blind cruise (reference)", "privileged": "Privileged yielding (reference)",
                  "causal": "Causal yielding (reference, sees all)",
                  "causal-nearest": "Causal yielding (reference, sees the nearest)",
                  "imitation": "Imitation of the causal rule (DAgger; not a learner)"}
 REFERENCE_DRIVERS = ("blind", "privileged", "causal", "causal-nearest")
 # the learners, then the reference drivers, then the imitation bound
-METHOD_ORDER = ("mps", "ddpg", "qlearning", "td3", *REFERENCE_DRIVERS, "imitation")
+METHOD_ORDER = ("mps", "ddpg", "qlearning", "td3", "sac", *REFERENCE_DRIVERS, "imitation")
 PAPER_TABLE2 = {  # He et al., ITSC 2022, Table II (3 runs, 200 evaluation epochs)
     "mps": {"lane_change": 0.71, "left_turn": 0.68, "u_turn": 0.40, "goal": 0.40},
     "ddpg": {"lane_change": 0.50, "left_turn": 0.49, "u_turn": 0.28, "goal": 0.28},

@@ -6,28 +6,22 @@ Exploration: uniform random actions in [-1, 1] until the buffer holds ``td3.lear
 transitions (TD3's ``start_timesteps``, SB3's ``learning_starts``), then the actor's action plus
 Gaussian noise of std ``td3.exploration_noise``, clipped to [-1, 1].
 
-A checkpoint is two files, neither of which holds a pickled object: ``flat_td3.pt`` (the learner's
-tensors, counters and RNG states, read with ``torch.load(weights_only=True)``) and ``buffer.npz`` (the
-replay memory's arrays, read with ``np.load(allow_pickle=False)``); each is written atomically, and the
-runner writes a checkpoint directory before it renames it into place.
+A checkpoint is two files, neither of which holds a pickled object: ``flat_td3.pt`` and ``buffer.npz``
+(:class:`~hmp.baselines.common.LearnerCheckpoint`); the runner writes a checkpoint directory before it
+renames it into place.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
-import torch
 
 from hmp.agent_interface import Agent
-from hmp.config import config_from_dict, config_to_dict
-from hmp.files import atomic_savez, one_line
 from hmp.rl import TD3, LearnSchedule, TD3Config
 from hmp.rl.nstep import NStepWriter
-from hmp.rl.weights import atomic_torch_save
 
-from .common import ActorPolicyArtefact, CheckpointError, load_checkpoint_arrays, load_torch, upgrade_flat_config
+from .common import ActorPolicyArtefact, LearnerCheckpoint
 
 
 @dataclass(frozen=True)
@@ -43,13 +37,13 @@ class FlatTD3Config:
             raise ValueError("FlatTD3Config.n_step must be >= 1")
 
 
-class FlatTD3(ActorPolicyArtefact, Agent):
+class FlatTD3(LearnerCheckpoint, ActorPolicyArtefact, Agent):
     """The agent interface (``hmp.agent_interface.Agent``) around one :class:`hmp.rl.TD3`."""
 
     LEARNER, CONFIG = "td3", FlatTD3Config  # the policy artefact: this learner's actor (ActorPolicyArtefact)
 
     name = "td3"
-    CHECKPOINT, BUFFER = "flat_td3.pt", "buffer.npz"
+    CHECKPOINT = "flat_td3.pt"  # and buffer.npz (LearnerCheckpoint)
 
     def __init__(self, obs_low: np.ndarray, obs_high: np.ndarray, config: FlatTD3Config = FlatTD3Config(),
                  seed: int = 0) -> None:
@@ -85,40 +79,6 @@ class FlatTD3(ActorPolicyArtefact, Agent):
 
     def metrics(self) -> dict:
         return {"n_mps": 0, "current_mp": -1, "mps_used": []}
-
-    # --- checkpoints: no pickled objects (module docstring) ---------------------------------------------
-    def save(self, directory: str | Path) -> None:
-        d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
-        atomic_torch_save({"config": config_to_dict(self.config), "seed": self.seed,
-                           "obs_low": torch.from_numpy(self.obs_low.copy()),
-                           "obs_high": torch.from_numpy(self.obs_high.copy()),
-                           "td3": self.td3.state_dict(), "steps": self.steps, "last": dict(self._last)},
-                          d / self.CHECKPOINT)
-        atomic_savez(d / self.BUFFER, {**self.buffer.state_dict(), **self.writer.state_dict()})
-
-    @classmethod
-    def load(cls, directory: str | Path) -> "FlatTD3":
-        d = Path(directory)
-        path = d / cls.CHECKPOINT
-        for p in (path, d / cls.BUFFER):
-            if not p.is_file():
-                raise CheckpointError(f"{p}: checkpoint not found")
-        state = load_torch(path)  # tensors and plain data only (hmp.files)
-        try:
-            agent = cls(state["obs_low"].numpy(), state["obs_high"].numpy(),
-                        config_from_dict(FlatTD3Config, upgrade_flat_config(state["config"])), int(state["seed"]))
-            agent.td3.load_state_dict(state["td3"])
-            agent.steps, agent._last = int(state["steps"]), dict(state["last"])
-        except Exception as exc:  # missing keys, wrong sizes
-            raise CheckpointError(f"{path}: corrupt checkpoint ({one_line(exc)})") from None
-        arrays = load_checkpoint_arrays(d / cls.BUFFER)
-        try:
-            agent.buffer.load_state_dict(arrays)
-            agent.writer.load_state_dict(arrays)
-        except Exception as exc:
-            raise CheckpointError(f"{d / cls.BUFFER}: corrupt checkpoint ({one_line(exc)})") from None
-        return agent
 
 
 __all__ = ["FlatTD3", "FlatTD3Config"]

@@ -1,6 +1,6 @@
 """The methods behind one agent interface (``hmp.agent_interface``): name -> factory. The paper's three
-learners (mps, ddpg, qlearning), a reference learner of today (td3: ``hmp.baselines.flat_td3``) and the
-reference drivers (blind, privileged, causal and causal-nearest; ``hmp.reference``).
+learners (mps, ddpg, qlearning), reference learners of today (td3: ``hmp.baselines.flat_td3``; sac:
+``hmp.baselines.flat_sac``, issue 41's candidate) and the reference drivers (blind, privileged, causal and causal-nearest; ``hmp.reference``).
 
 Each agent package is imported when a method is asked for: this module is on ``hmp``'s start-up path
 (profiles check method names against it), and the agent packages load torch (``hmp.baselines``,
@@ -11,7 +11,7 @@ from __future__ import annotations
 from hmp.config import config_replace
 
 PAPER_LEARNERS = ("mps", "ddpg", "qlearning")  # the paper's three methods
-REFERENCE_LEARNERS = ("td3",)  # learners that are not the paper's, for Table II to set beside them
+REFERENCE_LEARNERS = ("td3", "sac")  # learners that are not the paper's, for Table II to set beside them
 LEARNERS = PAPER_LEARNERS + REFERENCE_LEARNERS
 # reference drivers (hmp.reference): evaluation epochs only, no learning. causal-nearest is the causal rule
 # with ``sees: nearest`` (one method per Table II column)
@@ -20,45 +20,43 @@ REFERENCES = ("blind", "privileged", "causal", "causal-nearest")
 # a bound on what the network and the observation can express, not a learner
 BOUNDS = ("imitation",)
 METHODS = LEARNERS + REFERENCES + BOUNDS
-# one actor-critic each, its settings a FlatDDPGConfig or FlatTD3Config (hmp.baselines)
-FLAT_ACTOR_CRITICS = ("ddpg", "td3", "imitation")
+# one actor-critic each, its settings a FlatDDPGConfig, FlatTD3Config, FlatSACConfig or ImitationConfig
+# (hmp.baselines), each agent built as ``cls(obs_low, obs_high, config, seed=seed)``
+FLAT_ACTOR_CRITICS = ("ddpg", "td3", "sac", "imitation")
+
+
+# method -> (its package, its agent class, its settings class, the settings' non-default fields). A new
+# method is a line here and a branch in make_agent where its constructor is not a flat actor-critic's.
+_AGENTS: dict[str, tuple[str, str, str, dict]] = {
+    "mps": ("hmp.hrl", "HierarchicalAgent", "HierarchicalConfig", {}),
+    "ddpg": ("hmp.baselines", "FlatDDPG", "FlatDDPGConfig", {}),
+    "td3": ("hmp.baselines", "FlatTD3", "FlatTD3Config", {}),
+    "sac": ("hmp.baselines", "FlatSAC", "FlatSACConfig", {}),
+    "imitation": ("hmp.baselines", "CausalImitation", "ImitationConfig", {}),
+    "qlearning": ("hmp.baselines", "TabularQ", "TabularQConfig", {}),
+    "blind": ("hmp.reference", "BlindCruise", "BlindCruiseConfig", {}),
+    "privileged": ("hmp.reference", "PrivilegedYield", "PrivilegedYieldConfig", {}),
+    "causal": ("hmp.reference", "CausalYield", "CausalYieldConfig", {"sees": "all"}),
+    "causal-nearest": ("hmp.reference", "CausalYield", "CausalYieldConfig", {"sees": "nearest"}),
+}
+
+
+def _entry(method: str) -> tuple[str, str, str, dict]:
+    if method not in _AGENTS:
+        raise ValueError(f"unknown method {method!r}; known: {list(METHODS)}")
+    return _AGENTS[method]
+
+
+def _load(package: str, name: str):
+    import importlib
+
+    return getattr(importlib.import_module(package), name)
 
 
 def default_config(method: str):
     """The settings dataclass of ``method``'s agent, at hmp's defaults."""
-    if method == "ddpg":
-        from hmp.baselines import FlatDDPGConfig
-
-        return FlatDDPGConfig()
-    if method == "td3":
-        from hmp.baselines import FlatTD3Config
-
-        return FlatTD3Config()
-    if method == "imitation":
-        from hmp.baselines import ImitationConfig
-
-        return ImitationConfig()
-    if method == "qlearning":
-        from hmp.baselines import TabularQConfig
-
-        return TabularQConfig()
-    if method == "mps":
-        from hmp.hrl import HierarchicalConfig
-
-        return HierarchicalConfig()
-    if method == "blind":
-        from hmp.reference import BlindCruiseConfig
-
-        return BlindCruiseConfig()
-    if method == "privileged":
-        from hmp.reference import PrivilegedYieldConfig
-
-        return PrivilegedYieldConfig()
-    if method in ("causal", "causal-nearest"):
-        from hmp.reference import CausalYieldConfig
-
-        return CausalYieldConfig(sees="nearest" if method == "causal-nearest" else "all")
-    raise ValueError(f"unknown method {method!r}; known: {list(METHODS)}")
+    package, _, config_name, fields = _entry(method)
+    return _load(package, config_name)(**fields)
 
 
 def agent_config(method: str, overrides: dict | None = None):
@@ -86,72 +84,19 @@ def make_agent(method: str, env, seed: int, config=None):
     """A fresh agent for ``env`` (an ``IntersectionEnv``), seeded, with ``config``, ``method``'s settings
     dataclass (a profile's ``Profile.agent_config(method)``, built when it was loaded); None: the defaults."""
     config = default_config(method) if config is None else config
-    low, high = env.observation_space.low, env.observation_space.high
-    if method == "ddpg":
-        from hmp.baselines import FlatDDPG
-
-        return FlatDDPG(low, high, config, seed=seed)
-    if method == "td3":
-        from hmp.baselines import FlatTD3
-
-        return FlatTD3(low, high, config, seed=seed)
-    if method == "imitation":
-        from hmp.baselines import CausalImitation
-
-        return CausalImitation(low, high, config, seed=seed)
+    cls = make_agent_class(method)
+    if method in FLAT_ACTOR_CRITICS:
+        return cls(env.observation_space.low, env.observation_space.high, config, seed=seed)
     if method == "qlearning":
-        from hmp.baselines import TabularQ
-
-        return TabularQ(config, seed=seed)
+        return cls(config, seed=seed)
     if method == "blind":
-        from hmp.reference import BlindCruise
-
-        return BlindCruise(config)
-    if method == "privileged":
-        from hmp.reference import PrivilegedYield
-
-        return PrivilegedYield(env, config)
-    if method in ("causal", "causal-nearest"):
-        from hmp.reference import CausalYield
-
-        return CausalYield(env, config)
-    from hmp.hrl import HierarchicalAgent
-
-    return HierarchicalAgent.from_env(env, config, seed=seed)
+        return cls(config)
+    if method in ("privileged", "causal", "causal-nearest"):  # they read the env's ground truth or public view
+        return cls(env, config)
+    return cls.from_env(env, config, seed=seed)  # mps
 
 
 def make_agent_class(method: str) -> type:
     """The agent class of ``method`` (its ``load`` reads a checkpoint's agent directory)."""
-    if method == "ddpg":
-        from hmp.baselines import FlatDDPG
-
-        return FlatDDPG
-    if method == "td3":
-        from hmp.baselines import FlatTD3
-
-        return FlatTD3
-    if method == "imitation":
-        from hmp.baselines import CausalImitation
-
-        return CausalImitation
-    if method == "qlearning":
-        from hmp.baselines import TabularQ
-
-        return TabularQ
-    if method == "mps":
-        from hmp.hrl import HierarchicalAgent
-
-        return HierarchicalAgent
-    if method == "blind":
-        from hmp.reference import BlindCruise
-
-        return BlindCruise
-    if method == "privileged":
-        from hmp.reference import PrivilegedYield
-
-        return PrivilegedYield
-    if method in ("causal", "causal-nearest"):
-        from hmp.reference import CausalYield
-
-        return CausalYield
-    raise ValueError(f"unknown method {method!r}; known: {list(METHODS)}")
+    package, class_name, _, _ = _entry(method)
+    return _load(package, class_name)

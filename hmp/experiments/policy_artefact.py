@@ -5,7 +5,7 @@ evaluated, replayed and inspected from a fresh clone.
     <run>/policy/policy.json   manifest: format, method, seed, env id, scenario, where it came from (the
                                checkpoint, its next epoch, whether the run had finished, code version),
                                the agent's settings, and every file's size and sha256
-    ...                        the method's files: ``actor.pt`` (flat DDPG, flat TD3: the online actor),
+    ...                        the method's files: ``actor.pt`` (flat DDPG, TD3, SAC: the online actor),
                                ``q_table.npz`` (tabular Q), ``mp_policy.json`` + ``actors.pt`` +
                                ``classifiers.npz`` (MPs: hmp.hrl.policy), ``reference.json`` (a reference
                                driver's settings)
@@ -51,11 +51,12 @@ def _sha256(path: Path) -> str:
 
 
 def _kind(agent) -> str:
-    from hmp.baselines import CausalImitation, FlatDDPG, FlatTD3, TabularQ
+    from hmp.baselines import CausalImitation, FlatDDPG, FlatSAC, FlatTD3, TabularQ
     from hmp.hrl import HierarchicalAgent
     from hmp.reference.base import ReferenceDriver
 
     for cls, kind in ((HierarchicalAgent, "mps"), (CausalImitation, "imitation"), (FlatDDPG, "ddpg"), (FlatTD3, "td3"),
+                      (FlatSAC, "sac"),
                       (TabularQ, "qlearning"),
                       (ReferenceDriver, "reference")):
         if isinstance(agent, cls):
@@ -164,13 +165,13 @@ class ActingPolicy(Agent):
 def load_policy(directory: str | Path, env=None) -> ActingPolicy:
     """Load and check a policy directory; ``env`` binds a reference driver that reads the env (privileged).
     Loading a network policy sets torch to one thread, as the runs that trained it ran."""
-    from hmp.baselines import CausalImitation, CheckpointError, FlatDDPG, FlatTD3, TabularQ
+    from hmp.baselines import CausalImitation, CheckpointError, FlatDDPG, FlatSAC, FlatTD3, TabularQ
     from hmp.rl.weights import WeightsError
 
     directory = Path(directory)
     manifest = verify(directory)
     kind = manifest.get("kind")
-    if kind in ("mps", "ddpg", "td3", "imitation"):
+    if kind in ("mps", "ddpg", "td3", "sac", "imitation"):
         import torch
 
         # runs act on one thread (DESIGN §8); more threads round matrix products differently, and a
@@ -185,6 +186,8 @@ def load_policy(directory: str | Path, env=None) -> ActingPolicy:
             agent = FlatDDPG.load_policy(directory, manifest["agent"])
         elif kind == "td3":
             agent = FlatTD3.load_policy(directory, manifest["agent"])
+        elif kind == "sac":
+            agent = FlatSAC.load_policy(directory, manifest["agent"])
         elif kind == "imitation":
             agent = CausalImitation.load_policy(directory, manifest["agent"])
         elif kind == "qlearning":

@@ -5,6 +5,7 @@
 * :mod:`hmp.rl.buffer`       - :class:`ReplayBuffer` (NumPy ring buffer, SMDP ``k``, option masks)
 * :mod:`hmp.rl.ddpg`         - :class:`DDPG` (execution layer / flat baseline), :func:`soft_update`
 * :mod:`hmp.rl.td3`          - :class:`TD3` (twin delayed DDPG: a reference flat learner, not the paper's)
+* :mod:`hmp.rl.sac`          - :class:`SAC` (soft actor-critic: issue 41's candidate, a reference flat learner)
 * :mod:`hmp.rl.ddqn`         - :class:`DDQN` (decision layer: double DQN over options, growable)
 * :mod:`hmp.rl.learners`     - the base-learner interface and setting (:class:`~hmp.rl.learners.Learner`: DDPG or TD3)
 * :mod:`hmp.rl.exploration`  - epsilon-greedy exploration over a continuous action, whatever the learner
@@ -21,6 +22,7 @@ from hmp.rl.ddqn import DDQN, DDQNConfig
 from hmp.rl.networks import Actor, Critic, QNetwork
 from hmp.rl.torch_scaling import BoxScaler
 from hmp.rl.td3 import TD3, TD3Config
+from hmp.rl.sac import SAC, SACConfig
 from hmp.rl.schedules import (
     DDPG_EPSILON,
     DDQN_EPSILON,
@@ -49,6 +51,8 @@ __all__ = [
     "LinearSchedule",
     "QNetwork",
     "ReplayBuffer",
+    "SAC",
+    "SACConfig",
     "TD3",
     "TD3Config",
     "TensorBatch",

@@ -23,7 +23,7 @@ from typing import NamedTuple
 import numpy as np
 import torch
 
-__all__ = ["Batch", "TensorBatch", "ReplayBuffer", "as_tensors"]
+__all__ = ["Batch", "TensorBatch", "ReplayBuffer", "as_tensors", "updates_from"]
 
 
 class Batch(NamedTuple):
@@ -301,3 +301,15 @@ class ReplayBuffer:
             f"ReplayBuffer({self.size}/{self.capacity}, obs_dim={self.obs_dim}, {kind}, "
             f"mask_dim={self.mask_dim})"
         )
+
+
+def updates_from(learner, buffer: ReplayBuffer, n_updates: int = 1) -> dict[str, float] | None:
+    """``n_updates`` calls of ``learner.update`` on batches of ``learner.config.batch_size`` sampled from
+    ``buffer`` (its RNG), once it holds ``learner.config.learning_starts`` rows (at least one); the last
+    update's metrics, or ``None`` when it made none. Every learner's ``train_from``."""
+    if len(buffer) < max(learner.config.learning_starts, 1):
+        return None
+    metrics = None
+    for _ in range(n_updates):
+        metrics = learner.update(buffer.sample(learner.config.batch_size))
+    return metrics

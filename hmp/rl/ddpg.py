@@ -31,7 +31,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from hmp.rl import lean
-from hmp.rl.buffer import Batch, ReplayBuffer, TensorBatch, as_tensors
+from hmp.rl.buffer import Batch, ReplayBuffer, TensorBatch, as_tensors, updates_from
 from hmp.rl.exploration import epsilon_greedy
 from hmp.rl.networks import DDPG_FINAL_INIT, Actor, Critic
 from hmp.rl.torch_scaling import BoxScaler, make_scaler
@@ -488,12 +488,7 @@ class DDPG:
     def train_from(self, buffer: ReplayBuffer, n_updates: int = 1) -> dict[str, float] | None:
         """``n_updates`` updates on batches of ``config.batch_size`` sampled from ``buffer`` (its RNG),
         if it holds at least ``config.learning_starts`` rows; returns the last metrics or ``None``."""
-        if len(buffer) < max(self.config.learning_starts, 1):
-            return None
-        metrics = None
-        for _ in range(n_updates):
-            metrics = self.update(buffer.sample(self.config.batch_size))
-        return metrics
+        return updates_from(self, buffer, n_updates)
 
     # ------------------------------------------------------------------ checkpoints
     def state_dict(self) -> dict:

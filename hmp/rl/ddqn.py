@@ -28,7 +28,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from hmp.rl.buffer import Batch, ReplayBuffer, TensorBatch, as_tensors
+from hmp.rl.buffer import Batch, ReplayBuffer, TensorBatch, as_tensors, updates_from
 from hmp.rl.ddpg import make_adam, seeded_init, soft_update
 from hmp.rl.networks import QNetwork
 from hmp.rl.torch_scaling import BoxScaler, make_scaler
@@ -204,12 +204,7 @@ class DDQN:
     def train_from(self, buffer: ReplayBuffer, n_updates: int = 1) -> dict[str, float] | None:
         """``n_updates`` updates on batches of ``config.batch_size`` from ``buffer`` once it holds
         ``config.learning_starts`` rows; returns the last metrics or ``None``."""
-        if len(buffer) < max(self.config.learning_starts, 1):
-            return None
-        metrics = None
-        for _ in range(n_updates):
-            metrics = self.update(buffer.sample(self.config.batch_size))
-        return metrics
+        return updates_from(self, buffer, n_updates)
 
     # ------------------------------------------------------------------ growing
     def grow(self, n_new: int = 1, *, copy_from: int | None = None) -> int:

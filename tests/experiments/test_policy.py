@@ -22,7 +22,7 @@ from hmp.cli import app
 from cli_helpers import one_error_line
 
 cli = CliRunner()
-METHODS = ("mps", "ddpg", "qlearning", "td3", "blind", "privileged", "causal", "imitation")
+METHODS = ("mps", "ddpg", "qlearning", "td3", "sac", "blind", "privileged", "causal", "imitation")
 ALL = {"lane_change": 1.0, "left_turn": 1.0, "u_turn": 1.0}
 PROFILE = {
     "extends": "full", "seeds": 1, "checkpoint_every": 1000, "record_eval_episodes": 1, "max_steps": 60,
@@ -58,16 +58,16 @@ def test_a_finished_run_writes_its_policy_without_memories_or_optimisers(runs, m
     assert m["checkpoint"] == "ckpt-000008" and m["env"] == "hmp/Intersection-v1"
     names = set(m["files"])
     assert names == {"mps": {"mp_policy.json", "actors.pt", "classifiers.npz"}, "ddpg": {"actor.pt"},
-                     "td3": {"actor.pt"}, "qlearning": {"q_table.npz"}, "blind": {"reference.json"},
+                     "td3": {"actor.pt"}, "sac": {"actor.pt"}, "qlearning": {"q_table.npz"}, "blind": {"reference.json"},
                      "privileged": {"reference.json"}, "causal": {"reference.json"},
                      "imitation": {"actor.pt"}}[method]
-    if method in ("mps", "ddpg", "td3", "imitation"):  # the online actors only: no critic, no target, no optimiser state
-        from hmp.rl import DDPG, TD3
+    if method in ("mps", "ddpg", "td3", "sac", "imitation"):  # the online actors only: no critic, no target, no optimiser state
+        from hmp.rl import DDPG, SAC, TD3
         from hmp.rl.weights import load_weights
 
         w = load_weights(run / "policy" / ("actors.pt" if method == "mps" else "actor.pt"))
         assert set(w) == ({"fallback"} if method == "mps" else {"actor"})  # this short run made no MP
-        actor = (TD3 if method == "td3" else DDPG)(8, 1).actor.state_dict()
+        actor = {"td3": TD3, "sac": SAC}.get(method, DDPG)(8, 1).actor.state_dict()
         sd = next(iter(w.values()))
         assert set(sd) == set(actor)
         floats = sum(t.numel() for t in sd.values() if t.is_floating_point())
@@ -103,7 +103,7 @@ def test_the_policy_acts_as_the_trained_agent_and_refuses_to_learn(runs, method,
     assert again.name == method and again.manifest == policy.manifest
 
 
-@pytest.mark.parametrize("method", ("mps", "ddpg", "qlearning", "td3"))
+@pytest.mark.parametrize("method", ("mps", "ddpg", "qlearning", "td3", "sac"))
 def test_export_from_the_latest_checkpoint_gives_the_runs_own_files(runs, method, tmp_path):
     import shutil
 
