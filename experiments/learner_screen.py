@@ -6,7 +6,8 @@
 ``run``: each named variant's runs through ``hmp reproduce --resume`` (finished runs are kept, unfinished
 ones continue from their last checkpoint), into ``experiments/results/learner_screen/<variant>/``. The
 variant ``ddpg`` is the baseline (``experiments/profiles/screen-lane-change.yaml``, hmp's default DDPG); any
-other is ``experiments/learner_screen/<variant>.yaml``. The direct stage's variants (README, "The direct
+other is ``experiments/learner_screen/<variant>.yaml``, a setting of DDPG's or, where the file names its own
+``methods`` (``sac.yaml``), another learner. The direct stage's variants (README, "The direct
 stage") are named ``direct-<variant>`` (``experiments/learner_screen/direct-<variant>.yaml``, into
 ``.../learner_screen/direct/<variant>/``); ``direct-ddpg`` is its baseline, the direct profile's DDPG in
 ``experiments/results/direct/``. ``table``: ``screen.md``, ``screen.csv`` and
@@ -41,6 +42,19 @@ def profile_of(variant: str) -> str:
     return str(path)
 
 
+def methods_of(variant: str) -> str:
+    """The method(s) a variant runs: ``ddpg`` (the screen is of DDPG's settings), unless the variant's own
+    file names ``methods`` (a learner of its own, as ``sac.yaml``)."""
+    path = Path(profile_of(variant))
+    if path.suffix == ".yaml" and path.parent == HERE / "learner_screen":
+        import yaml
+
+        own = (yaml.safe_load(path.read_text()) or {}).get("methods")
+        if own:
+            return ",".join(own)
+    return BASELINE
+
+
 def out_of(variant: str) -> Path:
     """Where a variant's runs go: the direct stage's under ``direct/``, its baseline with the direct profile's."""
     if variant == f"direct-{BASELINE}":
@@ -54,7 +68,7 @@ def run(variants: list[str], seeds: int, jobs: int) -> int:
     for v in variants:
         profile_of(v)  # every name checked before the first run starts
     for v in variants:
-        cmd = [sys.executable, "-m", "hmp.cli", "reproduce", "--profile", profile_of(v), "--methods", "ddpg",
+        cmd = [sys.executable, "-m", "hmp.cli", "reproduce", "--profile", profile_of(v), "--methods", methods_of(v),
                "--seeds", str(seeds), "--jobs", str(jobs), "--resume", "--out", str(out_of(v))]
         print(f"learner_screen: {v}: hmp {' '.join(cmd[3:])}", flush=True)
         rc = subprocess.call(cmd)

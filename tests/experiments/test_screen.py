@@ -12,10 +12,10 @@ from hmp.analysis.screen import budget_markdown, budget_table, per_seed, screen_
 STAGE = "stage1_lane_change"
 
 
-def _run(root, variant, seed, goals, moved, probe_goals, wall=(30.0, 30.0)):
-    d = root / variant / "runs" / "ddpg" / f"seed{seed}"
+def _run(root, variant, seed, goals, moved, probe_goals, wall=(30.0, 30.0), method="ddpg"):
+    d = root / variant / "runs" / method / f"seed{seed}"
     d.mkdir(parents=True)
-    (d / "config.json").write_text(json.dumps({"method": "ddpg", "seed": seed}))
+    (d / "config.json").write_text(json.dumps({"method": method, "seed": seed}))
     pd.DataFrame({"epoch": range(len(goals) + 1), "stage": ["other"] + [STAGE] * len(goals),
                   "goal": [1] + list(goals), "lane_change_moved": [0] + list(moved)}).to_csv(d / "metrics.csv", index=False)
     pd.DataFrame({"after_stage": [STAGE] * len(probe_goals) + ["other"], "probe": ["lane_change"] * (len(probe_goals) + 1),
@@ -156,3 +156,36 @@ def test_the_failure_decomposition_splits_each_seed_by_the_mover_then_averages_s
     assert (r["moved_goal"], r["moved_collision"]) == (pytest.approx(0.25), pytest.approx(0.75))  # (0.5 + 0) / 2
     assert (r["stayed_goal"], r["stayed_timeout"], r["stayed_collision"]) == (pytest.approx(0.75), pytest.approx(0.25), 0.0)
     assert "| ddpg | 2 | 37.5% | 25.0% | 75.0% | 0.0% | 75.0% | 0.0% | 25.0% |" in failure_markdown(failure_table(tmp_path))
+
+
+def _screen_script():
+    import importlib.util
+
+    from hmp.paths import REPO_ROOT
+
+    spec = importlib.util.spec_from_file_location("learner_screen", REPO_ROOT / "experiments" / "learner_screen.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_every_registered_variant_loads_and_runs_the_method_its_file_names(tmp_path):
+    from hmp.experiments import load_profile
+
+    ls = _screen_script()
+    variants = sorted(p.stem for p in (ls.HERE / "learner_screen").glob("*.yaml"))
+    assert {"layernorm", "sac", "direct-sac", "direct-utd1"} <= set(variants)
+    for v in ["ddpg", "direct-ddpg", *variants]:
+        profile = load_profile(ls.profile_of(v))
+        method = ls.methods_of(v)
+        assert method == ("sac" if v.endswith("sac") else "ddpg"), v
+        assert method in profile.methods, v  # `--methods` names one the profile has
+    assert ls.out_of("direct-sac") == ls.ROOT / "direct" / "sac" and ls.out_of("sac") == ls.ROOT / "sac"
+    with pytest.raises(SystemExit, match="no profile"):
+        ls.profile_of("nonesuch")
+    # a variant of another learner is read from its own method's runs, paired with the baseline's seeds
+    for seed in range(2):
+        _run(tmp_path, "ddpg", seed, [1, 0], [1, 1], [1])
+        _run(tmp_path, "sac", seed, [1, 1], [1, 1], [1], method="sac")
+    seeds = per_seed(tmp_path)
+    assert sorted(seeds.loc[seeds["variant"] == "sac", "goal"]) == [1.0, 1.0]
