@@ -12,6 +12,7 @@ from hmp.agent_interface import Agent
 from hmp.config import config_from_dict, config_to_dict
 from hmp.files import atomic_savez, one_line
 from hmp.rl import DDPG, DDPG_EPSILON, DDPGConfig, EpsilonConfig, LearnSchedule
+from hmp.rl.exploration import EZGreedy, EZGreedyConfig
 from hmp.rl.nstep import NStepWriter
 from hmp.rl.prioritized import PrioritizedConfig, PrioritizedReplayBuffer
 from hmp.rl.weights import atomic_torch_save
@@ -28,6 +29,9 @@ class FlatDDPGConfig:
     n_step: int = 1  # not in the paper (one-step targets, eq. 2); issue 41: n-step returns (hmp.rl.nstep)
     # not in the paper (uniform replay); issue 41: prioritized replay when enabled (hmp.rl.prioritized)
     prioritized: PrioritizedConfig = field(default_factory=PrioritizedConfig)
+    # not in the paper (one-step epsilon-greedy); issue 41: exploring actions held for a zeta-drawn number of
+    # steps when enabled (hmp.rl.exploration.EZGreedy)
+    ez: EZGreedyConfig = field(default_factory=EZGreedyConfig)
 
     def __post_init__(self) -> None:
         if self.n_step < 1:
@@ -49,12 +53,15 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
                        if config.prioritized.enabled else self.ddpg.make_buffer(seed=seed + 1))
         self.writer = NStepWriter(self.buffer, config.n_step, config.ddpg.gamma)
         self.epsilon = config.epsilon.make()
+        self.ez = EZGreedy(config.ez, 1) if config.ez.enabled else None
         self.obs_low, self.obs_high = np.asarray(obs_low, np.float32), np.asarray(obs_high, np.float32)
         self.steps = 0
         self._last: dict[str, float] = {}
 
     def act(self, obs: np.ndarray, explore: bool) -> np.ndarray:
         eps = self.epsilon(self.steps) if explore else 0.0
+        if explore and self.ez is not None:  # the same exploration RNG as DDPG.act's
+            return self.ez.act(self.ddpg, obs, eps, self.ddpg.rng)
         return self.ddpg.act(obs, epsilon=eps)
 
     def observe(self, obs, action, reward, next_obs, terminated, truncated, info) -> dict[str, float]:
@@ -85,6 +92,8 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
         return m
 
     def end_episode(self) -> dict[str, float]:
+        if self.ez is not None:  # no hold spans two episodes (nor a checkpoint, written between them)
+            self.ez.reset()
         return {"epsilon": self.epsilon(self.steps), **self._last}
 
     def metrics(self) -> dict:
