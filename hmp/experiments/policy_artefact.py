@@ -34,7 +34,7 @@ from hmp.agent_interface import Agent
 from hmp.files import UnsafeOrCorruptFile, one_line
 from hmp.paths import repo_relative
 
-from .methods import make_agent_class
+from .methods import FLAT_ACTOR_CRITICS, METHODS, make_agent_class
 from .rundir import Checkpoints, code_version, load_checkpoint
 
 FORMAT = "hmp-policy/1"
@@ -51,16 +51,18 @@ def _sha256(path: Path) -> str:
 
 
 def _kind(agent) -> str:
-    from hmp.baselines import CausalImitation, FlatDDPG, FlatSAC, FlatTD3, TabularQ
+    """``mps``, ``reference`` (a reference driver), or the method name of an agent that writes its own artefact
+    (``save_policy``/``load_policy``: the flat learners, the imitation bound, tabular Q)."""
     from hmp.hrl import HierarchicalAgent
     from hmp.reference.base import ReferenceDriver
 
-    for cls, kind in ((HierarchicalAgent, "mps"), (CausalImitation, "imitation"), (FlatDDPG, "ddpg"), (FlatTD3, "td3"),
-                      (FlatSAC, "sac"),
-                      (TabularQ, "qlearning"),
-                      (ReferenceDriver, "reference")):
-        if isinstance(agent, cls):
-            return kind
+    if isinstance(agent, HierarchicalAgent):
+        return "mps"
+    if isinstance(agent, ReferenceDriver):
+        return "reference"
+    name = getattr(agent, "name", None)
+    if name in METHODS and type(agent) is make_agent_class(name) and hasattr(agent, "save_policy"):
+        return name
     raise PolicyError(f"no policy format for a {type(agent).__name__} agent")
 
 
@@ -165,13 +167,13 @@ class ActingPolicy(Agent):
 def load_policy(directory: str | Path, env=None) -> ActingPolicy:
     """Load and check a policy directory; ``env`` binds a reference driver that reads the env (privileged).
     Loading a network policy sets torch to one thread, as the runs that trained it ran."""
-    from hmp.baselines import CausalImitation, CheckpointError, FlatDDPG, FlatSAC, FlatTD3, TabularQ
+    from hmp.baselines import CheckpointError
     from hmp.rl.weights import WeightsError
 
     directory = Path(directory)
     manifest = verify(directory)
     kind = manifest.get("kind")
-    if kind in ("mps", "ddpg", "td3", "sac", "imitation"):
+    if kind == "mps" or kind in FLAT_ACTOR_CRITICS:
         import torch
 
         # runs act on one thread (DESIGN §8); more threads round matrix products differently, and a
@@ -182,16 +184,8 @@ def load_policy(directory: str | Path, env=None) -> ActingPolicy:
             from hmp.hrl.policy import load_mp_policy
 
             agent = load_mp_policy(directory)
-        elif kind == "ddpg":
-            agent = FlatDDPG.load_policy(directory, manifest["agent"])
-        elif kind == "td3":
-            agent = FlatTD3.load_policy(directory, manifest["agent"])
-        elif kind == "sac":
-            agent = FlatSAC.load_policy(directory, manifest["agent"])
-        elif kind == "imitation":
-            agent = CausalImitation.load_policy(directory, manifest["agent"])
-        elif kind == "qlearning":
-            agent = TabularQ.load_policy(directory, manifest["agent"])
+        elif kind in FLAT_ACTOR_CRITICS or kind == "qlearning":  # the agent's own artefact (_kind)
+            agent = make_agent_class(kind).load_policy(directory, manifest["agent"])
         elif kind == "reference":
             agent = make_agent_class(manifest["method"]).load(directory)
             if env is not None and hasattr(agent, "bind"):
