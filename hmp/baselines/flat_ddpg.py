@@ -32,10 +32,15 @@ class FlatDDPGConfig:
     # not in the paper (one-step epsilon-greedy); issue 41: exploring actions held for a zeta-drawn number of
     # steps when enabled (hmp.rl.exploration.EZGreedy)
     ez: EZGreedyConfig = field(default_factory=EZGreedyConfig)
+    # not in the paper (eqs. 9-13 as they are); issue 41: the learner stores reward * reward_scale (the
+    # episode's return and every metric stay the env's), a stability lever for DDPG (Henderson et al., 2018)
+    reward_scale: float = 1.0
 
     def __post_init__(self) -> None:
         if self.n_step < 1:
             raise ValueError("FlatDDPGConfig.n_step must be >= 1")
+        if not self.reward_scale > 0:
+            raise ValueError("FlatDDPGConfig.reward_scale must be > 0")
 
 
 class FlatDDPG(ActorPolicyArtefact, Agent):
@@ -67,6 +72,8 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
     def observe(self, obs, action, reward, next_obs, terminated, truncated, info) -> dict[str, float]:
         """Store and learn; returns the last update's ``critic_loss``, ``actor_loss``, ``q_mean`` when this
         step updated the networks, else ``{}``."""
+        if self.config.reward_scale != 1.0:  # 1.0: the reward as the env gave it, bit for bit
+            reward = reward * self.config.reward_scale
         self.writer.add(obs, action, reward, next_obs, terminated, truncated)
         self.steps += 1
         if self.config.schedule.due(self.steps):

@@ -99,3 +99,19 @@ def test_upgrade_flat_config_moves_the_old_fields_and_refuses_two_values():
     with pytest.raises(ValueError, match=r"^td3: train_every_steps = 1 and schedule.train_every_steps = 3: one setting "
                                          r"under its old and its new name; keep schedule.train_every_steps$"):
         upgrade_flat_config({"train_every_steps": 1, "schedule": {"train_every_steps": 3}}, "td3")
+
+
+def test_flat_ddpg_stores_the_scaled_reward_and_leaves_it_as_the_env_gave_it_at_scale_one():
+    from hmp.baselines import FlatDDPGConfig
+
+    rng = np.random.default_rng(0)
+    rows = [(rng.uniform(LOW, HIGH).astype(np.float32), float(r)) for r in (1.25, -100.0, 0.1 + 0.2)]
+    scaled = FlatDDPG(LOW, HIGH, FlatDDPGConfig(reward_scale=0.1), seed=0)
+    plain = FlatDDPG(LOW, HIGH, FlatDDPGConfig(), seed=0)
+    for o, r in rows:
+        for agent in (scaled, plain):
+            agent.observe(o, np.zeros(1, np.float32), r, o, False, False, {})
+    np.testing.assert_array_equal(plain.buffer.reward[:3], np.array([1.25, -100.0, 0.1 + 0.2], np.float32))
+    np.testing.assert_array_equal(scaled.buffer.reward[:3], np.array([0.125, -10.0, (0.1 + 0.2) * 0.1], np.float32))
+    with pytest.raises(ValueError, match="reward_scale must be > 0"):
+        FlatDDPGConfig(reward_scale=0.0)
