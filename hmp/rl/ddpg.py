@@ -58,6 +58,7 @@ class DDPGConfig:
     max_grad_norm: float | None = None  # not in the paper; clip each network's gradient norm if set
     final_init: float | None = DDPG_FINAL_INIT  # not in the paper; U(-3e-3, 3e-3) output layers (Lillicrap)
     critic_layer_norm: bool = False  # not in the paper; issue 41: LayerNorm in the critic's hidden layers
+    actor_batch_norm: bool = True  # paper III.C(2); issue 41: false drops the actor's BatchNorm (TD3's actor)
 
 
 class SoftUpdate:
@@ -174,7 +175,8 @@ class DDPG:
         self.seed = int(seed)
         self.scaler = make_scaler(self.obs_dim, obs_low, obs_high)
         with seeded_init(self.seed):
-            self.actor = Actor(self.obs_dim, self.act_dim, config.actor_hidden, final_init=config.final_init)
+            self.actor = Actor(self.obs_dim, self.act_dim, config.actor_hidden, final_init=config.final_init,
+                               batch_norm=config.actor_batch_norm)
             self.critic = Critic(self.obs_dim, self.act_dim, config.critic_hidden, final_init=config.final_init,
                                  layer_norm=config.critic_layer_norm)
         self.actor_target = copy.deepcopy(self.actor).eval()

@@ -72,6 +72,13 @@ def test_ddpg_lean_update_equals_reference(batch_size):
     assert float(new.actor_optimizer.state_dict()["state"][0]["step"]) == 150
 
 
+def test_ddpg_without_actor_batchnorm_equals_reference():
+    ref, new = _pair(DDPG, DDPGConfig(actor_batch_norm=False))
+    assert not any(isinstance(m, torch.nn.BatchNorm1d) for m in new.actor.modules()) and new.lean
+    _run_pair(ref, new, 60, 64)
+    assert assert_same_state(ref, new) == 2 * 6 + 2 * 6 + 3 * 12  # actor, critic and targets 6 each; Adam 3 per parameter
+
+
 def test_ddpg_lean_state_equal_with_weight_decay():
     cfg = DDPGConfig(critic_weight_decay=1e-2, actor_hidden=(32, 16), critic_hidden=(24, 12))
     ref, new = _pair(DDPG, cfg)
