@@ -59,6 +59,8 @@ def out_of(variant: str) -> Path:
     """Where a variant's runs go: the direct stage's under ``direct/``, its baseline with the direct profile's."""
     if variant == f"direct-{BASELINE}":
         return HERE / "results" / "direct"
+    if variant.startswith("direct-budget"):  # the budget question (README, "The budget"): not a variant
+        return ROOT / "budget" / variant.removeprefix("direct-budget")
     if variant.startswith("direct-"):
         return ROOT / "direct" / variant.removeprefix("direct-")
     return ROOT / variant
