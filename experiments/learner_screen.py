@@ -14,8 +14,8 @@ stage") are named ``direct-<variant>`` (``experiments/learner_screen/direct-<var
 ``screen_seeds.csv`` there, from the finished runs (``hmp.analysis.screen``), ``screen_failures.md`` (where
 each variant fails: the vehicle moved or stayed), and ``budget.md``/``.csv``: the
 committed full runs' test-stage goal per 200 epochs (does a learner still improve at the end?), the
-direct stage's ``direct/direct.md`` and each combination's ``combination_<name>.md`` (against the baseline and each
-of its parts). It learns nothing.
+direct stage's ``direct/direct.md``, each combination's ``combination_<name>.md`` (against the baseline and each
+of its parts) and the 3000-epoch budget runs' ``budget/budget3000.md``. It learns nothing.
 """
 
 from __future__ import annotations
@@ -90,7 +90,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.what == "run":
         return run(args.variants, args.seeds, args.jobs)
-    from hmp.analysis.screen import write_budget, write_combination, write_direct, write_failures, write_screen
+    from hmp.analysis.screen import (write_budget, write_budget_beyond, write_combination, write_direct, write_failures,
+                                     write_screen)
     from hmp.analysis.table import NoRunsError
 
     try:
@@ -99,6 +100,9 @@ def main(argv: list[str] | None = None) -> int:
         write_budget(HERE / "results" / "runs", ROOT)
         if (ROOT / "direct").is_dir():  # the direct stage of the promising variants (README, "The direct stage")
             write_direct(ROOT / "direct", HERE / "results" / "direct" / "runs", BASELINE)
+        budget_runs = ROOT / "budget" / "3000" / "runs"  # README, "The budget": once a run of it has finished
+        if budget_runs.is_dir() and any(budget_runs.glob("*/seed*/DONE")):
+            write_budget_beyond(budget_runs, ROOT / "budget", reference_epoch=800)
         for combination, parts in COMBINATIONS.items():  # each part inside it (README, "The combination")
             if (ROOT / combination / "runs").is_dir():
                 write_combination(ROOT, combination, parts, BASELINE)

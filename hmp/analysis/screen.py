@@ -40,6 +40,7 @@ import pandas as pd
 from hmp.analysis.durations import machine_of
 from hmp.analysis.stats import interval, paired_improvement
 from hmp.analysis.table import NoRunsError, find_runs
+from hmp.paths import repo_relative
 
 __all__ = ["run_scores", "screen_table", "screen_markdown", "write_screen", "write_direct", "failure_table",
            "failure_markdown", "write_failures", "combination_table",
@@ -287,11 +288,8 @@ def write_combination(root: Path, combination: str, parts: tuple[str, ...], base
     return table
 
 
-def budget_table(runs_root: Path, stage: str = "test", block: int = 200) -> pd.DataFrame:
-    """Issue 41's budget question, from finished runs that have ``stage``: per method, the learning goal rate in
-    each ``block`` epochs of the stage (mean over seeds) and the per-seed change from the first block to the
-    last. ``method, seeds, block_<k>...`` (``k``: the block's first stage epoch), ``last_minus_first``,
-    ``last_minus_first_low``/``_high`` (95% bootstrap interval over seeds), ``last_minus_previous``."""
+def _stage_curves(runs_root: Path, stage: str, block: int) -> dict[str, list[np.ndarray]]:
+    """Per method, each finished run's learning goal rate in each ``block`` epochs of ``stage``."""
     per_method: dict[str, list[np.ndarray]] = {}
     for run in find_runs(runs_root, finished_only=True):
         m = pd.read_csv(run / "metrics.csv")
@@ -299,14 +297,42 @@ def budget_table(runs_root: Path, stage: str = "test", block: int = 200) -> pd.D
         if st.empty:
             continue
         per_method.setdefault(run.parent.name, []).append(st.groupby(st["stage_epoch"] // block)["goal"].mean().to_numpy())
+    return per_method
+
+
+def budget_table(runs_root: Path, stage: str = "test", block: int = 200) -> pd.DataFrame:
+    """Issue 41's budget question, from finished runs that have ``stage``: per method, the learning goal rate in
+    each ``block`` epochs of the stage (mean over seeds) and the per-seed change from the first block to the
+    last. ``method, seeds, block_<k>...`` (``k``: the block's first stage epoch), ``last_minus_first``,
+    ``last_minus_first_low``/``_high`` (95% bootstrap interval over seeds), ``last_minus_previous``."""
     rows = []
-    for method, curves in sorted(per_method.items()):
+    for method, curves in sorted(_stage_curves(runs_root, stage, block).items()):
         a = np.array(curves)
         change = a[:, -1] - a[:, 0]
         mean, low, high = interval(change)
         rows.append({"method": method, "seeds": len(a), **{f"block_{k * block}": float(v) for k, v in enumerate(a.mean(0))},
                      "last_minus_first": mean, "last_minus_first_low": low, "last_minus_first_high": high,
                      "last_minus_previous": float(np.mean(a[:, -1] - a[:, -2])) if a.shape[1] > 1 else np.nan})
+    return pd.DataFrame(rows)
+
+
+def budget_beyond(runs_root: Path, reference_epoch: int, stage: str = "test", block: int = 200) -> pd.DataFrame:
+    """The budget question of longer runs (README, "The budget"): per method, the per-seed change from the
+    ``block`` epochs starting at ``reference_epoch`` of ``stage`` to its last ``block``, its mean and 95%
+    bootstrap interval over seeds, and the verdict: ``still improves`` (the interval above 0), ``declines``
+    (below 0) or ``plateaued``. Columns ``method, seeds, block_<k>..., last_minus_reference, _low, _high,
+    verdict``."""
+    rows = []
+    for method, curves in sorted(_stage_curves(runs_root, stage, block).items()):
+        a = np.array(curves)
+        ref = reference_epoch // block
+        if a.shape[1] <= ref:
+            raise ValueError(f"{runs_root}: {method}'s {stage} stage ends before epoch {reference_epoch}")
+        mean, low, high = interval(a[:, -1] - a[:, ref])
+        verdict = "still improves" if low > 0 else "declines" if high < 0 else "plateaued"
+        rows.append({"method": method, "seeds": len(a), **{f"block_{k * block}": float(v) for k, v in enumerate(a.mean(0))},
+                     "last_minus_reference": mean, "last_minus_reference_low": low,
+                     "last_minus_reference_high": high, "verdict": verdict})
     return pd.DataFrame(rows)
 
 
@@ -331,4 +357,27 @@ def write_budget(runs_root: Path, out: Path) -> pd.DataFrame:
             "From the committed full runs (`experiments/results/runs`), mean over seeds; a learner that still improved at "
             "the stage's end would gain from more epochs. Built by `python experiments/learner_screen.py table`.\n\n")
     (Path(out) / "budget.md").write_text(head + budget_markdown(table))
+    return table
+
+
+def write_budget_beyond(runs_root: Path, out: Path, reference_epoch: int = 800, name: str = "budget3000") -> pd.DataFrame:
+    """``<name>.md`` and ``.csv`` in ``out`` from the finished runs under ``runs_root`` (:func:`budget_beyond`)."""
+    table = budget_beyond(runs_root, reference_epoch)
+    table.to_csv(Path(out) / f"{name}.csv", index=False, float_format="%.6f")
+    blocks = [c for c in table.columns if c.startswith("block_")]
+    last = blocks[-1].removeprefix("block_")
+    lines = ["## Budget: does DDPG still improve after 1000 test epochs? (issue 41)\n",
+             "Rule (fixed before its runs, `experiments/learner_screen/README.md`, \"The budget\"): per seed, the "
+             f"learning goal rate over the last 200 epochs (from epoch {last}) minus that over epochs "
+             f"{reference_epoch}-{reference_epoch + 199}, the mean over seeds with its 95% bootstrap interval. Built by "
+             f"`python experiments/learner_screen.py table` from the finished runs under `{repo_relative(runs_root)}`.\n",
+             "| method | seeds | " + " | ".join(f"{int(c.removeprefix('block_'))}-{int(c.removeprefix('block_')) + 199}"
+                                              for c in blocks)
+             + f" | last minus epochs {reference_epoch}-{reference_epoch + 199} [95% CI] | verdict |",
+             "|---|---|" + "---|" * len(blocks) + "---|---|"]
+    for r in table.to_dict("records"):
+        lines.append(f"| {r['method']} | {r['seeds']} | " + " | ".join(_pct(r[c]) for c in blocks)
+                     + f" | {100 * r['last_minus_reference']:+.1f} pts [{100 * r['last_minus_reference_low']:+.1f}, "
+                     f"{100 * r['last_minus_reference_high']:+.1f}] | {r['verdict']} |")
+    (Path(out) / f"{name}.md").write_text("\n".join(lines) + "\n")
     return table

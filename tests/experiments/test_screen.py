@@ -189,3 +189,30 @@ def test_every_registered_variant_loads_and_runs_the_method_its_file_names(tmp_p
         _run(tmp_path, "sac", seed, [1, 1], [1, 1], [1], method="sac")
     seeds = per_seed(tmp_path)
     assert sorted(seeds.loc[seeds["variant"] == "sac", "goal"]) == [1.0, 1.0]
+
+
+def test_the_longer_budget_compares_the_last_block_with_the_one_at_epoch_800(tmp_path):
+    from hmp.analysis.screen import budget_beyond, write_budget_beyond
+
+    def run(seed, rates):  # one rate per 200-epoch block of a 1200-epoch test stage
+        d = tmp_path / "runs" / "ddpg" / f"seed{seed}"
+        d.mkdir(parents=True)
+        goals = np.concatenate([np.r_[np.ones(int(200 * r)), np.zeros(200 - int(200 * r))] for r in rates])
+        pd.DataFrame({"epoch": range(len(goals)), "stage": "test", "stage_epoch": range(len(goals)),
+                      "goal": goals}).to_csv(d / "metrics.csv", index=False)
+        (d / "config.json").write_text(json.dumps({"method": "ddpg", "seed": seed}))
+        (d / "DONE").write_text("done\n")
+
+    run(0, [0.5, 0.6, 0.7, 0.7, 0.8, 0.9])  # block 4 (epochs 800-999) 0.8, last 0.9: +0.10
+    run(1, [0.5, 0.6, 0.7, 0.7, 0.7, 0.8])  # +0.10
+    run(2, [0.5, 0.6, 0.7, 0.7, 0.6, 0.75])  # +0.15
+    t = budget_beyond(tmp_path / "runs", reference_epoch=800).iloc[0]
+    assert t["seeds"] == 3 and t["last_minus_reference"] == pytest.approx((0.10 + 0.10 + 0.15) / 3)
+    assert t["block_800"] == pytest.approx(0.7) and t["verdict"] == "still improves"  # every seed gains
+    run(3, [0.5, 0.6, 0.7, 0.7, 0.9, 0.61])  # -0.29: the interval now holds 0
+    assert budget_beyond(tmp_path / "runs", reference_epoch=800).iloc[0]["verdict"] == "plateaued"
+    with pytest.raises(ValueError, match="ends before epoch 1400"):
+        budget_beyond(tmp_path / "runs", reference_epoch=1400)
+    write_budget_beyond(tmp_path / "runs", tmp_path)
+    text = (tmp_path / "budget3000.md").read_text()
+    assert "| ddpg | 4 | 50.0% | 60.0% | 70.0% | 70.0% | 75.0% | 76.5% | +1.5 pts" in text and "plateaued" in text
