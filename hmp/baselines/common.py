@@ -8,12 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
-import torch
-
 from hmp.config import config_from_dict, config_to_dict, move_setting
 from hmp.input_errors import CheckpointError
-from hmp.files import UnsafeOrCorruptFile, atomic_savez, load_arrays, load_tensors, one_line, unsafe_globals
-from hmp.rl.weights import acting_state, atomic_torch_save, load_acting_state, load_weights, save_weights
+from hmp.files import UnsafeOrCorruptFile, load_arrays, load_tensors, unsafe_globals
+from hmp.rl.weights import acting_state, load_acting_state, load_weights, save_weights
 
 
 # Flat DDPG's and flat TD3's fields before issue 43 -> where they are now (one LearnSchedule, as every learner's)
@@ -94,52 +92,4 @@ class ActorPolicyArtefact:
                     config_from_dict(cls.CONFIG, upgrade_flat_config(meta["config"])), int(meta["seed"]))
         load_acting_state(getattr(agent, cls.LEARNER), load_weights(path).get("actor", {}), str(path))
         agent.steps = int(meta["steps"])
-        return agent
-
-
-class LearnerCheckpoint:
-    """The checkpoint of a flat agent of one learner (flat TD3, flat SAC): two files, neither of which holds a
-    pickled object. ``CHECKPOINT`` (the settings, seed, observation bounds, the learner's
-    ``state_dict()`` under the key ``LEARNER``, the step counter and the last update's metrics; read with
-    ``torch.load(weights_only=True)``) and ``buffer.npz`` (the replay memory and whatever the n-step writer
-    holds back; ``np.load(allow_pickle=False)``), each written atomically. A subclass has ``LEARNER``,
-    ``CONFIG``, ``CHECKPOINT`` and the attributes ``config``, ``seed``, ``obs_low``, ``obs_high``, ``buffer``,
-    ``writer``, ``steps`` and ``_last``."""
-
-    BUFFER = "buffer.npz"
-    LEARNER: str
-    CONFIG: type
-    CHECKPOINT: str
-
-    def save(self, directory: str | Path) -> None:
-        d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
-        atomic_torch_save({"config": config_to_dict(self.config), "seed": self.seed,
-                           "obs_low": torch.from_numpy(self.obs_low.copy()),
-                           "obs_high": torch.from_numpy(self.obs_high.copy()),
-                           self.LEARNER: getattr(self, self.LEARNER).state_dict(), "steps": self.steps,
-                           "last": dict(self._last)}, d / self.CHECKPOINT)
-        atomic_savez(d / self.BUFFER, {**self.buffer.state_dict(), **self.writer.state_dict()})
-
-    @classmethod
-    def load(cls, directory: str | Path):
-        d = Path(directory)
-        path = d / cls.CHECKPOINT
-        for p in (path, d / cls.BUFFER):
-            if not p.is_file():
-                raise CheckpointError(f"{p}: checkpoint not found")
-        state = load_torch(path)  # tensors and plain data only (hmp.files)
-        try:
-            agent = cls(state["obs_low"].numpy(), state["obs_high"].numpy(),
-                        config_from_dict(cls.CONFIG, upgrade_flat_config(state["config"])), int(state["seed"]))
-            getattr(agent, cls.LEARNER).load_state_dict(state[cls.LEARNER])
-            agent.steps, agent._last = int(state["steps"]), dict(state["last"])
-        except Exception as exc:  # missing keys, wrong sizes
-            raise CheckpointError(f"{path}: corrupt checkpoint ({one_line(exc)})") from None
-        arrays = load_checkpoint_arrays(d / cls.BUFFER)
-        try:
-            agent.buffer.load_state_dict(arrays)
-            agent.writer.load_state_dict(arrays)
-        except Exception as exc:
-            raise CheckpointError(f"{d / cls.BUFFER}: corrupt checkpoint ({one_line(exc)})") from None
         return agent

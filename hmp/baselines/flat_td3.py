@@ -7,7 +7,7 @@ transitions (TD3's ``start_timesteps``, SB3's ``learning_starts``), then the act
 Gaussian noise of std ``td3.exploration_noise``, clipped to [-1, 1].
 
 A checkpoint is two files, neither of which holds a pickled object: ``flat_td3.pt`` and ``buffer.npz``
-(:class:`~hmp.baselines.common.LearnerCheckpoint`); the runner writes a checkpoint directory before it
+(:class:`~hmp.baselines.flat_agent.FlatLearnerAgent`); the runner writes a checkpoint directory before it
 renames it into place.
 """
 
@@ -17,11 +17,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hmp.agent_interface import Agent
 from hmp.rl import TD3, LearnSchedule, TD3Config
-from hmp.rl.nstep import NStepWriter
 
-from .common import ActorPolicyArtefact, LearnerCheckpoint
+from .flat_agent import FlatLearnerAgent
 
 
 @dataclass(frozen=True)
@@ -37,48 +35,23 @@ class FlatTD3Config:
             raise ValueError("FlatTD3Config.n_step must be >= 1")
 
 
-class FlatTD3(LearnerCheckpoint, ActorPolicyArtefact, Agent):
-    """The agent interface (``hmp.agent_interface.Agent``) around one :class:`hmp.rl.TD3`."""
-
-    LEARNER, CONFIG = "td3", FlatTD3Config  # the policy artefact: this learner's actor (ActorPolicyArtefact)
+class FlatTD3(FlatLearnerAgent):
+    """The agent interface (``hmp.agent_interface.Agent``) around one :class:`hmp.rl.TD3`
+    (:class:`~hmp.baselines.flat_agent.FlatLearnerAgent`)."""
 
     name = "td3"
-    CHECKPOINT = "flat_td3.pt"  # and buffer.npz (LearnerCheckpoint)
+    LEARNER, LEARNER_CLASS, CONFIG = "td3", TD3, FlatTD3Config  # the learner in self.td3, set by config.td3
+    CHECKPOINT = "flat_td3.pt"  # and buffer.npz
 
     def __init__(self, obs_low: np.ndarray, obs_high: np.ndarray, config: FlatTD3Config = FlatTD3Config(),
                  seed: int = 0) -> None:
-        self.config, self.seed = config, int(seed)
-        self.obs_low, self.obs_high = np.asarray(obs_low, np.float32), np.asarray(obs_high, np.float32)
-        self.td3 = TD3(len(self.obs_low), 1, config.td3, obs_low=self.obs_low, obs_high=self.obs_high, seed=self.seed)
-        self.buffer = self.td3.make_buffer(seed=self.seed + 1)
-        self.writer = NStepWriter(self.buffer, config.n_step, config.td3.gamma)
-        self.steps = 0
-        self._last: dict[str, float] = {}
+        super().__init__(obs_low, obs_high, config, seed)
 
-    def act(self, obs: np.ndarray, explore: bool) -> np.ndarray:
-        if not explore:
-            return self.td3.act(obs)
-        if len(self.buffer) < self.config.td3.learning_starts:
-            return self.td3.rng.uniform(-1.0, 1.0, self.td3.act_dim).astype(np.float32)
+    def _explore(self, obs: np.ndarray) -> np.ndarray:
         return self.td3.act(obs, noise_std=self.config.td3.exploration_noise)
-
-    def observe(self, obs, action, reward, next_obs, terminated, truncated, info) -> dict[str, float]:
-        """Store and learn; returns the last update's ``critic_loss``, ``q_mean`` (and ``actor_loss`` on a
-        delayed actor step) when this step updated the networks, else ``{}``."""
-        self.writer.add(obs, action, reward, next_obs, terminated, truncated)
-        self.steps += 1
-        if self.config.schedule.due(self.steps):
-            m = self.td3.train_from(self.buffer, self.config.schedule.gradient_steps)
-            if m:
-                self._last.update(m)
-                return m
-        return {}
 
     def end_episode(self) -> dict[str, float]:
         return {"exploration_noise": self.config.td3.exploration_noise, **self._last}
-
-    def metrics(self) -> dict:
-        return {"n_mps": 0, "current_mp": -1, "mps_used": []}
 
 
 __all__ = ["FlatTD3", "FlatTD3Config"]
