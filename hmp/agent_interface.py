@@ -38,6 +38,10 @@ Contract:
 * ``metrics()``: the agent's current state for recording (JSON-able), e.g. ``n_mps``, ``current_mp``
   (``-1`` for none/fallback), ``mps_used`` (this episode).
 * ``set_stage(name)``: the protocol's stage label, for metadata only (never a decision input).
+* ``prepare_stage(env, stage_index)``: called by the runner when a run enters a learning stage (after
+  ``set_stage``, with the env set to the stage), again when a resumed run re-enters it; an agent that
+  learns from demonstrations (flat DDPG's ``demo``) gathers them there, once. Returns a JSON-able summary
+  or ``None``; the default does nothing.
 * ``save_checkpoint(directory)``: :meth:`save` plus what resuming needs (replay memories); the experiment
   runner checkpoints with it, so a resumed run continues exactly where the checkpoint was taken.
 """
@@ -94,6 +98,10 @@ class Agent(ABC):
 
     def set_stage(self, stage: str) -> None:
         """Told at every stage change of the protocol (a label only: agents must not use it to decide)."""
+
+    def prepare_stage(self, env, stage_index: int) -> dict | None:
+        """At the start of a learning stage (module docstring); nothing by default."""
+        return None
 
     def save_checkpoint(self, directory: str | Path) -> None:
         """Like :meth:`save`, plus whatever resuming learning needs (replay memories); ``load`` reads both."""

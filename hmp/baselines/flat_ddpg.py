@@ -12,11 +12,13 @@ from hmp.agent_interface import Agent
 from hmp.config import config_from_dict, config_to_dict
 from hmp.files import atomic_savez, one_line
 from hmp.rl import DDPG, DDPG_EPSILON, DDPGConfig, EpsilonConfig, LearnSchedule
+from hmp.rl.buffer import ReplayBuffer, concat_batches
 from hmp.rl.exploration import EZGreedy, EZGreedyConfig
 from hmp.rl.nstep import NStepWriter
 from hmp.rl.prioritized import PrioritizedConfig, PrioritizedReplayBuffer
 from hmp.rl.weights import atomic_torch_save
 
+from . import demonstrations
 from .common import ActorPolicyArtefact, CheckpointError, load_checkpoint_arrays, load_torch, upgrade_flat_config
 
 
@@ -35,6 +37,9 @@ class FlatDDPGConfig:
     # not in the paper (eqs. 9-13 as they are); issue 41: the learner stores reward * reward_scale (the
     # episode's return and every metric stay the env's), a stability lever for DDPG (Henderson et al., 2018)
     reward_scale: float = 1.0
+    # not in the paper (no demonstrations); issue 41's labelled hybrid: the causal rule's episodes in a buffer
+    # of their own, mixed into every update, with a Q-filtered cloning term where set (hmp.baselines.demonstrations)
+    demo: demonstrations.DemoConfig = field(default_factory=demonstrations.DemoConfig)
 
     def __post_init__(self) -> None:
         if self.n_step < 1:
@@ -62,12 +67,32 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
         self.obs_low, self.obs_high = np.asarray(obs_low, np.float32), np.asarray(obs_high, np.float32)
         self.steps = 0
         self._last: dict[str, float] = {}
+        if config.demo.enabled and config.prioritized.enabled:
+            raise ValueError("FlatDDPGConfig.demo needs uniform replay (prioritized.enabled: false)")
+        self.demos = ReplayBuffer(config.demo.capacity, len(obs_low), 1, seed=seed + 2) if config.demo.enabled else None
+        self.demo_writer = NStepWriter(self.demos, config.n_step, config.ddpg.gamma) if self.demos is not None else None
+        self.demo_stages: list[dict] = []  # each learning stage's collection (demonstrations.collect's summary)
 
     def act(self, obs: np.ndarray, explore: bool) -> np.ndarray:
         eps = self.epsilon(self.steps) if explore else 0.0
         if explore and self.ez is not None:  # the same exploration RNG as DDPG.act's
             return self.ez.act(self.ddpg, obs, eps, self.ddpg.rng)
         return self.ddpg.act(obs, epsilon=eps)
+
+    def prepare_stage(self, env, stage_index: int) -> dict | None:
+        """With demonstrations (``config.demo``): the causal rule drives the stage's episodes into the
+        demonstration buffer, once per learning stage (a resumed run has them in its checkpoint). Returns the
+        collection's summary, or ``None`` when there was nothing to do."""
+        if self.demos is None or any(d["stage_index"] == stage_index for d in self.demo_stages):
+            return None
+        scale = self.config.reward_scale
+
+        def store(obs, action, reward, next_obs, terminated, truncated):
+            self.demo_writer.add(obs, action, reward * scale if scale != 1.0 else reward, next_obs, terminated, truncated)
+
+        summary = demonstrations.collect(env, self.config.demo, self.seed, stage_index, store)
+        self.demo_stages.append(summary)
+        return summary
 
     def observe(self, obs, action, reward, next_obs, terminated, truncated, info) -> dict[str, float]:
         """Store and learn; returns the last update's ``critic_loss``, ``actor_loss``, ``q_mean`` when this
@@ -86,6 +111,8 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
     def _learn(self) -> dict[str, float] | None:
         """``schedule.gradient_steps`` updates once the buffer holds ``learning_starts`` rows: uniform batches
         (:meth:`DDPG.train_from`) or, with prioritized replay, drawn by priority and weighted."""
+        if self.demos is not None:
+            return self._learn_with_demonstrations()
         if not self.config.prioritized.enabled:
             return self.ddpg.train_from(self.buffer, self.config.schedule.gradient_steps)
         if len(self.buffer) < max(self.config.ddpg.learning_starts, 1):
@@ -96,6 +123,22 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
                                                            self.config.prioritized.beta(self.ddpg.n_updates))
             m, td = self.ddpg.update_weighted(batch, w)
             self.buffer.update_priorities(idx, td)
+        return m
+
+    def _learn_with_demonstrations(self) -> dict[str, float] | None:
+        """Each update: the agent's batch plus ``demo.batch_size`` demonstration rows (critic and policy
+        gradient on both), and, with ``demo.cloning_weight``, the Q-filtered cloning term on the demonstration
+        rows (``DDPG.own_action_targets``). As :meth:`_learn`, once the agent's own buffer holds
+        ``learning_starts`` rows."""
+        c = self.config
+        if len(self.buffer) < max(c.ddpg.learning_starts, 1) or len(self.demos) == 0:
+            return None
+        m = None
+        for _ in range(c.schedule.gradient_steps):
+            demo = self.demos.sample(c.demo.batch_size)
+            batch = concat_batches(self.buffer.sample(c.ddpg.batch_size), demo)
+            cloning = self.ddpg.own_action_targets(demo) if c.demo.cloning_weight > 0 else None
+            m = self.ddpg.update_with_cloning(batch, cloning, c.demo.cloning_weight)
         return m
 
     def end_episode(self) -> dict[str, float]:
@@ -114,9 +157,12 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         atomic_savez(d / "buffer.npz", {**self.buffer.state_dict(), **self.writer.state_dict()})
+        if self.demos is not None:
+            atomic_savez(d / "demos.npz", {**self.demos.state_dict(), **self.demo_writer.state_dict()})
         atomic_torch_save({"format": self.CHECKPOINT_FORMAT, "config": config_to_dict(self.config), "seed": self.seed,
                            "obs_low": self.obs_low.tolist(), "obs_high": self.obs_high.tolist(),
-                           "ddpg": self.ddpg.state_dict(), "steps": self.steps}, d / "flat_ddpg.pt")
+                           "ddpg": self.ddpg.state_dict(), "steps": self.steps,
+                           "demo_stages": self.demo_stages}, d / "flat_ddpg.pt")
 
     @classmethod
     def load(cls, directory: str | Path) -> "FlatDDPG":
@@ -129,6 +175,7 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
                         config_from_dict(cls.CONFIG, upgrade_flat_config(state["config"])), int(state["seed"]))
             agent.ddpg.load_state_dict(state["ddpg"])
             agent.steps = int(state["steps"])
+            agent.demo_stages = list(state.get("demo_stages", []))
         except (AttributeError, KeyError, TypeError, ValueError, RuntimeError) as exc:
             raise CheckpointError(f"{path}: corrupt checkpoint ({one_line(exc)})") from None
         buffer = Path(directory) / "buffer.npz"
@@ -138,6 +185,14 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
             agent.writer.load_state_dict(arrays)
         except (KeyError, TypeError, ValueError) as exc:
             raise CheckpointError(f"{buffer}: corrupt checkpoint ({one_line(exc)})") from None
+        if agent.demos is not None:
+            demos = Path(directory) / "demos.npz"
+            arrays = load_checkpoint_arrays(demos)
+            try:
+                agent.demos.load_state_dict(arrays)
+                agent.demo_writer.load_state_dict(arrays)
+            except (KeyError, TypeError, ValueError) as exc:
+                raise CheckpointError(f"{demos}: corrupt checkpoint ({one_line(exc)})") from None
         return agent
 
 

@@ -172,6 +172,8 @@ def _run_epochs(run: RunContext, epochs: range, files: list[MetricsWriter], call
         if stage is not current_stage:
             env.unwrapped.set_stage(stage.presence)
             agent.set_stage(stage.name)
+            if stage.learn:
+                _prepare_stage(run, stage)
             current_stage = stage
         recording = not stage.learn and epoch - eval_start < profile.record_eval_episodes
         t_epoch = time.perf_counter()
@@ -188,6 +190,18 @@ def _run_epochs(run: RunContext, epochs: range, files: list[MetricsWriter], call
         if stop_after is not None and ran >= stop_after:
             return False
     return True
+
+
+def _prepare_stage(run: RunContext, stage) -> None:
+    """The agent's :meth:`~hmp.agent_interface.Agent.prepare_stage` (demonstrations, where it learns from
+    them); what it did is kept in ``RUN/prepare_stage.json`` by stage name."""
+    summary = run.agent.prepare_stage(run.env, run.profile.stages.index(stage))
+    if summary is None:
+        return
+    path = run.run_dir / "prepare_stage.json"
+    done = json.loads(path.read_text()) if path.is_file() else {}
+    done[stage.name] = summary
+    atomic_write_text(path, json.dumps(done, indent=1))
 
 
 def _start(method: str, seed: int, profile: Profile, run_dir: Path, env, resume: bool, ckpts: Checkpoints,

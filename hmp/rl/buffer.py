@@ -23,7 +23,7 @@ from typing import NamedTuple
 import numpy as np
 import torch
 
-__all__ = ["Batch", "TensorBatch", "ReplayBuffer", "as_tensors", "updates_from"]
+__all__ = ["Batch", "TensorBatch", "ReplayBuffer", "as_tensors", "concat_batches", "updates_from"]
 
 
 class Batch(NamedTuple):
@@ -61,6 +61,11 @@ def as_tensors(batch: Batch | TensorBatch) -> TensorBatch:
         return torch.from_numpy(np.ascontiguousarray(x))
 
     return TensorBatch(*(conv(x) for x in batch))
+
+
+def concat_batches(first: Batch, second: Batch) -> Batch:
+    """The rows of ``first`` then ``second`` as one :class:`Batch` (both with or both without masks)."""
+    return Batch(*(None if x is None else np.concatenate([x, y]) for x, y in zip(first, second)))
 
 
 class ReplayBuffer:

@@ -284,6 +284,21 @@ class DDPG:
             return None
         return CloningTargets(obs, teacher_action, better)
 
+    @torch.no_grad()
+    def own_action_targets(self, batch: Batch | TensorBatch, margin: float = 0.0) -> CloningTargets | None:
+        """The Q-filter of Nair et al. (ICRA 2018): the states of ``batch`` whose stored action this learner's
+        critic rates above its actor's own, ``Q(s, a) > Q(s, pi(s)) + margin``, with those actions, for
+        :meth:`update_with_cloning` (flat DDPG's demonstrations, ``hmp.baselines.demonstrations``); ``None``
+        where no state qualifies."""
+        b = as_tensors(batch)
+        obs = self._scale(b.obs)
+        action = b.action.to(torch.float32).reshape(-1, self.act_dim)
+        gain = self.critic(obs, action).reshape(-1) - self.critic(obs, self.actor.forward_running_stats(obs)).reshape(-1)
+        better = gain > margin
+        if not bool(better.any()):
+            return None
+        return CloningTargets(obs, action, better)
+
     def update(self, batch: Batch | TensorBatch) -> dict[str, float]:
         """One gradient step on critic (eq. 3) and actor (eq. 4), then soft target updates (eq. 5):
         :meth:`update_reference`, through the lean path (:mod:`hmp.rl.lean`: the same numbers, bit for bit)
