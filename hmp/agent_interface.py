@@ -93,8 +93,9 @@ class Agent(ABC):
         """Read an agent written by :meth:`save`."""
 
     def metrics(self) -> dict[str, Any]:
-        """Current state for recording (JSON-able)."""
-        return {}
+        """Current state for recording (JSON-able). The default is an agent without motion primitives':
+        none built, none running, none used."""
+        return {"n_mps": 0, "current_mp": -1, "mps_used": []}
 
     def set_stage(self, stage: str) -> None:
         """Told at every stage change of the protocol (a label only: agents must not use it to decide)."""

@@ -76,9 +76,6 @@ class FlatLearnerAgent(ActorPolicyArtefact, Agent):
                 return m
         return {}
 
-    def metrics(self) -> dict:
-        return {"n_mps": 0, "current_mp": -1, "mps_used": []}
-
     # --- checkpoints: no pickled objects (class docstring) ----------------------------------------------
     def save(self, directory: str | Path) -> None:
         d = Path(directory)

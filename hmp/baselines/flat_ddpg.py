@@ -146,9 +146,6 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
             self.ez.reset()
         return {"epsilon": self.epsilon(self.steps), **self._last}
 
-    def metrics(self) -> dict:
-        return {"n_mps": 0, "current_mp": -1, "mps_used": []}
-
     CHECKPOINT_FORMAT = 2  # 2: networks in flat_ddpg.pt (tensors and plain data), replay memory in buffer.npz
 
     def save(self, directory: str | Path) -> None:

@@ -92,9 +92,6 @@ class TabularQ(Agent):
     def end_episode(self) -> dict[str, float]:
         return {"epsilon": self.epsilon(self.steps), "states": float(len(self.q))}
 
-    def metrics(self) -> dict:
-        return {"n_mps": 0, "current_mp": -1, "mps_used": []}
-
     def save(self, directory: str | Path) -> None:
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)

@@ -31,9 +31,6 @@ class ReferenceDriver(Agent):
     def end_episode(self) -> dict:
         return {}
 
-    def metrics(self) -> dict:
-        return {"n_mps": 0, "current_mp": -1, "mps_used": []}
-
     def save(self, directory: str | Path) -> None:
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
