@@ -13,7 +13,7 @@ from hmp.config import config_from_dict, config_to_dict
 from hmp.files import atomic_savez, one_line
 from hmp.rl import DDPG, DDPG_EPSILON, DDPGConfig, EpsilonConfig, LearnSchedule
 from hmp.rl.buffer import ReplayBuffer, concat_batches
-from hmp.rl.exploration import EZGreedy, EZGreedyConfig
+from hmp.rl.exploration import EZGreedy, EZGreedyConfig, ParamNoise, ParamNoiseConfig
 from hmp.rl.nstep import NStepWriter
 from hmp.rl.prioritized import PrioritizedConfig, PrioritizedReplayBuffer
 from hmp.rl.weights import atomic_torch_save
@@ -34,6 +34,9 @@ class FlatDDPGConfig:
     # not in the paper (one-step epsilon-greedy); issue 41: exploring actions held for a zeta-drawn number of
     # steps when enabled (hmp.rl.exploration.EZGreedy)
     ez: EZGreedyConfig = field(default_factory=EZGreedyConfig)
+    # not in the paper; issue 41: epsilon-greedy over a perturbed actor, one perturbation an episode, its
+    # scale adapted (Plappert et al., 2018; hmp.rl.exploration.ParamNoise)
+    param_noise: ParamNoiseConfig = field(default_factory=ParamNoiseConfig)
     # not in the paper (eqs. 9-13 as they are); issue 41: the learner stores reward * reward_scale (the
     # episode's return and every metric stay the env's), a stability lever for DDPG (Henderson et al., 2018)
     reward_scale: float = 1.0
@@ -46,6 +49,8 @@ class FlatDDPGConfig:
             raise ValueError("FlatDDPGConfig.n_step must be >= 1")
         if not self.reward_scale > 0:
             raise ValueError("FlatDDPGConfig.reward_scale must be > 0")
+        if self.ez.enabled and self.param_noise.enabled:
+            raise ValueError("FlatDDPGConfig: ez and param_noise are two explorations; enable one")
 
 
 class FlatDDPG(ActorPolicyArtefact, Agent):
@@ -64,6 +69,7 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
         self.writer = NStepWriter(self.buffer, config.n_step, config.ddpg.gamma)
         self.epsilon = config.epsilon.make()
         self.ez = EZGreedy(config.ez, 1) if config.ez.enabled else None
+        self.param_noise = ParamNoise(config.param_noise, seed + 3) if config.param_noise.enabled else None
         self.obs_low, self.obs_high = np.asarray(obs_low, np.float32), np.asarray(obs_high, np.float32)
         self.steps = 0
         self._last: dict[str, float] = {}
@@ -77,6 +83,8 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
         eps = self.epsilon(self.steps) if explore else 0.0
         if explore and self.ez is not None:  # the same exploration RNG as DDPG.act's
             return self.ez.act(self.ddpg, obs, eps, self.ddpg.rng)
+        if explore and self.param_noise is not None:
+            return self.param_noise.act(self.ddpg, obs, eps, self.ddpg.rng)
         return self.ddpg.act(obs, epsilon=eps)
 
     def prepare_stage(self, env, stage_index: int) -> dict | None:
@@ -101,12 +109,23 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
             reward = reward * self.config.reward_scale
         self.writer.add(obs, action, reward, next_obs, terminated, truncated)
         self.steps += 1
+        if self.param_noise is not None:
+            self._adapt_param_noise()
         if self.config.schedule.due(self.steps):
             m = self._learn()
             if m:
                 self._last = m
                 return m
         return {}
+
+    def _adapt_param_noise(self) -> None:
+        """Every ``param_noise.adapt_every_steps`` steps, once the buffer holds a batch of states: the
+        noise's adaptation on states drawn (by the noise's own generator) from the replay memory."""
+        c = self.config.param_noise
+        if self.steps % c.adapt_every_steps or len(self.buffer) < c.batch_size:
+            return
+        idx = self.param_noise.rng.integers(0, len(self.buffer), size=c.batch_size)
+        self.param_noise.adapt(self.ddpg, self.buffer.obs[idx])
 
     def _learn(self) -> dict[str, float] | None:
         """``schedule.gradient_steps`` updates once the buffer holds ``learning_starts`` rows: uniform batches
@@ -144,6 +163,9 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
     def end_episode(self) -> dict[str, float]:
         if self.ez is not None:  # no hold spans two episodes (nor a checkpoint, written between them)
             self.ez.reset()
+        if self.param_noise is not None:  # a new perturbation each episode; none in a checkpoint
+            self.param_noise.reset()
+            return {"epsilon": self.epsilon(self.steps), "param_noise_std": self.param_noise.std, **self._last}
         return {"epsilon": self.epsilon(self.steps), **self._last}
 
     CHECKPOINT_FORMAT = 2  # 2: networks in flat_ddpg.pt (tensors and plain data), replay memory in buffer.npz
@@ -159,7 +181,9 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
         atomic_torch_save({"format": self.CHECKPOINT_FORMAT, "config": config_to_dict(self.config), "seed": self.seed,
                            "obs_low": self.obs_low.tolist(), "obs_high": self.obs_high.tolist(),
                            "ddpg": self.ddpg.state_dict(), "steps": self.steps,
-                           "demo_stages": self.demo_stages}, d / "flat_ddpg.pt")
+                           "demo_stages": self.demo_stages,
+                           "param_noise": None if self.param_noise is None else self.param_noise.state_dict()},
+                          d / "flat_ddpg.pt")
 
     @classmethod
     def load(cls, directory: str | Path) -> "FlatDDPG":
@@ -173,6 +197,8 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
             agent.ddpg.load_state_dict(state["ddpg"])
             agent.steps = int(state["steps"])
             agent.demo_stages = list(state.get("demo_stages", []))
+            if agent.param_noise is not None:
+                agent.param_noise.load_state_dict(state["param_noise"])
         except (AttributeError, KeyError, TypeError, ValueError, RuntimeError) as exc:
             raise CheckpointError(f"{path}: corrupt checkpoint ({one_line(exc)})") from None
         buffer = Path(directory) / "buffer.npz"
