@@ -22,12 +22,6 @@ ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "experiments" / "results" / "learner_screen"
 
 
-def _one(run: str, episodes: int):
-    from hmp.experiments.critic_ranking import rank_run, summarise
-
-    return run, summarise(rank_run(run, episodes))
-
-
 def variant_of(run: Path) -> str:
     """``<root>/<variant>/runs/ddpg/seed<k>`` -> ``<variant>``."""
     return run.parents[2].name
@@ -66,21 +60,28 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     import pandas as pd
 
-    runs = sorted(p.parent for root in args.roots for p in root.glob("**/seed*/checkpoints/LATEST")
-                  if (p.parent.parent / "DONE").is_file())
+    from hmp.experiments.critic_ranking import rank_summary
+
+    runs = sorted(p.parents[1] for root in args.roots for p in root.glob("**/seed*/checkpoints/LATEST")
+                  if (p.parents[1] / "DONE").is_file())
     if not runs:
         print(f"error: no finished run with its checkpoints under {', '.join(map(str, args.roots))}", file=sys.stderr)
         return 2
     print(f"{len(runs)} runs to rank, {args.episodes} episodes per driver each", flush=True)
-    frames = []
+    frames, bad = [], 0
     with ProcessPoolExecutor(max_workers=max(1, args.jobs), mp_context=mp.get_context("spawn"),
                              max_tasks_per_child=1) as pool:
-        futures = [pool.submit(_one, str(r), args.episodes) for r in runs]
+        futures = [pool.submit(rank_summary, str(r), args.episodes) for r in runs]
         for k, fut in enumerate(futures, 1):
-            run, table = fut.result()
+            run, table, err = fut.result()
             r = Path(run)
-            frames.append(table.assign(variant=variant_of(r), seed=int(r.name.removeprefix("seed"))))
-            print(f"[{k}/{len(runs)}] {run}: ok", flush=True)
+            if table is not None:
+                frames.append(table.assign(variant=variant_of(r), seed=int(r.name.removeprefix("seed"))))
+            bad += bool(err)
+            print(f"[{k}/{len(runs)}] {run}: {err or 'ok'}", flush=True)
+    if bad:
+        print(f"error: {bad} of {len(runs)} runs could not be ranked; nothing written", file=sys.stderr)
+        return 1
     seeds = pd.concat(frames, ignore_index=True)
     args.out.mkdir(parents=True, exist_ok=True)
     cols = ["variant", "seed", "driver", "moved", "passed", "states", "goal", "mean_gap", "mean_abs_gap", "rule_better"]

@@ -89,4 +89,13 @@ def summarise(steps: pd.DataFrame) -> pd.DataFrame:
     return out[["driver", "moved", "passed", "states", "goal", "mean_gap", "mean_abs_gap", "rule_better"]]
 
 
-__all__ = ["DRIVERS", "RANKING_STREAM", "rank_run", "summarise"]
+def rank_summary(run: str, episodes: int) -> tuple[str, pd.DataFrame | None, str]:
+    """``(run, summarise(rank_run(run, episodes)), "")``, or ``(run, None, one line)`` where it fails: one run
+    of ``experiments/critic_ranking.py``'s pool (a fresh process each: libsumo)."""
+    try:
+        return run, summarise(rank_run(run, episodes)), ""
+    except Exception as exc:  # reported in one line; the others go on
+        return run, None, f"{type(exc).__name__}: {exc}"
+
+
+__all__ = ["DRIVERS", "RANKING_STREAM", "rank_run", "rank_summary", "summarise"]

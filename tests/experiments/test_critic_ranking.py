@@ -56,3 +56,15 @@ def test_what_it_cannot_read_is_one_line(tmp_path, ddpg_run, capsys):
     assert err.startswith("error: no finished run") and err.count("\n") == 1
     assert SCRIPT.main([str(ddpg_run), "--episodes", "0"]) == 2
     assert SCRIPT.main([str(ddpg_run)]) == 2  # not finished: the script ranks finished runs only
+
+
+def test_the_script_ranks_each_finished_run_into_its_tables(tmp_path, ddpg_run):
+    import shutil
+
+    run = tmp_path / "screen" / "somevariant" / "runs" / "ddpg" / "seed0"  # the screen's layout
+    shutil.copytree(ddpg_run, run)
+    (run / "DONE").write_text("x")
+    assert SCRIPT.main([str(tmp_path / "screen"), "--episodes", "1", "--jobs", "1", "--out", str(tmp_path / "out")]) == 0
+    seeds = pd.read_csv(tmp_path / "out" / "critic_ranking_seeds.csv")
+    assert set(seeds.variant) == {"somevariant"} and set(seeds.seed) == {0} and set(seeds.driver) == {"rule", "learner"}
+    assert "| somevariant | rule |" in (tmp_path / "out" / "critic_ranking.md").read_text()
