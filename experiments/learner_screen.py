@@ -29,7 +29,8 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE / "results" / "learner_screen"
 BASELINE = "ddpg"
 # Combinations of variants (README, "The combination") -> their parts, each judged inside the combination
-COMBINATIONS = {"layernorm-nstep5": ("layernorm", "nstep5"), "layernorm-utd1": ("layernorm", "utd1")}
+COMBINATIONS = {"layernorm-nstep5": ("layernorm", "nstep5"), "layernorm-utd1": ("layernorm", "utd1"),
+                "layernorm-nstep10": ("layernorm", "nstep10")}
 
 
 def profile_of(variant: str) -> str:
