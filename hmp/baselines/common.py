@@ -10,7 +10,7 @@ import numpy as np
 
 from hmp.config import config_from_dict, config_to_dict, move_setting
 from hmp.input_errors import CheckpointError
-from hmp.files import UnsafeOrCorruptFile, load_arrays, load_tensors, unsafe_globals
+from hmp.files import UnsafeOrCorruptFile, load_arrays, load_tensors, one_line, unsafe_globals
 from hmp.rl.weights import acting_state, load_acting_state, load_weights, save_weights
 
 
@@ -58,6 +58,17 @@ def load_checkpoint_arrays(path: Path) -> dict:
         return load_arrays(path)
     except UnsafeOrCorruptFile as exc:
         raise CheckpointError(_named(exc, Path(path))) from None
+
+
+def load_replay_memory(path: Path, buffer, writer) -> None:
+    """Restore a replay memory and its n-step writer from the checkpoint file ``path`` (``buffer.npz``,
+    ``demos.npz``); anything wrong with it is one ``CheckpointError`` line naming the file."""
+    arrays = load_checkpoint_arrays(path)
+    try:
+        buffer.load_state_dict(arrays)
+        writer.load_state_dict(arrays)
+    except Exception as exc:  # missing arrays, wrong sizes or dtypes
+        raise CheckpointError(f"{path}: corrupt checkpoint ({one_line(exc)})") from None
 
 
 def _named(exc: UnsafeOrCorruptFile, path: Path) -> str:

@@ -16,7 +16,7 @@ from hmp.files import atomic_savez, one_line
 from hmp.rl.nstep import NStepWriter
 from hmp.rl.weights import atomic_torch_save
 
-from .common import ActorPolicyArtefact, CheckpointError, load_checkpoint_arrays, load_torch, upgrade_flat_config
+from .common import ActorPolicyArtefact, CheckpointError, load_replay_memory, load_torch, upgrade_flat_config
 
 
 class FlatLearnerAgent(ActorPolicyArtefact, Agent):
@@ -102,12 +102,7 @@ class FlatLearnerAgent(ActorPolicyArtefact, Agent):
             agent.steps, agent._last = int(state["steps"]), dict(state["last"])
         except Exception as exc:  # missing keys, wrong sizes
             raise CheckpointError(f"{path}: corrupt checkpoint ({one_line(exc)})") from None
-        arrays = load_checkpoint_arrays(d / cls.BUFFER)
-        try:
-            agent.buffer.load_state_dict(arrays)
-            agent.writer.load_state_dict(arrays)
-        except Exception as exc:
-            raise CheckpointError(f"{d / cls.BUFFER}: corrupt checkpoint ({one_line(exc)})") from None
+        load_replay_memory(d / cls.BUFFER, agent.buffer, agent.writer)
         return agent
 
 

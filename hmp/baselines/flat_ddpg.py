@@ -19,7 +19,7 @@ from hmp.rl.prioritized import PrioritizedConfig, PrioritizedReplayBuffer
 from hmp.rl.weights import atomic_torch_save
 
 from . import demonstrations
-from .common import ActorPolicyArtefact, CheckpointError, load_checkpoint_arrays, load_torch, upgrade_flat_config
+from .common import ActorPolicyArtefact, CheckpointError, load_replay_memory, load_torch, upgrade_flat_config
 
 
 @dataclass(frozen=True)
@@ -201,21 +201,9 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
                 agent.param_noise.load_state_dict(state["param_noise"])
         except (AttributeError, KeyError, TypeError, ValueError, RuntimeError) as exc:
             raise CheckpointError(f"{path}: corrupt checkpoint ({one_line(exc)})") from None
-        buffer = Path(directory) / "buffer.npz"
-        arrays = load_checkpoint_arrays(buffer)
-        try:
-            agent.buffer.load_state_dict(arrays)
-            agent.writer.load_state_dict(arrays)
-        except (KeyError, TypeError, ValueError) as exc:
-            raise CheckpointError(f"{buffer}: corrupt checkpoint ({one_line(exc)})") from None
+        load_replay_memory(Path(directory) / "buffer.npz", agent.buffer, agent.writer)
         if agent.demos is not None:
-            demos = Path(directory) / "demos.npz"
-            arrays = load_checkpoint_arrays(demos)
-            try:
-                agent.demos.load_state_dict(arrays)
-                agent.demo_writer.load_state_dict(arrays)
-            except (KeyError, TypeError, ValueError) as exc:
-                raise CheckpointError(f"{demos}: corrupt checkpoint ({one_line(exc)})") from None
+            load_replay_memory(Path(directory) / "demos.npz", agent.demos, agent.demo_writer)
         return agent
 
 
