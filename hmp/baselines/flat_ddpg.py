@@ -93,21 +93,21 @@ class FlatDDPG(ActorPolicyArtefact, Agent):
         collection's summary, or ``None`` when there was nothing to do."""
         if self.demos is None or any(d["stage_index"] == stage_index for d in self.demo_stages):
             return None
-        scale = self.config.reward_scale
-
         def store(obs, action, reward, next_obs, terminated, truncated):
-            self.demo_writer.add(obs, action, reward * scale if scale != 1.0 else reward, next_obs, terminated, truncated)
+            self.demo_writer.add(obs, action, self._stored_reward(reward), next_obs, terminated, truncated)
 
         summary = demonstrations.collect(env, self.config.demo, self.seed, stage_index, store)
         self.demo_stages.append(summary)
         return summary
 
+    def _stored_reward(self, reward: float) -> float:
+        """What the replay memories store: ``reward * reward_scale`` (at 1.0 the env's reward, bit for bit)."""
+        return reward * self.config.reward_scale if self.config.reward_scale != 1.0 else reward
+
     def observe(self, obs, action, reward, next_obs, terminated, truncated, info) -> dict[str, float]:
         """Store and learn; returns the last update's ``critic_loss``, ``actor_loss``, ``q_mean`` when this
         step updated the networks, else ``{}``."""
-        if self.config.reward_scale != 1.0:  # 1.0: the reward as the env gave it, bit for bit
-            reward = reward * self.config.reward_scale
-        self.writer.add(obs, action, reward, next_obs, terminated, truncated)
+        self.writer.add(obs, action, self._stored_reward(reward), next_obs, terminated, truncated)
         self.steps += 1
         if self.param_noise is not None:
             self._adapt_param_noise()
